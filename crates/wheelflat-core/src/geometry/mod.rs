@@ -1,0 +1,1 @@
+//! Wheel-flat geometry (physics reference, section 3).

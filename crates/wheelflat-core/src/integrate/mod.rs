@@ -1,0 +1,1 @@
+//! Explicit Runge-Kutta integrators: fixed-step RK4 and adaptive Dormand-Prince RK45.

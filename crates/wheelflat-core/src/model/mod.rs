@@ -1,0 +1,1 @@
+//! The coupled vehicle-track model (physics reference, section 4).

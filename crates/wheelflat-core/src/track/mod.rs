@@ -1,0 +1,1 @@
+//! Rails, sleepers, railpads and ballast (physics reference, section 4).

@@ -1,0 +1,7 @@
+//! Bindings of the core's contact functions.
+
+use pyo3::prelude::*;
+
+pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+    Ok(())
+}

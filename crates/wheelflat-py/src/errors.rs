@@ -1,0 +1,82 @@
+//! The one mapping of core errors to Python exceptions, and the GIL-release helper.
+//!
+//! - `Error::InvalidInput` becomes `ValueError` (the message names the parameter, the value and the
+//!   valid range);
+//! - solver failures become subclasses of `WheelflatError`: `ConvergenceError`, `PcaTooSmallError`,
+//!   `IntegrationError`.
+
+use pyo3::create_exception;
+use pyo3::exceptions::{PyException, PyValueError};
+use pyo3::prelude::*;
+use wheelflat_core::Error;
+
+create_exception!(
+    _core,
+    WheelflatError,
+    PyException,
+    "Base class of the computation failures of wheelflat_rs."
+);
+create_exception!(
+    _core,
+    ConvergenceError,
+    WheelflatError,
+    "An iterative solver stopped at its iteration limit."
+);
+create_exception!(
+    _core,
+    PcaTooSmallError,
+    WheelflatError,
+    "The contact area reaches the border of the potential contact area."
+);
+create_exception!(
+    _core,
+    IntegrationError,
+    WheelflatError,
+    "The time integration failed."
+);
+
+/// Newtype so that `?` converts core errors into Python exceptions.
+pub struct CoreError(pub Error);
+
+impl From<Error> for CoreError {
+    fn from(e: Error) -> Self {
+        CoreError(e)
+    }
+}
+
+impl From<CoreError> for PyErr {
+    fn from(e: CoreError) -> PyErr {
+        let msg = e.0.to_string();
+        match e.0 {
+            Error::InvalidInput { .. } => PyValueError::new_err(msg),
+            Error::NotConverged { .. } => ConvergenceError::new_err(msg),
+            Error::PcaTooSmall { .. } => PcaTooSmallError::new_err(msg),
+            Error::Integration { .. } => IntegrationError::new_err(msg),
+        }
+    }
+}
+
+/// Converts a core result into a Python result.
+#[allow(dead_code)]
+pub fn py_result<T>(r: wheelflat_core::Result<T>) -> PyResult<T> {
+    r.map_err(|e| PyErr::from(CoreError(e)))
+}
+
+/// Runs `f` with the GIL released. `f` must only capture `Send` data.
+#[allow(dead_code)]
+pub fn without_gil<T, F>(py: Python<'_>, f: F) -> T
+where
+    F: Send + FnOnce() -> T,
+    T: Send,
+{
+    py.detach(f)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("WheelflatError", py.get_type::<WheelflatError>())?;
+    m.add("ConvergenceError", py.get_type::<ConvergenceError>())?;
+    m.add("PcaTooSmallError", py.get_type::<PcaTooSmallError>())?;
+    m.add("IntegrationError", py.get_type::<IntegrationError>())?;
+    Ok(())
+}

@@ -1,0 +1,33 @@
+"""wheelflat_rs: what a wheel flat does to the track.
+
+Wheel-flat geometry, Hertzian and non-Hertzian (Kalker) wheel-rail normal contact, and the coupled
+vehicle-track model of Baeza et al. (Nonlinear Dynamics 45, 2006), on a Rust numerical core.
+SI units everywhere (m, N, Pa, s, kg) unless a name says otherwise (``speed_kmh``).
+"""
+
+from ._core import (
+    ConvergenceError,
+    IntegrationError,
+    PcaTooSmallError,
+    WheelflatError,
+)
+from ._core import __version__ as __version__
+from .contact import *  # noqa: F403
+from .contact import __all__ as _contact_all
+from .dynamics import *  # noqa: F403
+from .dynamics import __all__ as _dynamics_all
+from .geometry import *  # noqa: F403
+from .geometry import __all__ as _geometry_all
+from .tables import *  # noqa: F403
+from .tables import __all__ as _tables_all
+
+__all__ = [
+    "WheelflatError",
+    "ConvergenceError",
+    "PcaTooSmallError",
+    "IntegrationError",
+    *_contact_all,
+    *_geometry_all,
+    *_tables_all,
+    *_dynamics_all,
+]

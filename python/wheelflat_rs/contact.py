@@ -1,0 +1,3 @@
+"""contact."""
+
+__all__: list[str] = []

@@ -1,0 +1,3 @@
+"""tables."""
+
+__all__: list[str] = []

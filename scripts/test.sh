@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# The whole test suite: builds the extension into .venv, runs the Rust and Python linters and tests.
+# Usage: bash scripts/test.sh [extra pytest arguments]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PY=${PYTHON:-python3}
+if [ ! -x .venv/bin/python ]; then
+    "$PY" -m venv .venv
+fi
+VPY=.venv/bin/python
+"$VPY" -m pip install --quiet --disable-pip-version-check "maturin>=1.8,<2"
+
+echo "== build the extension (profile ci) and install the package with its test extras"
+"$VPY" -m maturin develop --quiet --profile ci --extras test
+
+echo "== rust: fmt, clippy"
+cargo fmt --all -- --check
+cargo clippy --workspace --all-targets --profile ci --quiet -- -D warnings
+
+echo "== rust: tests"
+cargo test --workspace --exclude wheelflat-py --profile ci --quiet
+
+echo "== python: ruff"
+"$VPY" -m ruff check python tests benches
+"$VPY" -m ruff format --check python tests benches
+
+echo "== python: pytest"
+set +e
+"$VPY" -m pytest "$@"
+rc=$?
+set -e
+if [ "$rc" -eq 5 ]; then
+    echo "pytest collected no tests: that is a failure" >&2
+    exit 1
+fi
+exit "$rc"
