@@ -1,1 +1,20 @@
-//! Wheel-flat geometry (physics reference, section 3).
+//! Wheel-flat geometry (physics reference, section 3; paper, section 3, eqs. 5-7).
+//!
+//! - [`shape`]: the flat shapes (fresh, rounded per eq. 7, intermediate, cosine, sampled) as the
+//!   material `Delta(u)` they remove from the round wheel, and their lateral depth law `d(eta)` on
+//!   the crowned rail;
+//! - [`flat`]: a flat on a wheel on a rail: the irregularity function `r(s)` of Tunna's improved
+//!   model, the 3-D undeformed gap `h(x, y)` at flat position `s` (min h = 0), and the window of the
+//!   contact plane that a potential contact area must cover.
+//!
+//! Conventions: `x` along the rail (rolling direction), `y` (also `eta`) lateral, origin at the
+//! nominal contact point; `s` is the position of the flat centre relative to it; `r(s) >= 0` is the
+//! DROP of the wheel centre. SI units.
+
+pub mod flat;
+pub mod shape;
+
+pub use flat::{FlatGap, Pca, WheelFlat, Window};
+pub use shape::{
+    circle, default_rounded_length, fresh_depth, fresh_length, FlatShape, MAX_DEPTH_FRACTION,
+};

@@ -1,0 +1,744 @@
+//! A flat on a wheel rolling on a crowned rail: irregularity function and 3-D undeformed gap.
+//!
+//! Irregularity (Tunna's improved model, physics reference section 3): with the flat centre at
+//! `s` from the nominal contact point, the rigid wheel drops by
+//!
+//! ```text
+//! r(s) = min over x, eta of [ c_R(x) + Delta_eta(x - s) + c_Rr(eta) ]     (>= 0, a drop)
+//! ```
+//!
+//! the small-angle form of the reference (the wheel turns by s/R, so the perimeter point at arc
+//! offset u from the flat centre sits at x = s + u), with the wheel circle kept exact, `c_R(x) = R -
+//! sqrt(R^2 - x^2)`, rather than its parabola: the perimeter of eqs. 6, 7 is written with the exact
+//! circle, so keeping it makes a centred fresh flat exactly flat (zero gap over the whole chord) and
+//! gives `r(0) = d` exactly. The fresh flat then has the closed form `r(s) = c_R(Lo/2 - |s|)` for
+//! `|s| < Lo/2` and 0 outside, whose small-angle form is `(Lo/2 - |s|)^2 / (2R)` (they differ by
+//! less than `(Lo/2)^4 / (8 R^3)`, 0.4 um for Lo = 50 mm on R = 0.5 m).
+//!
+//! For the shapes and lateral law of [`super::shape`] the minimum over `eta` is at `eta = 0` (the
+//! section depth falls at least as fast as the rail rises); when a long rounded flat breaks that
+//! (L > pi sqrt(2 R d)), the sections are searched.
+//!
+//! Gap for the contact problem at flat position s (x along the rail, y lateral, origin at the
+//! nominal contact point):
+//!
+//! ```text
+//! h(x, y) = c_R(x) + Delta_y(x - s) + c_Rr(y) - r(s)      (h >= 0, min h = 0)
+//! ```
+//!
+//! The rail is straight along x; the 1:40 conical tread is straight across, so only the rail head
+//! (radius Rr) curves the gap laterally.
+//!
+//! The minimisation is exact for the sampled perimeter (on each linear segment the objective is
+//! convex and its stationary point is explicit) and, for the analytic shapes, sampled at 64 points
+//! per smooth piece (between the kinks of Delta) and refined by golden-section search in every
+//! sampled local minimum; their features have length scales of the flat length, well resolved.
+
+use super::shape::{circle, circle_inverse, sampled_removed, FlatShape, Section};
+use crate::error::{check_positive, Error, Result};
+
+/// Samples per smooth piece in the robust minimisation.
+const SAMPLES: usize = 64;
+
+/// A flat on a wheel of radius `wheel_radius` rolling on a rail head of transverse radius
+/// `rail_radius`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WheelFlat {
+    shape: FlatShape,
+    wheel_radius: f64,
+    rail_radius: f64,
+    lateral: bool,
+    centre_governs: bool,
+    centre: Section,
+}
+
+/// A rectangle of the contact plane, `x` along the rail, `y` lateral (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Window {
+    /// Lower x bound.
+    pub x_min: f64,
+    /// Upper x bound.
+    pub x_max: f64,
+    /// Lower y bound.
+    pub y_min: f64,
+    /// Upper y bound.
+    pub y_max: f64,
+}
+
+impl Window {
+    /// The window scaled by `factor` about its centre.
+    pub fn scaled(&self, factor: f64) -> Window {
+        let (cx, cy) = (
+            0.5 * (self.x_min + self.x_max),
+            0.5 * (self.y_min + self.y_max),
+        );
+        let (hx, hy) = (
+            0.5 * (self.x_max - self.x_min) * factor,
+            0.5 * (self.y_max - self.y_min) * factor,
+        );
+        Window {
+            x_min: cx - hx,
+            x_max: cx + hx,
+            y_min: cy - hy,
+            y_max: cy + hy,
+        }
+    }
+
+    /// Smallest window holding both.
+    pub fn union(&self, o: &Window) -> Window {
+        Window {
+            x_min: self.x_min.min(o.x_min),
+            x_max: self.x_max.max(o.x_max),
+            y_min: self.y_min.min(o.y_min),
+            y_max: self.y_max.max(o.y_max),
+        }
+    }
+
+    /// Whether `o` lies inside this window.
+    pub fn contains(&self, o: &Window) -> bool {
+        o.x_min >= self.x_min && o.x_max <= self.x_max && o.y_min >= self.y_min && o.y_max <= self.y_max
+    }
+}
+
+/// A potential contact area: `nx x ny` elements of `dx x dy`, centred at `(x0, y0)`; element
+/// `(i, j)` has its centre at `x0 + (i - (nx-1)/2) dx`, `y0 + (j - (ny-1)/2) dy`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pca {
+    /// Elements along x.
+    pub nx: usize,
+    /// Elements along y.
+    pub ny: usize,
+    /// Element length along x (m).
+    pub dx: f64,
+    /// Element width along y (m).
+    pub dy: f64,
+    /// Centre x (m).
+    pub x0: f64,
+    /// Centre y (m).
+    pub y0: f64,
+}
+
+impl Pca {
+    /// The PCA whose outer edges are the window's edges.
+    pub fn from_window(window: &Window, nx: usize, ny: usize) -> Result<Pca> {
+        if nx < 2 {
+            return Err(Error::invalid("nx", nx, "at least 2 elements"));
+        }
+        if ny < 2 {
+            return Err(Error::invalid("ny", ny, "at least 2 elements"));
+        }
+        let lx = window.x_max - window.x_min;
+        let ly = window.y_max - window.y_min;
+        check_positive("window x extent", lx)?;
+        check_positive("window y extent", ly)?;
+        Ok(Pca {
+            nx,
+            ny,
+            dx: lx / nx as f64,
+            dy: ly / ny as f64,
+            x0: 0.5 * (window.x_min + window.x_max),
+            y0: 0.5 * (window.y_min + window.y_max),
+        })
+    }
+
+    /// Centre x of element row `i`.
+    #[inline]
+    pub fn x(&self, i: usize) -> f64 {
+        self.x0 + (i as f64 - 0.5 * (self.nx as f64 - 1.0)) * self.dx
+    }
+
+    /// Centre y of element column `j`.
+    #[inline]
+    pub fn y(&self, j: usize) -> f64 {
+        self.y0 + (j as f64 - 0.5 * (self.ny as f64 - 1.0)) * self.dy
+    }
+
+    /// Outer edges.
+    pub fn window(&self) -> Window {
+        let hx = 0.5 * self.nx as f64 * self.dx;
+        let hy = 0.5 * self.ny as f64 * self.dy;
+        Window {
+            x_min: self.x0 - hx,
+            x_max: self.x0 + hx,
+            y_min: self.y0 - hy,
+            y_max: self.y0 + hy,
+        }
+    }
+
+    /// Number of elements.
+    pub fn len(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    /// Whether the PCA has no element (never, for a constructed PCA).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// An undeformed gap on its PCA, flattened `k = i * ny + j`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlatGap {
+    /// The PCA.
+    pub pca: Pca,
+    /// Gap at the element centres (m).
+    pub h: Vec<f64>,
+}
+
+/// Golden-section search for the minimum of `f` on `[a, b]`; returns (value, argument).
+fn golden<F: Fn(f64) -> f64>(f: &F, mut a: f64, mut b: f64) -> (f64, f64) {
+    const G: f64 = 0.618_033_988_749_894_8;
+    let tol = 1e-10 * (b - a).abs().max(1e-300);
+    let mut c = b - G * (b - a);
+    let mut d = a + G * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    while (b - a).abs() > tol {
+        if fc <= fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - G * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + G * (b - a);
+            fd = f(d);
+        }
+    }
+    if fc <= fd {
+        (fc, c)
+    } else {
+        (fd, d)
+    }
+}
+
+/// Minimum of a smooth `f` on `[a, b]`: samples, then golden search in each sampled local minimum.
+fn minimise_piece<F: Fn(f64) -> f64>(f: &F, a: f64, b: f64) -> (f64, f64) {
+    let n = SAMPLES;
+    let h = (b - a) / n as f64;
+    let mut vals = [0.0f64; SAMPLES + 1];
+    for (k, v) in vals.iter_mut().enumerate() {
+        *v = f(if k == n { b } else { a + k as f64 * h });
+    }
+    let mut best = (vals[0], a);
+    if vals[n] < best.0 {
+        best = (vals[n], b);
+    }
+    for k in 0..=n {
+        let left_ok = k == 0 || vals[k] < vals[k - 1];
+        let right_ok = k == n || vals[k] <= vals[k + 1];
+        if !(left_ok && right_ok) {
+            continue;
+        }
+        let lo = if k == 0 { a } else { a + (k - 1) as f64 * h };
+        let hi = if k == n { b } else { (a + (k + 1) as f64 * h).min(b) };
+        let cand = golden(f, lo, hi);
+        if cand.0 < best.0 {
+            best = cand;
+        }
+    }
+    best
+}
+
+impl WheelFlat {
+    /// A flat of `shape` on a wheel of radius `wheel_radius` and a rail head of transverse radius
+    /// `rail_radius`; `lateral` applies the depth distribution `d(eta)` of the crowned rail
+    /// (otherwise every lateral section carries the centre section's flat). A sampled perimeter
+    /// has no lateral law (`lateral` must be false).
+    pub fn new(
+        shape: FlatShape,
+        wheel_radius: f64,
+        rail_radius: f64,
+        lateral: bool,
+    ) -> Result<WheelFlat> {
+        shape.validate(wheel_radius, rail_radius)?;
+        if lateral && matches!(shape, FlatShape::Sampled { .. }) {
+            return Err(Error::invalid(
+                "lateral",
+                true,
+                "false for a sampled perimeter (it has no lateral depth law)",
+            ));
+        }
+        let d0 = shape.depth();
+        let centre = Section::new(&shape, d0, d0, wheel_radius);
+        // The centre section governs when the removed material falls at most as fast as the rail
+        // rises (dDelta/dd <= 1): always for fresh and cosine sections, for the eq. 7 cosine when
+        // its centre depth L^2 / (2 pi^2 R) does not exceed d.
+        let centre_governs = !lateral
+            || match shape {
+                FlatShape::Rounded { length, .. } | FlatShape::Intermediate { length, .. } => {
+                    length * length <= 2.0 * std::f64::consts::PI.powi(2) * wheel_radius * d0
+                }
+                _ => true,
+            };
+        Ok(WheelFlat {
+            shape,
+            wheel_radius,
+            rail_radius,
+            lateral,
+            centre_governs,
+            centre,
+        })
+    }
+
+    /// The shape.
+    pub fn shape(&self) -> &FlatShape {
+        &self.shape
+    }
+
+    /// Wheel radius R (m).
+    pub fn wheel_radius(&self) -> f64 {
+        self.wheel_radius
+    }
+
+    /// Rail head transverse radius (m).
+    pub fn rail_radius(&self) -> f64 {
+        self.rail_radius
+    }
+
+    /// Whether the lateral depth law is applied.
+    pub fn lateral(&self) -> bool {
+        self.lateral
+    }
+
+    /// Nominal depth d (m).
+    pub fn depth(&self) -> f64 {
+        self.shape.depth()
+    }
+
+    /// Length of the flat along the perimeter at the centre of the tread: `r(s) = 0` for
+    /// `|s| >= length / 2`.
+    pub fn length(&self) -> f64 {
+        match &self.shape {
+            FlatShape::Sampled { xi, removed } => {
+                let n = xi.len();
+                let first = removed.iter().position(|&r| r > 0.0).unwrap_or(0);
+                let last = removed.iter().rposition(|&r| r > 0.0).unwrap_or(n - 1);
+                let a = xi[first.saturating_sub(1)];
+                let b = xi[(last + 1).min(n - 1)];
+                2.0 * a.abs().max(b.abs())
+            }
+            _ => 2.0 * self.centre.half_support(),
+        }
+    }
+
+    /// Flat depth of the lateral section at `eta`, `d(eta) = d0 - c_Rr(eta)` (not clipped: <= 0
+    /// means no flat there); `d0` everywhere without the lateral law.
+    pub fn depth_at(&self, eta: f64) -> f64 {
+        let d0 = self.depth();
+        if self.lateral {
+            if eta.abs() >= self.rail_radius {
+                return -self.rail_radius;
+            }
+            d0 - circle(self.rail_radius, eta)
+        } else {
+            d0
+        }
+    }
+
+    /// Half-width of the flat across the tread (m); infinite without the lateral law.
+    pub fn lateral_half_width(&self) -> f64 {
+        if self.lateral {
+            circle_inverse(self.rail_radius, self.depth())
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    fn section(&self, eta: f64) -> Section {
+        if !self.lateral {
+            return self.centre;
+        }
+        let d = self.depth_at(eta);
+        Section::new(&self.shape, d, self.depth(), self.wheel_radius)
+    }
+
+    /// Removed material `Delta_eta(u)` at arc offset `u` from the flat centre, lateral `eta`.
+    pub fn removed(&self, u: f64, eta: f64) -> f64 {
+        match &self.shape {
+            FlatShape::Sampled { xi, removed } => sampled_removed(xi, removed, u),
+            _ => self.section(eta).removed(self.wheel_radius, u),
+        }
+    }
+
+    /// Perimeter height `z(xi) = c_R(xi) + Delta_0(xi)` above the lowest point of the round wheel
+    /// (eqs. 6, 7), at the centre of the tread.
+    pub fn profile(&self, xi: f64) -> f64 {
+        circle(self.wheel_radius, xi) + self.removed(xi, 0.0)
+    }
+
+    /// Irregularity of one lateral section (without the rail term): `min_x c_R(x) +
+    /// Delta_eta(x - s)`, with the minimising `x`.
+    pub fn section_irregularity(&self, s: f64, eta: f64) -> (f64, f64) {
+        let r = self.wheel_radius;
+        match &self.shape {
+            FlatShape::Sampled { xi, removed } => sampled_min(r, xi, removed, s),
+            _ => {
+                let sec = self.section(eta);
+                let h = sec.half_support();
+                if h <= 0.0 {
+                    return (0.0, 0.0);
+                }
+                // Outside the support the wheel is round: its lowest point is x = 0 unless the
+                // flat covers it, then the nearer end of the flat.
+                let mut best = if s.abs() >= h {
+                    (0.0, 0.0)
+                } else {
+                    let x = s - h.copysign(s);
+                    (circle(r, x), x)
+                };
+                let f = |u: f64| circle(r, s + u) + sec.removed(r, u);
+                let (pts, n) = sec.breakpoints();
+                for w in pts[..n].windows(2) {
+                    let (v, u) = minimise_piece(&f, w[0], w[1]);
+                    if v < best.0 {
+                        best = (v, s + u);
+                    }
+                }
+                best
+            }
+        }
+    }
+
+    /// The irregularity `r(s) >= 0` (drop of the wheel centre, m) and the first contact point
+    /// `(x, eta)`.
+    pub fn first_contact(&self, s: f64) -> (f64, f64, f64) {
+        let (r0, x0) = self.section_irregularity(s, 0.0);
+        if self.centre_governs {
+            return (r0, x0, 0.0);
+        }
+        let g = |eta: f64| {
+            self.section_irregularity(s, eta).0 + circle(self.rail_radius, eta)
+        };
+        let (v, eta) = minimise_piece(&g, 0.0, self.lateral_half_width());
+        if v < r0 {
+            (v, self.section_irregularity(s, eta).1, eta)
+        } else {
+            (r0, x0, 0.0)
+        }
+    }
+
+    /// The irregularity function `r(s)` (m): drop of the wheel centre with the flat centre at `s`.
+    pub fn irregularity(&self, s: f64) -> f64 {
+        self.first_contact(s).0
+    }
+
+    /// Gap before subtracting `r(s)`.
+    #[inline]
+    fn raw_gap(&self, sec: &Section, s: f64, x: f64, y: f64) -> f64 {
+        let r = self.wheel_radius;
+        let removed = match &self.shape {
+            FlatShape::Sampled { xi, removed } => sampled_removed(xi, removed, x - s),
+            _ => sec.removed(r, x - s),
+        };
+        circle(r, x) + removed + circle(self.rail_radius, y)
+    }
+
+    /// Undeformed gap `h(x, y)` at flat position `s` (m).
+    pub fn gap_at(&self, s: f64, x: f64, y: f64) -> f64 {
+        let sec = self.section(y);
+        (self.raw_gap(&sec, s, x, y) - self.irregularity(s)).max(0.0)
+    }
+
+    fn check_window(&self, w: &Window) -> Result<()> {
+        let lim = 0.25 * self.wheel_radius.min(self.rail_radius);
+        for (name, v) in [
+            ("window x_min", w.x_min),
+            ("window x_max", w.x_max),
+            ("window y_min", w.y_min),
+            ("window y_max", w.y_max),
+        ] {
+            if !(v.is_finite() && v.abs() <= lim) {
+                return Err(Error::invalid(
+                    name,
+                    v,
+                    format!("a finite offset with |value| <= {lim} m"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the gap of flat position `s` on `pca` into `out` (length `nx * ny`, `k = i * ny +
+    /// j`), without allocating; returns `r(s)`.
+    pub fn gap_into(&self, s: f64, pca: &Pca, out: &mut [f64]) -> Result<f64> {
+        if !s.is_finite() {
+            return Err(Error::invalid("s", s, "a finite flat position"));
+        }
+        if out.len() != pca.len() {
+            return Err(Error::invalid(
+                "out",
+                format!("{} values", out.len()),
+                format!("nx * ny = {} values", pca.len()),
+            ));
+        }
+        self.check_window(&pca.window())?;
+        let r = self.irregularity(s);
+        for j in 0..pca.ny {
+            let y = pca.y(j);
+            let sec = self.section(y);
+            for i in 0..pca.nx {
+                // Round-off below zero would be a (tiny) penetration of the undeformed bodies.
+                out[i * pca.ny + j] = (self.raw_gap(&sec, s, pca.x(i), y) - r).max(0.0);
+            }
+        }
+        Ok(r)
+    }
+
+    /// The gap of flat position `s` on the PCA spanning `window` with `nx x ny` elements.
+    pub fn gap(&self, s: f64, nx: usize, ny: usize, window: &Window) -> Result<FlatGap> {
+        let pca = Pca::from_window(window, nx, ny)?;
+        let mut h = vec![0.0; pca.len()];
+        self.gap_into(s, &pca, &mut h)?;
+        Ok(FlatGap { pca, h })
+    }
+
+    /// The smallest window holding the set `{h(x, y) < approach}` at flat position `s`.
+    ///
+    /// In contact the deformed gap closes, `h = approach - u` with the surface deflection `u > 0`,
+    /// so the contact area at that approach lies inside this window: a PCA covering it cannot clip
+    /// the contact.
+    pub fn contact_window(&self, s: f64, approach: f64) -> Result<Window> {
+        check_positive("approach", approach)?;
+        if !s.is_finite() {
+            return Err(Error::invalid("s", s, "a finite flat position"));
+        }
+        let r = self.irregularity(s);
+        let rw = self.wheel_radius;
+        // Delta >= 0 and c_Rr >= 0: h < approach needs c_R(x) < approach + r and
+        // c_Rr(y) < approach + r.
+        let t = approach + r;
+        let lim = 0.25 * rw.min(self.rail_radius);
+        if t >= circle(rw, lim) || t >= circle(self.rail_radius, lim) {
+            return Err(Error::invalid(
+                "approach",
+                approach,
+                "an approach small against the radii (the contact must stay small)",
+            ));
+        }
+        let xl = circle_inverse(rw, t);
+        let yl = circle_inverse(self.rail_radius, t);
+        // Lowest gap over y at each x: the centre section, or (when it does not govern) a scan.
+        let gx = |x: f64| -> f64 {
+            if self.centre_governs {
+                self.raw_gap(&self.centre, s, x, 0.0) - r
+            } else {
+                let mut m = f64::INFINITY;
+                let w = self.lateral_half_width().min(yl);
+                for k in 0..=32 {
+                    let y = w * k as f64 / 32.0;
+                    m = m.min(self.raw_gap(&self.section(y), s, x, y) - r);
+                }
+                m
+            }
+        };
+        let gy = |y: f64| -> f64 {
+            self.section_irregularity(s, y).0 + circle(self.rail_radius, y) - r
+        };
+        let (x_min, x_max) = sublevel_hull(&gx, -xl, xl, approach, 1024);
+        let (_, y_max) = sublevel_hull(&gy, 0.0, yl, approach, 64);
+        Ok(Window {
+            x_min,
+            x_max,
+            y_min: -y_max,
+            y_max,
+        })
+    }
+}
+
+/// Hull `[lo, hi]` of `{g < level}` on `[a, b]` (g(a), g(b) >= level), from `n` samples and edge
+/// bisection.
+fn sublevel_hull<F: Fn(f64) -> f64>(g: &F, a: f64, b: f64, level: f64, n: usize) -> (f64, f64) {
+    let h = (b - a) / n as f64;
+    let xs = |k: usize| if k == n { b } else { a + k as f64 * h };
+    let first = (0..=n).find(|&k| g(xs(k)) < level);
+    let Some(first) = first else {
+        // Below the sampling: the set is a sliver around the minimum; return the sample cell.
+        return (a, b);
+    };
+    let last = (0..=n).rev().find(|&k| g(xs(k)) < level).unwrap_or(first);
+    let bisect = |mut inside: f64, mut outside: f64| {
+        for _ in 0..60 {
+            let m = 0.5 * (inside + outside);
+            if g(m) < level {
+                inside = m;
+            } else {
+                outside = m;
+            }
+        }
+        outside
+    };
+    let lo = if first == 0 { a } else { bisect(xs(first), xs(first - 1)) };
+    let hi = if last == n { b } else { bisect(xs(last), xs(last + 1)) };
+    (lo, hi)
+}
+
+/// Exact minimum of `c_R(x) + Delta(x - s)` for a piecewise-linear `Delta`.
+fn sampled_min(r: f64, xi: &[f64], removed: &[f64], s: f64) -> (f64, f64) {
+    let n = xi.len();
+    let (a, b) = (s + xi[0], s + xi[n - 1]);
+    // Round wheel outside [a, b].
+    let mut best = if a > 0.0 || b < 0.0 {
+        (0.0, 0.0)
+    } else if -a <= b {
+        (circle(r, a), a)
+    } else {
+        (circle(r, b), b)
+    };
+    for k in 0..n - 1 {
+        let (x0, x1) = (s + xi[k], s + xi[k + 1]);
+        let m = (removed[k + 1] - removed[k]) / (x1 - x0);
+        let f = |x: f64| circle(r, x) + removed[k] + m * (x - x0);
+        // Convex on the segment: stationary point of c_R'(x) = x / sqrt(R^2 - x^2) = -m.
+        let xs = -m * r / (1.0 + m * m).sqrt();
+        for x in [x0, x1, xs.clamp(x0, x1)] {
+            let v = f(x);
+            if v < best.0 {
+                best = (v, x);
+            }
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::shape::{default_rounded_length, fresh_depth};
+
+    const R: f64 = 0.5;
+    const RR: f64 = 0.3;
+
+    fn fresh() -> WheelFlat {
+        WheelFlat::new(
+            FlatShape::fresh_from_length(0.05, R).expect("valid"),
+            R,
+            RR,
+            true,
+        )
+        .expect("valid")
+    }
+
+    #[test]
+    fn fresh_irregularity_closed_form() {
+        let f = fresh();
+        let lo = 0.05;
+        for k in -80..=80 {
+            let s = k as f64 * 0.0004;
+            let exact = if s.abs() < lo / 2.0 {
+                circle(R, lo / 2.0 - s.abs())
+            } else {
+                0.0
+            };
+            let r = f.irregularity(s);
+            assert!((r - exact).abs() <= 1e-18, "s = {s}: {r} vs {exact}");
+            let small = (lo / 2.0 - s.abs()).max(0.0).powi(2) / (2.0 * R);
+            // c_R(x) - x^2 / (2R) grows with |x|: its value at the chord end bounds the difference.
+            let bound = circle(R, lo / 2.0) - (lo / 2.0).powi(2) / (2.0 * R);
+            assert!((r - small).abs() <= bound);
+        }
+        assert!((f.irregularity(0.0) - fresh_depth(lo, R)).abs() < 1e-18);
+    }
+
+    #[test]
+    fn sampled_fresh_matches_analytic() {
+        let lo = 0.05;
+        let d = fresh_depth(lo, R);
+        // The chord ends are samples (k = 200, 2200), so only the concave chord-minus-circle is
+        // interpolated.
+        let xi: Vec<f64> = (0..=2400).map(|k| -0.03 + 0.06 * k as f64 / 2400.0).collect();
+        let z: Vec<f64> = xi
+            .iter()
+            .map(|&x| if x.abs() < lo / 2.0 { d } else { circle(R, x) })
+            .collect();
+        let sf = WheelFlat::new(FlatShape::sampled(&xi, &z, R).expect("ok"), R, RR, false)
+            .expect("ok");
+        let f = fresh();
+        for k in -40..=40 {
+            let s = k as f64 * 0.0007;
+            // Linear interpolation of the chord-minus-circle: error <= h^2 / (8R).
+            let tol = (0.06f64 / 2400.0).powi(2) / (8.0 * R) * 1.01 + 1e-18;
+            assert!((sf.irregularity(s) - f.irregularity(s)).abs() <= tol);
+        }
+    }
+
+    #[test]
+    fn rounded_is_brute_force_minimum_and_symmetric() {
+        let d = 0.000625;
+        let shape = FlatShape::Rounded {
+            depth: d,
+            length: default_rounded_length(d, R),
+        };
+        let f = WheelFlat::new(shape, R, RR, true).expect("ok");
+        for k in -30..=30 {
+            let s = k as f64 * 0.0013;
+            let brute = (0..=200_000)
+                .map(|i| {
+                    let x = -0.06 + 0.12 * i as f64 / 200_000.0;
+                    circle(R, x) + f.removed(x - s, 0.0)
+                })
+                .fold(f64::INFINITY, f64::min);
+            let r = f.irregularity(s);
+            assert!(r <= brute + 1e-15 && brute - r < 1e-12, "s={s}: {r} vs {brute}");
+            assert!((r - f.irregularity(-s)).abs() < 1e-15);
+        }
+        // Eq. 7 literally: centre depth L^2 / (2 pi^2 R) = 8 d / pi^2.
+        let c0 = f.profile(0.0);
+        assert!((c0 - 8.0 * d / std::f64::consts::PI.powi(2)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn gap_min_zero_and_window_contains_sublevel_set() {
+        let f = fresh();
+        for &s in &[0.0, 0.01, -0.02, 0.024, 0.03, 0.06] {
+            let w = f.contact_window(s, 80e-6).expect("ok");
+            let pca = Pca::from_window(&w.scaled(1.3), 101, 61).expect("ok");
+            let mut h = vec![0.0; pca.len()];
+            f.gap_into(s, &pca, &mut h).expect("ok");
+            assert!(h.iter().all(|&v| v >= 0.0));
+            let (r, x, eta) = f.first_contact(s);
+            assert!(f.gap_at(s, x, eta).abs() < 1e-18, "r={r}");
+            // Every element with h < approach lies inside the window.
+            for i in 0..pca.nx {
+                for j in 0..pca.ny {
+                    if h[i * pca.ny + j] < 80e-6 {
+                        let (x, y) = (pca.x(i), pca.y(j));
+                        assert!(x >= w.x_min && x <= w.x_max && y.abs() <= w.y_max);
+                    }
+                }
+            }
+        }
+        // Centred fresh flat: exactly flat over the chord.
+        let (_, x, _) = f.first_contact(0.0);
+        assert!(x.abs() <= 0.025);
+        assert_eq!(f.gap_at(0.0, 0.01, 0.0), 0.0);
+        assert_eq!(f.gap_at(0.0, -0.02, 0.005), 0.0);
+    }
+
+    #[test]
+    fn long_rounded_searches_sections() {
+        let d = 0.000625;
+        let shape = FlatShape::Rounded {
+            depth: d,
+            length: 0.1,
+        };
+        let f = WheelFlat::new(shape, R, RR, true).expect("ok");
+        assert!(!f.centre_governs);
+        for &s in &[0.0, 0.01, 0.03] {
+            let (r, x, eta) = f.first_contact(s);
+            let mut brute = f64::INFINITY;
+            for i in 0..=400 {
+                for j in 0..=200 {
+                    let xx = -0.06 + 0.12 * i as f64 / 400.0;
+                    let yy = 0.02 * j as f64 / 200.0;
+                    let v = circle(R, xx) + f.removed(xx - s, yy) + circle(RR, yy);
+                    brute = brute.min(v);
+                }
+            }
+            assert!(r <= brute + 1e-12, "{r} {brute}");
+            assert!(f.gap_at(s, x, eta) < 1e-15);
+        }
+    }
+}
