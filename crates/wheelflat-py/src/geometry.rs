@@ -1,7 +1,235 @@
-//! Bindings of the core's geometry functions.
+//! Bindings of the core's geometry: one class, `FlatGeometry`, wrapping `WheelFlat`.
 
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
+use wheelflat_core::geometry::{FlatShape, WheelFlat, Window};
+use wheelflat_core::Error;
 
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+use crate::errors::{py_result, without_gil};
+
+/// A wheel flat on a crowned rail (the compiled core of the Python flat classes).
+#[pyclass(module = "wheelflat_rs._core", frozen)]
+pub struct FlatGeometry {
+    pub(crate) inner: WheelFlat,
+}
+
+fn need(name: &str, v: Option<f64>) -> PyResult<f64> {
+    v.ok_or_else(|| {
+        PyErr::from(crate::errors::CoreError(Error::invalid(
+            name, "None", "a number",
+        )))
+    })
+}
+
+fn slice<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
+    a.as_slice().map_err(|_| {
+        PyErr::from(crate::errors::CoreError(Error::invalid(
+            name,
+            "a non-contiguous array",
+            "a C-contiguous float64 array",
+        )))
+    })
+}
+
+#[pymethods]
+impl FlatGeometry {
+    /// `kind` is one of "fresh", "rounded", "intermediate", "cosine", "sampled".
+    #[new]
+    #[pyo3(signature = (kind, depth=None, length=None, wheel_radius=0.5, rail_radius=0.3,
+                        lateral=true, xi=None, z=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        kind: &str,
+        depth: Option<f64>,
+        length: Option<f64>,
+        wheel_radius: f64,
+        rail_radius: f64,
+        lateral: bool,
+        xi: Option<PyReadonlyArray1<'_, f64>>,
+        z: Option<PyReadonlyArray1<'_, f64>>,
+    ) -> PyResult<Self> {
+        let shape = match kind {
+            "fresh" => FlatShape::Fresh {
+                depth: need("depth", depth)?,
+            },
+            "rounded" => FlatShape::Rounded {
+                depth: need("depth", depth)?,
+                length: need("length", length)?,
+            },
+            "intermediate" => FlatShape::Intermediate {
+                depth: need("depth", depth)?,
+                length: need("length", length)?,
+            },
+            "cosine" => FlatShape::Cosine {
+                depth: need("depth", depth)?,
+                length: need("length", length)?,
+            },
+            "sampled" => {
+                let (Some(xi), Some(z)) = (xi, z) else {
+                    return py_result(Err(Error::invalid(
+                        "xi, z",
+                        "None",
+                        "both arrays for a sampled perimeter",
+                    )));
+                };
+                py_result(FlatShape::sampled(
+                    slice("xi", &xi)?,
+                    slice("z", &z)?,
+                    wheel_radius,
+                ))?
+            }
+            other => {
+                return py_result(Err(Error::invalid(
+                    "kind",
+                    other,
+                    "one of fresh, rounded, intermediate, cosine, sampled",
+                )))
+            }
+        };
+        let inner = py_result(WheelFlat::new(shape, wheel_radius, rail_radius, lateral))?;
+        Ok(FlatGeometry { inner })
+    }
+
+    #[getter]
+    fn depth(&self) -> f64 {
+        self.inner.depth()
+    }
+
+    #[getter]
+    fn length(&self) -> f64 {
+        self.inner.length()
+    }
+
+    #[getter]
+    fn wheel_radius(&self) -> f64 {
+        self.inner.wheel_radius()
+    }
+
+    #[getter]
+    fn rail_radius(&self) -> f64 {
+        self.inner.rail_radius()
+    }
+
+    #[getter]
+    fn lateral(&self) -> bool {
+        self.inner.lateral()
+    }
+
+    #[getter]
+    fn lateral_half_width(&self) -> f64 {
+        self.inner.lateral_half_width()
+    }
+
+    /// r(s) for each s (m).
+    fn irregularity<'py>(
+        &self,
+        py: Python<'py>,
+        s: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let s = slice("s", &s)?;
+        py_result(wheelflat_core::error::check_finite_slice("s", s))?;
+        let flat = &self.inner;
+        let out: Vec<f64> = without_gil(py, || s.iter().map(|&v| flat.irregularity(v)).collect());
+        Ok(out.into_pyarray(py))
+    }
+
+    /// (r, x, eta) of the first contact point at flat position s.
+    fn first_contact(&self, s: f64) -> PyResult<(f64, f64, f64)> {
+        py_result(wheelflat_core::error::check_finite_slice("s", &[s]))?;
+        Ok(self.inner.first_contact(s))
+    }
+
+    /// Perimeter height z(xi) at the centre of the tread.
+    fn profile<'py>(
+        &self,
+        py: Python<'py>,
+        xi: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let xi = slice("xi", &xi)?;
+        py_result(wheelflat_core::error::check_finite_slice("xi", xi))?;
+        let lim = 0.5 * self.inner.wheel_radius();
+        if let Some(v) = xi.iter().find(|v| v.abs() >= lim) {
+            return py_result(Err(Error::invalid(
+                "xi",
+                v,
+                format!("|xi| < {lim} m (half the wheel radius)"),
+            )));
+        }
+        Ok(xi
+            .iter()
+            .map(|&v| self.inner.profile(v))
+            .collect::<Vec<_>>()
+            .into_pyarray(py))
+    }
+
+    /// Removed material Delta_eta(u).
+    fn removed<'py>(
+        &self,
+        py: Python<'py>,
+        u: PyReadonlyArray1<'py, f64>,
+        eta: f64,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let u = slice("u", &u)?;
+        py_result(wheelflat_core::error::check_finite_slice("u", u))?;
+        py_result(wheelflat_core::error::check_finite_slice("eta", &[eta]))?;
+        Ok(u.iter()
+            .map(|&v| self.inner.removed(v, eta))
+            .collect::<Vec<_>>()
+            .into_pyarray(py))
+    }
+
+    /// d(eta) (m), <= 0 where there is no flat.
+    fn depth_at<'py>(
+        &self,
+        py: Python<'py>,
+        eta: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let eta = slice("eta", &eta)?;
+        py_result(wheelflat_core::error::check_finite_slice("eta", eta))?;
+        Ok(eta
+            .iter()
+            .map(|&v| self.inner.depth_at(v))
+            .collect::<Vec<_>>()
+            .into_pyarray(py))
+    }
+
+    /// Window (x_min, x_max, y_min, y_max) holding {h < approach} at flat position s.
+    fn contact_window(&self, s: f64, approach: f64) -> PyResult<(f64, f64, f64, f64)> {
+        let w = py_result(self.inner.contact_window(s, approach))?;
+        Ok((w.x_min, w.x_max, w.y_min, w.y_max))
+    }
+
+    /// Gap on the nx x ny PCA spanning the window: (h (nx, ny), dx, dy, x0, y0).
+    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::type_complexity)]
+    fn gap<'py>(
+        &self,
+        py: Python<'py>,
+        s: f64,
+        nx: usize,
+        ny: usize,
+        x_min: f64,
+        x_max: f64,
+        y_min: f64,
+        y_max: f64,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, f64, f64, f64, f64)> {
+        let w = Window {
+            x_min,
+            x_max,
+            y_min,
+            y_max,
+        };
+        let g = py_result(self.inner.gap(s, nx, ny, &w))?;
+        let h = g.h.into_pyarray(py).reshape([nx, ny])?;
+        Ok((h, g.pca.dx, g.pca.dy, g.pca.x0, g.pca.y0))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("FlatGeometry({:?})", self.inner.shape())
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<FlatGeometry>()?;
     Ok(())
 }

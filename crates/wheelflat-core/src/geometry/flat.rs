@@ -96,7 +96,10 @@ impl Window {
 
     /// Whether `o` lies inside this window.
     pub fn contains(&self, o: &Window) -> bool {
-        o.x_min >= self.x_min && o.x_max <= self.x_max && o.y_min >= self.y_min && o.y_max <= self.y_max
+        o.x_min >= self.x_min
+            && o.x_max <= self.x_max
+            && o.y_min >= self.y_min
+            && o.y_max <= self.y_max
     }
 }
 
@@ -233,7 +236,11 @@ fn minimise_piece<F: Fn(f64) -> f64>(f: &F, a: f64, b: f64) -> (f64, f64) {
             continue;
         }
         let lo = if k == 0 { a } else { a + (k - 1) as f64 * h };
-        let hi = if k == n { b } else { (a + (k + 1) as f64 * h).min(b) };
+        let hi = if k == n {
+            b
+        } else {
+            (a + (k + 1) as f64 * h).min(b)
+        };
         let cand = golden(f, lo, hi);
         if cand.0 < best.0 {
             best = cand;
@@ -409,9 +416,7 @@ impl WheelFlat {
         if self.centre_governs {
             return (r0, x0, 0.0);
         }
-        let g = |eta: f64| {
-            self.section_irregularity(s, eta).0 + circle(self.rail_radius, eta)
-        };
+        let g = |eta: f64| self.section_irregularity(s, eta).0 + circle(self.rail_radius, eta);
         let (v, eta) = minimise_piece(&g, 0.0, self.lateral_half_width());
         if v < r0 {
             (v, self.section_irregularity(s, eta).1, eta)
@@ -534,9 +539,8 @@ impl WheelFlat {
                 m
             }
         };
-        let gy = |y: f64| -> f64 {
-            self.section_irregularity(s, y).0 + circle(self.rail_radius, y) - r
-        };
+        let gy =
+            |y: f64| -> f64 { self.section_irregularity(s, y).0 + circle(self.rail_radius, y) - r };
         let (x_min, x_max) = sublevel_hull(&gx, -xl, xl, approach, 1024);
         let (_, y_max) = sublevel_hull(&gy, 0.0, yl, approach, 64);
         Ok(Window {
@@ -570,8 +574,16 @@ fn sublevel_hull<F: Fn(f64) -> f64>(g: &F, a: f64, b: f64, level: f64, n: usize)
         }
         outside
     };
-    let lo = if first == 0 { a } else { bisect(xs(first), xs(first - 1)) };
-    let hi = if last == n { b } else { bisect(xs(last), xs(last + 1)) };
+    let lo = if first == 0 {
+        a
+    } else {
+        bisect(xs(first), xs(first - 1))
+    };
+    let hi = if last == n {
+        b
+    } else {
+        bisect(xs(last), xs(last + 1))
+    };
     (lo, hi)
 }
 
@@ -648,13 +660,15 @@ mod tests {
         let d = fresh_depth(lo, R);
         // The chord ends are samples (k = 200, 2200), so only the concave chord-minus-circle is
         // interpolated.
-        let xi: Vec<f64> = (0..=2400).map(|k| -0.03 + 0.06 * k as f64 / 2400.0).collect();
+        let xi: Vec<f64> = (0..=2400)
+            .map(|k| -0.03 + 0.06 * k as f64 / 2400.0)
+            .collect();
         let z: Vec<f64> = xi
             .iter()
             .map(|&x| if x.abs() < lo / 2.0 { d } else { circle(R, x) })
             .collect();
-        let sf = WheelFlat::new(FlatShape::sampled(&xi, &z, R).expect("ok"), R, RR, false)
-            .expect("ok");
+        let sf =
+            WheelFlat::new(FlatShape::sampled(&xi, &z, R).expect("ok"), R, RR, false).expect("ok");
         let f = fresh();
         for k in -40..=40 {
             let s = k as f64 * 0.0007;
@@ -681,7 +695,10 @@ mod tests {
                 })
                 .fold(f64::INFINITY, f64::min);
             let r = f.irregularity(s);
-            assert!(r <= brute + 1e-15 && brute - r < 1e-12, "s={s}: {r} vs {brute}");
+            assert!(
+                r <= brute + 1e-15 && brute - r < 1e-12,
+                "s={s}: {r} vs {brute}"
+            );
             assert!((r - f.irregularity(-s)).abs() < 1e-15);
         }
         // Eq. 7 literally: centre depth L^2 / (2 pi^2 R) = 8 d / pi^2.

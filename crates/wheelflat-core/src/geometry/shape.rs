@@ -413,7 +413,9 @@ mod tests {
             .unwrap_err();
         assert!(e.to_string().contains("depth"), "{e}");
         assert!(FlatShape::Fresh { depth: -1.0 }.validate(0.5, 0.3).is_err());
-        assert!(FlatShape::Fresh { depth: 1e-3 }.validate(0.5, -0.3).is_err());
+        assert!(FlatShape::Fresh { depth: 1e-3 }
+            .validate(0.5, -0.3)
+            .is_err());
         assert!(FlatShape::sampled(&[0.0, 0.0], &[1.0, 1.0], 0.5).is_err());
         assert!(FlatShape::sampled(&[0.0, 0.01], &[-1e-3, 0.0], 0.5).is_err());
     }
