@@ -506,6 +506,23 @@ impl WheelFlat {
     /// so the contact area at that approach lies inside this window: a PCA covering it cannot clip
     /// the contact.
     pub fn contact_window(&self, s: f64, approach: f64) -> Result<Window> {
+        let (iv, y_max) = self.sublevel(s, approach, true)?;
+        let x_min = iv.iter().map(|v| v.0).fold(f64::INFINITY, f64::min);
+        let x_max = iv.iter().map(|v| v.1).fold(f64::NEG_INFINITY, f64::max);
+        Ok(Window {
+            x_min,
+            x_max,
+            y_min: -y_max,
+            y_max,
+        })
+    }
+
+    /// The x-intervals of `{x : min_y h(x, y) < approach}` (one per basin of the gap).
+    pub fn sublevel_intervals(&self, s: f64, approach: f64) -> Result<Vec<(f64, f64)>> {
+        Ok(self.sublevel(s, approach, false)?.0)
+    }
+
+    fn sublevel(&self, s: f64, approach: f64, with_y: bool) -> Result<(Vec<(f64, f64)>, f64)> {
         check_positive("approach", approach)?;
         if !s.is_finite() {
             return Err(Error::invalid("s", s, "a finite flat position"));
@@ -539,32 +556,36 @@ impl WheelFlat {
                 m
             }
         };
-        let gy =
-            |y: f64| -> f64 { self.section_irregularity(s, y).0 + circle(self.rail_radius, y) - r };
-        let (x_min, x_max) = sublevel_hull(&gx, -xl, xl, approach, 1024);
-        let (_, y_max) = sublevel_hull(&gy, 0.0, yl, approach, 64);
-        Ok(Window {
-            x_min,
-            x_max,
-            y_min: -y_max,
-            y_max,
-        })
+        let iv = sublevel_intervals(&gx, -xl, xl, approach, 512);
+        let y_max = if with_y {
+            let gy = |y: f64| -> f64 {
+                self.section_irregularity(s, y).0 + circle(self.rail_radius, y) - r
+            };
+            // The lowest gap of a section rises with |y| for the shapes of this module.
+            sublevel_intervals(&gy, 0.0, yl, approach, 16)
+                .last()
+                .map_or(yl, |v| v.1)
+        } else {
+            0.0
+        };
+        Ok((iv, y_max))
     }
 }
 
-/// Hull `[lo, hi]` of `{g < level}` on `[a, b]` (g(a), g(b) >= level), from `n` samples and edge
-/// bisection.
-fn sublevel_hull<F: Fn(f64) -> f64>(g: &F, a: f64, b: f64, level: f64, n: usize) -> (f64, f64) {
+/// Intervals of `{g < level}` on `[a, b]` from `n` samples, edges refined by bisection. A set
+/// below the sampling resolution is returned as the whole range (conservative).
+fn sublevel_intervals<F: Fn(f64) -> f64>(
+    g: &F,
+    a: f64,
+    b: f64,
+    level: f64,
+    n: usize,
+) -> Vec<(f64, f64)> {
     let h = (b - a) / n as f64;
     let xs = |k: usize| if k == n { b } else { a + k as f64 * h };
-    let first = (0..=n).find(|&k| g(xs(k)) < level);
-    let Some(first) = first else {
-        // Below the sampling: the set is a sliver around the minimum; return the sample cell.
-        return (a, b);
-    };
-    let last = (0..=n).rev().find(|&k| g(xs(k)) < level).unwrap_or(first);
     let bisect = |mut inside: f64, mut outside: f64| {
-        for _ in 0..60 {
+        // 44 halvings of a cell of at most 0.15 m / 16: below 1e-14 m.
+        for _ in 0..44 {
             let m = 0.5 * (inside + outside);
             if g(m) < level {
                 inside = m;
@@ -574,17 +595,28 @@ fn sublevel_hull<F: Fn(f64) -> f64>(g: &F, a: f64, b: f64, level: f64, n: usize)
         }
         outside
     };
-    let lo = if first == 0 {
-        a
-    } else {
-        bisect(xs(first), xs(first - 1))
-    };
-    let hi = if last == n {
-        b
-    } else {
-        bisect(xs(last), xs(last + 1))
-    };
-    (lo, hi)
+    let mut out = Vec::new();
+    let mut start: Option<usize> = None;
+    for k in 0..=n {
+        let below = g(xs(k)) < level;
+        match (below, start) {
+            (true, None) => start = Some(k),
+            (false, Some(k0)) => {
+                let lo = if k0 == 0 { a } else { bisect(xs(k0), xs(k0 - 1)) };
+                out.push((lo, bisect(xs(k - 1), xs(k))));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(k0) = start {
+        let lo = if k0 == 0 { a } else { bisect(xs(k0), xs(k0 - 1)) };
+        out.push((lo, b));
+    }
+    if out.is_empty() {
+        out.push((a, b));
+    }
+    out
 }
 
 /// Exact minimum of `c_R(x) + Delta(x - s)` for a piecewise-linear `Delta`.
