@@ -4,10 +4,9 @@ import math
 
 import numpy as np
 import pytest
+import wheelflat_rs as wf
 from hypothesis import given
 from hypothesis import strategies as st
-
-import wheelflat_rs as wf
 
 R, RR = 0.5, 0.3
 LO = 0.05

@@ -1,3 +1,364 @@
-"""tables."""
+"""Non-Hertzian contact tables: approach vs force and flat position (paper, section 5).
 
-__all__: list[str] = []
+:func:`contact_table` solves Kalker's normal contact problem for every (flat position, force) pair
+on a potential contact area of ``grid`` elements fitted to the contact area (the paper's 50 x 50),
+in parallel over positions on the Rust core, warm-started along the force axis. The approach
+``delta`` is measured from the first contact of the rigid bodies (``min h = 0``), so in the
+dynamics it adds to the irregularity ``r(s)``.
+
+:meth:`ContactTable.fit` fits ``F = K(s) delta^a(s)`` per position (eq. 10) by linear least squares
+on ``log F = log K + a log delta``: the power law is linear there, and equal weights in log space
+are equal relative errors in the force over the 10-250 kN range (ordinary least squares on ``F``
+would fit the largest forces only). :meth:`ContactTable.force` is the inverse used by the dynamics,
+from the fit or by interpolation of the tabulated values.
+
+Tables are saved as ``.npz`` with a JSON metadata record (flat, material, grid, tolerance, package
+version); loading never unpickles, and loading with a different flat or material is an error.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from ._progress import Progress
+
+__all__ = ["ContactTable", "TableFit", "contact_table"]
+
+_FORMAT = "wheelflat_rs.contact_table/1"
+
+
+def _e_star(E: float, nu: float, E_rail: float | None, nu_rail: float | None) -> float:
+    e2 = E if E_rail is None else E_rail
+    n2 = nu if nu_rail is None else nu_rail
+    for name, v in (("E", E), ("E_rail", e2)):
+        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            raise ValueError(f"invalid {name}: got {v!r}, expected a finite number > 0")
+    for name, v in (("nu", nu), ("nu_rail", n2)):
+        if not (isinstance(v, int | float) and math.isfinite(v) and -1.0 < v < 0.5):
+            raise ValueError(f"invalid {name}: got {v!r}, expected a number in (-1, 0.5)")
+    return 1.0 / ((1.0 - nu**2) / E + (1.0 - n2**2) / e2)
+
+
+def _vector(name: str, values: Any, increasing: bool) -> np.ndarray:
+    a = np.asarray(values, dtype=np.float64)
+    if a.ndim != 1 or a.size == 0:
+        raise ValueError(f"invalid {name}: got shape {a.shape}, expected a non-empty 1-D array")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"invalid {name}: got non-finite values, expected finite numbers")
+    if increasing and a.size > 1 and not np.all(np.diff(a) > 0):
+        raise ValueError(f"invalid {name}: got {a!r}, expected strictly increasing values")
+    return np.ascontiguousarray(a)
+
+
+@dataclass(frozen=True)
+class TableFit:
+    """Least-squares fit ``F = K delta^a`` per position (eq. 10), in log space.
+
+    ``residual`` holds the relative force residuals ``K delta^a / F - 1`` (n_positions,
+    n_forces); ``rms`` their root mean square per position.
+    """
+
+    positions: np.ndarray
+    K: np.ndarray
+    a: np.ndarray
+    residual: np.ndarray
+    rms: np.ndarray
+
+
+class ContactTable:
+    """Approach ``delta(s, F)`` of a flat (m), with the contact areas, peak pressures and the PCA
+    of every solve, and the provenance of the table (``metadata``)."""
+
+    def __init__(self, positions, forces, arrays: dict[str, np.ndarray], metadata: dict):
+        self.positions = np.asarray(positions, dtype=np.float64)
+        self.forces = np.asarray(forces, dtype=np.float64)
+        self.approach = arrays["approach"]
+        self.contact_area = arrays["contact_area"]
+        self.peak_pressure = arrays["peak_pressure"]
+        self.pca_dx = arrays["pca_dx"]
+        self.pca_dy = arrays["pca_dy"]
+        self.pca_x0 = arrays["pca_x0"]
+        self.pca_y0 = arrays["pca_y0"]
+        self.iterations = arrays["iterations"]
+        self.solves = arrays["solves"]
+        self.metadata = metadata
+        self._fit: TableFit | None = None
+
+    @property
+    def grid(self) -> tuple[int, int]:
+        """Elements of the PCA (nx, ny)."""
+        return tuple(self.metadata["grid"])
+
+    @property
+    def flat_params(self) -> dict[str, Any]:
+        return dict(self.metadata["flat"])
+
+    def __repr__(self) -> str:
+        return (
+            f"ContactTable({self.metadata['flat']['kind']} flat, {self.positions.size} positions "
+            f"x {self.forces.size} forces, grid {self.grid})"
+        )
+
+    # -- fit and inverse ----------------------------------------------------------------------
+
+    def fit(self) -> TableFit:
+        """``F = K delta^a`` per position by least squares on ``log F = log K + a log delta``
+        (needs at least two forces)."""
+        if self._fit is not None:
+            return self._fit
+        if self.forces.size < 2:
+            raise ValueError("invalid table: got 1 force, expected at least 2 to fit eq. 10")
+        x = np.log(self.approach)  # (n_p, n_f)
+        y = np.log(self.forces)[None, :]
+        xm = x.mean(axis=1, keepdims=True)
+        ym = y.mean(axis=1, keepdims=True)
+        a = ((x - xm) * (y - ym)).sum(axis=1) / ((x - xm) ** 2).sum(axis=1)
+        log_k = ym[:, 0] - a * xm[:, 0]
+        K = np.exp(log_k)
+        residual = K[:, None] * self.approach ** a[:, None] / self.forces[None, :] - 1.0
+        rms = np.sqrt(np.mean(residual**2, axis=1))
+        self._fit = TableFit(self.positions.copy(), K, a, residual, rms)
+        return self._fit
+
+    def force(
+        self,
+        approach: Any,
+        position: Any,
+        method: str = "fit",
+        outside: str = "error",
+    ) -> np.ndarray | float:
+        """Contact force (N) at ``approach`` (m) and flat ``position`` (m), vectorised.
+
+        ``method="fit"``: ``K(s) delta^a(s)`` with ``K`` and ``a`` interpolated linearly between
+        the table's positions. ``method="interp"``: at each of the two neighbouring positions, the
+        tabulated ``F(delta)`` interpolated linearly in ``log F`` vs ``log delta`` (extended by the
+        end segments' power laws beyond the tabulated approaches), then linearly in ``s``.
+        ``approach <= 0`` gives 0 (no contact: the contact never pulls). A position outside the
+        table is an error unless ``outside="nearest"`` (the end column, e.g. Hertz far from the
+        flat).
+        """
+        if method not in ("fit", "interp"):
+            raise ValueError(f"invalid method: got {method!r}, expected 'fit' or 'interp'")
+        if outside not in ("error", "nearest"):
+            raise ValueError(f"invalid outside: got {outside!r}, expected 'error' or 'nearest'")
+        d = np.asarray(approach, dtype=np.float64)
+        s = np.asarray(position, dtype=np.float64)
+        d, s = np.broadcast_arrays(d, s)
+        shape = d.shape
+        d = d.ravel()
+        s = s.ravel()
+        if not (np.all(np.isfinite(d)) and np.all(np.isfinite(s))):
+            raise ValueError("invalid approach/position: got non-finite values")
+        p = self.positions
+        if outside == "error" and (np.any(s < p[0]) or np.any(s > p[-1])):
+            bad = s[(s < p[0]) | (s > p[-1])][0]
+            raise ValueError(
+                f"invalid position: got {bad!r}, expected a position in the table's range "
+                f"[{p[0]!r}, {p[-1]!r}] (or outside='nearest')"
+            )
+        s = np.clip(s, p[0], p[-1])
+        if p.size == 1:
+            i0 = np.zeros(s.shape, dtype=np.intp)
+            w = np.zeros(s.shape)
+        else:
+            i0 = np.clip(np.searchsorted(p, s, side="right") - 1, 0, p.size - 2)
+            w = (s - p[i0]) / (p[i0 + 1] - p[i0])
+        i1 = np.minimum(i0 + 1, p.size - 1)
+        out = np.zeros(d.shape)
+        pos = d > 0
+        if method == "fit":
+            ft = self.fit()
+            K = (1 - w) * ft.K[i0] + w * ft.K[i1]
+            a = (1 - w) * ft.a[i0] + w * ft.a[i1]
+            out[pos] = K[pos] * d[pos] ** a[pos]
+        else:
+            f0 = self._interp_column(i0[pos], d[pos])
+            f1 = self._interp_column(i1[pos], d[pos])
+            out[pos] = (1 - w[pos]) * f0 + w[pos] * f1
+        out = out.reshape(shape)
+        return float(out) if shape == () else out
+
+    def _interp_column(self, rows: np.ndarray, d: np.ndarray) -> np.ndarray:
+        ld = np.log(self.approach[rows])  # (n, n_f), increasing along the force axis
+        lf = np.log(self.forces)
+        x = np.log(d)
+        nf = lf.size
+        if nf == 1:
+            return self.forces[0] * (d / self.approach[rows, 0]) ** 1.5
+        k = np.empty(x.shape, dtype=np.intp)
+        for n in range(x.size):
+            k[n] = np.searchsorted(ld[n], x[n])
+        k = np.clip(k - 1, 0, nf - 2)
+        idx = np.arange(x.size)
+        x0, x1 = ld[idx, k], ld[idx, k + 1]
+        t = (x - x0) / (x1 - x0)
+        return np.exp(lf[k] + t * (lf[k + 1] - lf[k]))
+
+    # -- storage ------------------------------------------------------------------------------
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Writes the table as ``.npz`` (arrays + a JSON metadata record; no pickles)."""
+        np.savez(
+            path,
+            positions=self.positions,
+            forces=self.forces,
+            approach=self.approach,
+            contact_area=self.contact_area,
+            peak_pressure=self.peak_pressure,
+            pca_dx=self.pca_dx,
+            pca_dy=self.pca_dy,
+            pca_x0=self.pca_x0,
+            pca_y0=self.pca_y0,
+            iterations=self.iterations,
+            solves=self.solves,
+            metadata=np.array(json.dumps(self.metadata, sort_keys=True)),
+        )
+
+    @classmethod
+    def load(
+        cls,
+        path: str | os.PathLike,
+        flat=None,
+        E: float | None = None,
+        nu: float | None = None,
+        E_rail: float | None = None,
+        nu_rail: float | None = None,
+    ) -> ContactTable:
+        """Reads a table written by :meth:`save`. With ``flat`` (and the material), the file must
+        have been computed for that flat and material: anything else is a ``ValueError``."""
+        with np.load(path, allow_pickle=False) as z:
+            try:
+                meta = json.loads(str(z["metadata"][()]))
+            except (KeyError, ValueError) as e:
+                raise ValueError(f"invalid table file {os.fspath(path)!r}: {e}") from None
+            if meta.get("format") != _FORMAT:
+                raise ValueError(
+                    f"invalid table file {os.fspath(path)!r}: format {meta.get('format')!r}, "
+                    f"expected {_FORMAT!r}"
+                )
+            names = [
+                "approach",
+                "contact_area",
+                "peak_pressure",
+                "pca_dx",
+                "pca_dy",
+                "pca_x0",
+                "pca_y0",
+                "iterations",
+                "solves",
+            ]
+            arrays = {k: np.array(z[k]) for k in names}
+            positions, forces = np.array(z["positions"]), np.array(z["forces"])
+        if flat is not None:
+            _check_same(meta["flat"], flat.params(), "flat", path)
+        if E is not None or nu is not None or E_rail is not None or nu_rail is not None:
+            mat = _material(210e9 if E is None else E, 0.3 if nu is None else nu, E_rail, nu_rail)
+            _check_same(meta["material"], mat, "material", path)
+        return cls(positions, forces, arrays, meta)
+
+
+def _material(E, nu, E_rail, nu_rail) -> dict[str, float]:
+    return {
+        "E": float(E),
+        "nu": float(nu),
+        "E_rail": float(E if E_rail is None else E_rail),
+        "nu_rail": float(nu if nu_rail is None else nu_rail),
+        "e_star": _e_star(E, nu, E_rail, nu_rail),
+    }
+
+
+def _check_same(stored: dict, asked: dict, what: str, path) -> None:
+    def same(a, b):
+        if isinstance(a, float) or isinstance(b, float):
+            try:
+                return math.isclose(float(a), float(b), rel_tol=1e-12, abs_tol=0.0)
+            except (TypeError, ValueError):
+                return False
+        if isinstance(a, list) and isinstance(b, list):
+            return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b, strict=True))
+        return a == b
+
+    keys = set(stored) | set(asked)
+    diff = [k for k in sorted(keys) if not same(stored.get(k), asked.get(k))]
+    if diff:
+        k = diff[0]
+        raise ValueError(
+            f"invalid table file {os.fspath(path)!r}: it was computed for a different {what} "
+            f"({k} = {stored.get(k)!r} in the file, {asked.get(k)!r} asked for)"
+        )
+
+
+def contact_table(
+    flat,
+    positions: Any,
+    forces: Any,
+    grid: tuple[int, int] = (50, 50),
+    *,
+    E: float = 210e9,
+    nu: float = 0.3,
+    E_rail: float | None = None,
+    nu_rail: float | None = None,
+    tol: float = 1e-8,
+    method: str = "auto",
+    max_iter: int = 2000,
+    margin: float = 0.04,
+    progress: bool | None = None,
+    chunk_size: int | None = None,
+) -> ContactTable:
+    """The contact table of ``flat``: approach for every (position, force) pair (m).
+
+    ``positions`` (m, flat centre relative to the nominal contact point) and ``forces`` (N) must
+    be strictly increasing. Each problem is solved on a ``grid = (nx, ny)`` PCA fitted to its
+    contact area (bounding box of the contact grown by ``margin`` plus one element; a PCA that
+    clips the contact is rejected and enlarged, never used), warm-started from the previous
+    force at the same position; positions run in parallel. ``tol`` is the relative tolerance of
+    each normal solve. ``progress`` shows a terminal bar (default: when stderr is a terminal);
+    the work goes to the core in chunks of ``chunk_size`` positions.
+    """
+    core = getattr(flat, "_core", None)
+    if not isinstance(core, _core.FlatGeometry):
+        raise ValueError(f"invalid flat: got {flat!r}, expected a wheelflat_rs flat object")
+    positions = _vector("positions", positions, True)
+    forces = _vector("forces", forces, True)
+    if np.any(forces <= 0):
+        raise ValueError(f"invalid forces: got {forces!r}, expected forces > 0")
+    if len(grid) != 2:
+        raise ValueError(f"invalid grid: got {grid!r}, expected (nx, ny)")
+    nx, ny = (int(g) for g in grid)
+    if nx < 4 or ny < 4 or nx != grid[0] or ny != grid[1]:
+        raise ValueError(f"invalid grid: got {grid!r}, expected two integers >= 4")
+    mat = _material(E, nu, E_rail, nu_rail)
+    if chunk_size is None:
+        chunk_size = max(1, min(16, positions.size // 20 or 1)) * 2
+    chunk_size = int(chunk_size)
+    if chunk_size < 1:
+        raise ValueError(f"invalid chunk_size: got {chunk_size!r}, expected an integer >= 1")
+    parts: list[dict[str, np.ndarray]] = []
+    with Progress(positions.size * forces.size, "contact table", enabled=progress) as bar:
+        for k in range(0, positions.size, chunk_size):
+            chunk = np.ascontiguousarray(positions[k : k + chunk_size])
+            parts.append(
+                _core.flat_contact_table(
+                    core, chunk, forces, nx, ny, mat["e_star"], tol, method, max_iter, margin
+                )
+            )
+            bar.update(chunk.size * forces.size)
+    arrays = {key: np.concatenate([p[key] for p in parts], axis=0) for key in parts[0]}
+    metadata = {
+        "format": _FORMAT,
+        "flat": flat.params(),
+        "material": mat,
+        "grid": [nx, ny],
+        "tol": float(tol),
+        "method": method,
+        "margin": float(margin),
+        "package_version": _core.__version__,
+    }
+    return ContactTable(positions, forces, arrays, metadata)
