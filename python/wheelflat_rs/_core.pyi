@@ -12,6 +12,8 @@ class IntegrationError(WheelflatError): ...
 
 # --- geometry (crates/wheelflat-py/src/geometry.rs) ---
 
+from typing import Any  # noqa: E402
+
 import numpy as np  # noqa: E402  (kept inside the section to keep sections apart)
 import numpy.typing as npt  # noqa: E402
 
@@ -50,5 +52,30 @@ class FlatGeometry:
     def gap(
         self, s: float, nx: int, ny: int, x_min: float, x_max: float, y_min: float, y_max: float
     ) -> tuple[npt.NDArray[np.float64], float, float, float, float]: ...
+
+def flat_contact_table(
+    flat: FlatGeometry,
+    positions: npt.NDArray[np.float64],
+    forces: npt.NDArray[np.float64],
+    nx: int,
+    ny: int,
+    e_star: float,
+    tol: float,
+    method: str,
+    max_iter: int,
+    margin: float,
+) -> dict[str, npt.NDArray[np.float64]]: ...
+def flat_contact(
+    flat: FlatGeometry,
+    s: float,
+    force: float,
+    nx: int,
+    ny: int,
+    e_star: float,
+    tol: float,
+    method: str,
+    max_iter: int,
+    margin: float,
+) -> dict[str, Any]: ...
 
 # --- dynamics (crates/wheelflat-py/src/dynamics.rs) ---

@@ -44,9 +44,6 @@ __all__ = [
     "fresh_flat_length",
 ]
 
-_STEEL_E = 210e9
-_STEEL_NU = 0.3
-
 
 def _real(name: str, value: Any) -> float:
     try:
@@ -77,14 +74,6 @@ def fresh_flat_depth(length: float, wheel_radius: float = 0.5) -> float:
         )
     x2 = 0.25 * lo * lo
     return x2 / (r + math.sqrt(r * r - x2))
-
-
-def _hertz_approach_estimate(force: float, wheel_radius: float, rail_radius: float) -> float:
-    """Approach of the round wheel (sphere of the geometric-mean radius; within 1 % of Hertz for
-    the wheel-rail radii ratios), used only to size a PCA before any contact solve."""
-    e_star = _STEEL_E / (2.0 * (1.0 - _STEEL_NU**2))
-    re = math.sqrt(wheel_radius * rail_radius)
-    return (9.0 * force**2 / (16.0 * e_star**2 * re)) ** (1.0 / 3.0)
 
 
 class _Flat:
@@ -194,31 +183,38 @@ class _Flat:
         s: float,
         nx: int = 50,
         ny: int = 50,
-        force: float | None = None,
+        force: float | None = 100e3,
         *,
         approach: float | None = None,
         window: tuple[float, float, float, float] | None = None,
         margin: float = 0.05,
+        E: float = 210e9,
+        nu: float = 0.3,
     ) -> tuple[np.ndarray, float, float, float, float]:
         """Undeformed gap at flat position ``s`` on an ``nx x ny`` PCA: ``(h, dx, dy, x0, y0)``.
 
         ``h`` has shape ``(nx, ny)`` (i along the rail), element centres at ``x0 + (i - (nx-1)/2)
-        dx``, ``y0 + (j - (ny-1)/2) dy``. The PCA is, in order of precedence: ``window``
-        (x_min, x_max, y_min, y_max) as given; the window of ``{h < approach}`` grown by ``margin``
-        (it contains the contact at that approach); or, for ``force`` (default 100 kN), the window
-        of ``{h < 2 delta_H(force)}`` with ``delta_H`` the round wheel's Hertz approach, a
-        generous first guess. :func:`wheelflat_rs.contact_table` fits the PCA to the solved
-        contact area instead.
+        dx``, ``y0 + (j - (ny-1)/2) dy``, ``h >= 0`` with ``min h = 0`` at the first contact
+        point (on the grid, h is 0 there only when an element centre falls on it). The PCA is, in
+        order of precedence: ``window`` (x_min, x_max, y_min, y_max) as given; the window of
+        ``{h < approach}`` grown by ``margin`` (it contains the contact at that approach); or the
+        PCA fitted to the contact area under ``force`` (N) for steel of modulus ``E`` and
+        Poisson's ratio ``nu`` (the contact problem is solved to fit it; see
+        :func:`wheelflat_rs.flat_contact`).
         """
         nx = _count("nx", nx)
         ny = _count("ny", ny)
         s = float(s)
         if not math.isfinite(s):
             raise ValueError(f"invalid s: got {s!r}, expected a finite flat position")
+        if window is None and approach is None:
+            if force is None:
+                raise ValueError("invalid force: got None, expected a force, approach or window")
+            from .tables import flat_contact
+
+            c = flat_contact(self, s, _real("force", force), grid=(nx, ny), E=E, nu=nu)
+            return c.gap, c.dx, c.dy, c.x0, c.y0
         if window is None:
-            if approach is None:
-                f = 100e3 if force is None else _real("force", force)
-                approach = 2.0 * _hertz_approach_estimate(f, self.wheel_radius, self.rail_radius)
             m = float(margin)
             if not (math.isfinite(m) and m >= 0.0):
                 raise ValueError(f"invalid margin: got {margin!r}, expected a number >= 0")

@@ -29,7 +29,7 @@ import numpy as np
 from . import _core
 from ._progress import Progress
 
-__all__ = ["ContactTable", "TableFit", "contact_table"]
+__all__ = ["ContactTable", "FlatContact", "TableFit", "contact_table", "flat_contact"]
 
 _FORMAT = "wheelflat_rs.contact_table/1"
 
@@ -55,6 +55,29 @@ def _vector(name: str, values: Any, increasing: bool) -> np.ndarray:
     if increasing and a.size > 1 and not np.all(np.diff(a) > 0):
         raise ValueError(f"invalid {name}: got {a!r}, expected strictly increasing values")
     return np.ascontiguousarray(a)
+
+
+@dataclass(frozen=True)
+class FlatContact:
+    """Contact of a flat at one position and force on a PCA fitted to the contact area.
+
+    ``pressure`` and ``gap`` have shape ``(nx, ny)``; element centres at ``x0 + (i - (nx-1)/2)
+    dx``, ``y0 + (j - (ny-1)/2) dy``. ``solves`` counts the normal solves spent fitting the PCA.
+    """
+
+    position: float
+    force: float
+    approach: float
+    contact_area: float
+    peak_pressure: float
+    pressure: np.ndarray
+    gap: np.ndarray
+    dx: float
+    dy: float
+    x0: float
+    y0: float
+    iterations: int
+    solves: int
 
 
 @dataclass(frozen=True)
@@ -295,6 +318,48 @@ def _check_same(stored: dict, asked: dict, what: str, path) -> None:
         )
 
 
+def _core_flat(flat):
+    core = getattr(flat, "_core", None)
+    if not isinstance(core, _core.FlatGeometry):
+        raise ValueError(f"invalid flat: got {flat!r}, expected a wheelflat_rs flat object")
+    return core
+
+
+def _grid(grid) -> tuple[int, int]:
+    if len(grid) != 2:
+        raise ValueError(f"invalid grid: got {grid!r}, expected (nx, ny)")
+    nx, ny = (int(g) for g in grid)
+    if nx < 4 or ny < 4 or nx != grid[0] or ny != grid[1]:
+        raise ValueError(f"invalid grid: got {grid!r}, expected two integers >= 4")
+    return nx, ny
+
+
+def flat_contact(
+    flat,
+    position: float,
+    force: float,
+    grid: tuple[int, int] = (50, 50),
+    *,
+    E: float = 210e9,
+    nu: float = 0.3,
+    E_rail: float | None = None,
+    nu_rail: float | None = None,
+    tol: float = 1e-7,
+    method: str = "auto",
+    max_iter: int = 2000,
+    margin: float = 0.04,
+) -> FlatContact:
+    """Kalker's normal contact of ``flat`` at ``position`` (m) under ``force`` (N) on a
+    ``grid`` PCA fitted to the contact area (see :func:`contact_table`)."""
+    core = _core_flat(flat)
+    nx, ny = _grid(grid)
+    mat = _material(E, nu, E_rail, nu_rail)
+    d = _core.flat_contact(
+        core, float(position), float(force), nx, ny, mat["e_star"], tol, method, max_iter, margin
+    )
+    return FlatContact(position=float(position), **d)
+
+
 def contact_table(
     flat,
     positions: Any,
@@ -305,7 +370,7 @@ def contact_table(
     nu: float = 0.3,
     E_rail: float | None = None,
     nu_rail: float | None = None,
-    tol: float = 1e-8,
+    tol: float = 1e-7,
     method: str = "auto",
     max_iter: int = 2000,
     margin: float = 0.04,
@@ -322,18 +387,12 @@ def contact_table(
     each normal solve. ``progress`` shows a terminal bar (default: when stderr is a terminal);
     the work goes to the core in chunks of ``chunk_size`` positions.
     """
-    core = getattr(flat, "_core", None)
-    if not isinstance(core, _core.FlatGeometry):
-        raise ValueError(f"invalid flat: got {flat!r}, expected a wheelflat_rs flat object")
+    core = _core_flat(flat)
     positions = _vector("positions", positions, True)
     forces = _vector("forces", forces, True)
     if np.any(forces <= 0):
         raise ValueError(f"invalid forces: got {forces!r}, expected forces > 0")
-    if len(grid) != 2:
-        raise ValueError(f"invalid grid: got {grid!r}, expected (nx, ny)")
-    nx, ny = (int(g) for g in grid)
-    if nx < 4 or ny < 4 or nx != grid[0] or ny != grid[1]:
-        raise ValueError(f"invalid grid: got {grid!r}, expected two integers >= 4")
+    nx, ny = _grid(grid)
     mat = _material(E, nu, E_rail, nu_rail)
     if chunk_size is None:
         chunk_size = max(1, min(16, positions.size // 20 or 1)) * 2
