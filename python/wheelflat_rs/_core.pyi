@@ -68,7 +68,8 @@ def flat_contact_table(
 def flat_contact(
     flat: FlatGeometry,
     s: float,
-    force: float,
+    force: float | None,
+    approach: float | None,
     nx: int,
     ny: int,
     e_star: float,

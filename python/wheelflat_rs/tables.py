@@ -337,9 +337,10 @@ def _grid(grid) -> tuple[int, int]:
 def flat_contact(
     flat,
     position: float,
-    force: float,
+    force: float | None = None,
     grid: tuple[int, int] = (50, 50),
     *,
+    approach: float | None = None,
     E: float = 210e9,
     nu: float = 0.3,
     E_rail: float | None = None,
@@ -349,13 +350,28 @@ def flat_contact(
     max_iter: int = 2000,
     margin: float = 0.04,
 ) -> FlatContact:
-    """Kalker's normal contact of ``flat`` at ``position`` (m) under ``force`` (N) on a
-    ``grid`` PCA fitted to the contact area (see :func:`contact_table`)."""
+    """Kalker's normal contact of ``flat`` at ``position`` (m) under ``force`` (N), or at the
+    rigid ``approach`` (m), on a ``grid`` PCA fitted to the contact area (see
+    :func:`contact_table`)."""
     core = _core_flat(flat)
     nx, ny = _grid(grid)
     mat = _material(E, nu, E_rail, nu_rail)
+    if (force is None) == (approach is None):
+        raise ValueError(
+            f"invalid force, approach: got {force!r}, {approach!r}, expected exactly one"
+        )
     d = _core.flat_contact(
-        core, float(position), float(force), nx, ny, mat["e_star"], tol, method, max_iter, margin
+        core,
+        float(position),
+        None if force is None else float(force),
+        None if approach is None else float(approach),
+        nx,
+        ny,
+        mat["e_star"],
+        tol,
+        method,
+        max_iter,
+        margin,
     )
     return FlatContact(position=float(position), **d)
 
