@@ -1,3 +1,290 @@
-"""contact."""
+"""Elastic wheel-rail normal contact: Hertz and Kalker's non-Hertzian problem on a grid.
 
-__all__: list[str] = []
+Physics reference sections 1 and 2. Love's rectangle influence coefficients on a uniform grid of
+``nx x ny`` elements (``dx`` along x, the rolling direction; ``dy`` along y, lateral), the Hertz
+closed form for quadric gaps, and the normal contact solve
+
+    g = h - delta + A p >= 0,   p >= 0,   g p = 0,   F = dx dy sum(p)
+
+by Kalker's NORM active-set method (``method="norm"``) or Polonsky-Keer conjugate gradients with
+FFT convolution (``method="cg"``); ``"auto"`` picks the fast one for the grid. Arrays are
+``(nx, ny)``, C order, ``[i, j]`` with ``i`` along x. SI units.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _core
+
+__all__ = [
+    "HertzSolution",
+    "ContactSolution",
+    "combined_modulus",
+    "hertz",
+    "influence_matrix",
+    "solve_normal_contact",
+    "solve_normal_contact_batch",
+]
+
+STEEL_E = 210e9
+STEEL_NU = 0.3
+
+
+@dataclass(frozen=True)
+class HertzSolution:
+    """Hertz contact of a quadric gap; ``a`` is the semi-axis along x, ``b`` along y (m)."""
+
+    a: float
+    b: float
+    approach: float
+    p0: float
+    stiffness_constant: float
+    eccentricity: float
+
+
+@dataclass(frozen=True)
+class ContactSolution:
+    """Solution of the normal contact problem.
+
+    ``pressure`` (Pa) and ``contact_mask`` are ``(nx, ny)`` arrays; ``residual`` holds the relative
+    ``complementarity`` and ``force_balance`` residuals; ``method`` is ``"norm"`` or ``"cg"``.
+    """
+
+    approach: float
+    force: float
+    pressure: np.ndarray
+    contact_mask: np.ndarray
+    contact_area: float
+    iterations: int
+    residual: dict[str, float]
+    method: str
+
+
+def _positive(name: str, value: float) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"invalid {name}: got {value!r}, expected a finite number > 0")
+    return v
+
+
+def combined_modulus(E1: float, nu1: float, E2: float, nu2: float) -> float:
+    """Combined modulus E* (Pa): ``1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2``."""
+    return _core.combined_modulus(float(E1), float(nu1), float(E2), float(nu2))
+
+
+def _e_star(E: float, nu: float, E_rail: float | None, nu_rail: float | None) -> float:
+    return combined_modulus(
+        E, nu, E if E_rail is None else E_rail, nu if nu_rail is None else nu_rail
+    )
+
+
+def hertz(
+    force: float,
+    wheel_radius: float = 0.5,
+    rail_radius: float = 0.3,
+    E: float = STEEL_E,
+    nu: float = STEEL_NU,
+    *,
+    E_rail: float | None = None,
+    nu_rail: float | None = None,
+) -> HertzSolution:
+    """Hertz contact of a wheel (rolling radius ``wheel_radius``, x) on a rail head of transverse
+    radius ``rail_radius`` (y): gap ``x^2/(2 R_wheel) + y^2/(2 R_rail)``. ``E``/``nu`` are the
+    wheel's (and the rail's unless ``E_rail``/``nu_rail`` are given)."""
+    rw = _positive("wheel_radius", wheel_radius)
+    rr = _positive("rail_radius", rail_radius)
+    e_star = _e_star(E, nu, E_rail, nu_rail)
+    a, b, approach, p0, k_h, ecc = _core.hertz(float(force), 0.5 / rw, 0.5 / rr, e_star)
+    return HertzSolution(a, b, approach, p0, k_h, ecc)
+
+
+def influence_matrix(
+    nx: int, ny: int, dx: float, dy: float, E: float = STEEL_E, nu: float = STEEL_NU
+) -> np.ndarray:
+    """Dense influence matrix ``(nx*ny, nx*ny)`` (m/Pa), flat index ``i*ny + j``."""
+    nx_i, ny_i = _count("nx", nx), _count("ny", ny)
+    return _core.influence_matrix(nx_i, ny_i, float(dx), float(dy), combined_modulus(E, nu, E, nu))
+
+
+def _count(name: str, value: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise ValueError(f"invalid {name}: got {value!r}, expected an integer >= 1")
+    return int(value)
+
+
+def _field(name: str, value, shape: tuple[int, int] | None = None) -> np.ndarray:
+    arr = np.ascontiguousarray(value, dtype=np.float64)
+    if arr.ndim != 2 or arr.size == 0:
+        raise ValueError(
+            f"invalid {name}: got an array of shape {arr.shape}, "
+            "expected a non-empty (nx, ny) array"
+        )
+    if shape is not None and arr.shape != shape:
+        raise ValueError(f"invalid {name}: got shape {arr.shape}, expected {shape}")
+    return arr
+
+
+def _solution(d: dict) -> ContactSolution:
+    return ContactSolution(
+        approach=d["approach"],
+        force=d["force"],
+        pressure=d["pressure"],
+        contact_mask=d["contact_mask"],
+        contact_area=d["contact_area"],
+        iterations=d["iterations"],
+        residual={"complementarity": d["complementarity"], "force_balance": d["force_balance"]},
+        method=d["method"],
+    )
+
+
+def _opt_float(name: str, value) -> float | None:
+    if value is None:
+        return None
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"invalid {name}: got {value!r}, expected a number") from None
+
+
+def solve_normal_contact(
+    gap,
+    dx: float,
+    dy: float,
+    force: float | None = None,
+    approach: float | None = None,
+    E: float = STEEL_E,
+    nu: float = STEEL_NU,
+    method: str = "auto",
+    tol: float = 1e-10,
+    max_iter: int = 2000,
+    initial_pressure=None,
+    *,
+    E_rail: float | None = None,
+    nu_rail: float | None = None,
+) -> ContactSolution:
+    """Solves Kalker's normal contact problem for the undeformed gap ``gap`` (m, ``(nx, ny)``).
+
+    Give exactly one of ``force`` (N) or ``approach`` (m). ``initial_pressure`` (Pa, ``(nx, ny)``)
+    warm-starts the solver. Raises ``ValueError`` for bad input, ``PcaTooSmallError`` when the
+    contact reaches the grid border, ``ConvergenceError`` at the iteration limit.
+    """
+    h = _field("gap", gap)
+    p0 = None if initial_pressure is None else _field("initial_pressure", initial_pressure, h.shape)
+    d = _core.solve_normal(
+        h,
+        float(dx),
+        float(dy),
+        _e_star(E, nu, E_rail, nu_rail),
+        force=_opt_float("force", force),
+        approach=_opt_float("approach", approach),
+        method=method,
+        tol=float(tol),
+        max_iter=_count("max_iter", max_iter),
+        initial_pressure=p0,
+    )
+    return _solution(d)
+
+
+def _per_problem(name: str, value, n: int) -> np.ndarray | None:
+    if value is None:
+        return None
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise ValueError(
+            f"invalid {name}: got shape {arr.shape}, "
+            f"expected a scalar or one value per problem ({n},)"
+        )
+    return np.ascontiguousarray(arr)
+
+
+def solve_normal_contact_batch(
+    gaps,
+    dx: float | None = None,
+    dy: float | None = None,
+    forces=None,
+    approaches=None,
+    E: float = STEEL_E,
+    nu: float = STEEL_NU,
+    method: str = "auto",
+    tol: float = 1e-10,
+    max_iter: int = 2000,
+    initial_pressures: Sequence | None = None,
+    dxs=None,
+    dys=None,
+    *,
+    E_rail: float | None = None,
+    nu_rail: float | None = None,
+    on_error: str = "raise",
+) -> list:
+    """Solves many independent problems in parallel (GIL released, same bits as one by one).
+
+    ``gaps`` is an ``(n, nx, ny)`` array or a list of ``(nx_k, ny_k)`` arrays. Spacings:
+    ``dx``/``dy`` for all, or per problem ``dxs``/``dys``. Exactly one of ``forces`` or
+    ``approaches`` (a scalar or one per problem). ``on_error="raise"`` raises the first
+    failure (its message names the problem); ``"return"`` puts the exception object in the list.
+    """
+    if on_error not in ("raise", "return"):
+        raise ValueError(f"invalid on_error: got {on_error!r}, expected 'raise' or 'return'")
+    if isinstance(gaps, np.ndarray):
+        if gaps.ndim != 3:
+            raise ValueError(
+                f"invalid gaps: got an array of shape {gaps.shape}, expected (n, nx, ny)"
+            )
+        glist = [_field(f"gaps[{k}]", g) for k, g in enumerate(gaps)]
+    else:
+        glist = [_field(f"gaps[{k}]", g) for k, g in enumerate(gaps)]
+    n = len(glist)
+    if n == 0:
+        return []
+    spacing = []
+    for name, single, many in (("dx", dx, dxs), ("dy", dy, dys)):
+        if (single is None) == (many is None):
+            raise ValueError(
+                f"invalid {name}: got both or neither of {name} and {name}s, expected exactly one"
+            )
+        vals = np.asarray(single if many is None else many, dtype=np.float64)
+        if many is not None and vals.shape != (n,):
+            raise ValueError(
+                f"invalid {name}s: got shape {vals.shape}, expected one value per problem ({n},)"
+            )
+        spacing.append(np.ascontiguousarray(np.broadcast_to(vals, (n,))))
+    f = _per_problem("forces", forces, n)
+    a = _per_problem("approaches", approaches, n)
+    ip = None
+    if initial_pressures is not None:
+        if len(initial_pressures) != n:
+            raise ValueError(
+                f"invalid initial_pressures: got {len(initial_pressures)}, expected {n} entries"
+            )
+        ip = [
+            None if p is None else _field(f"initial_pressures[{k}]", p, glist[k].shape)
+            for k, p in enumerate(initial_pressures)
+        ]
+    out = _core.solve_normal_batch(
+        glist,
+        spacing[0],
+        spacing[1],
+        _e_star(E, nu, E_rail, nu_rail),
+        forces=f,
+        approaches=a,
+        method=method,
+        tol=float(tol),
+        max_iter=_count("max_iter", max_iter),
+        initial_pressures=ip,
+    )
+    results: list = []
+    for k, r in enumerate(out):
+        if isinstance(r, BaseException):
+            if on_error == "raise":
+                raise type(r)(f"problem {k}: {r}") from r
+            results.append(r)
+        else:
+            results.append(_solution(r))
+    return results

@@ -1,1 +1,319 @@
 //! Elastic wheel-rail normal contact (physics reference, sections 1 and 2).
+//!
+//! Kalker's normal contact problem on a potential contact area (PCA) of `nx x ny` elements
+//! (the paper's eq. 8, sign convention of the physics reference):
+//!
+//! ```text
+//! g_J = h_J - delta + sum_I A_JI p_I          deformed gap (h: undeformed gap, delta: approach)
+//! g_J >= 0,  p_J >= 0,  g_J p_J = 0           complementarity
+//! F = S sum_J p_J                             force balance (S = dx dy)
+//! ```
+//!
+//! with `A` Love's influence coefficients ([`influence_matrix`]). Either the force ([`Load::Force`])
+//! or the approach ([`Load::Approach`]) is prescribed. Two solvers: Kalker's NORM active-set method
+//! on dense Cholesky solves ([`Method::Norm`], module `norm`) and the conjugate-gradient method of
+//! Polonsky & Keer (Wear 231, 1999) with FFT convolutions ([`Method::Cg`], module `cg`).
+//!
+//! A solution is accepted only when, with `g` recomputed from the final pressures,
+//! `max(|g| on p > 0, max(-g, 0) on p = 0) <= tol (delta - min h)` and
+//! `|S sum p - F| <= tol F`, and when no element on the PCA border carries pressure (else
+//! [`Error::PcaTooSmall`]). Hertz's closed form for quadric gaps is in [`hertz()`].
+
+mod batch;
+mod cg;
+mod hertz;
+mod influence;
+mod material;
+mod norm;
+
+use std::sync::Arc;
+
+pub use batch::{solve_normal_batch, BatchProblem};
+pub use hertz::{carlson_rd, carlson_rf, ellipe, ellipk, hertz, HertzSolution};
+pub use influence::{influence_matrix, love_coefficient};
+pub use material::{combined_modulus, Grid, STEEL_E, STEEL_NU};
+
+use crate::error::{check_finite_slice, check_positive, Error, Result};
+use influence::{ConvScratch, Kernel};
+
+/// What is prescribed in a normal contact solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Load {
+    /// Normal force F (N), > 0; the approach is computed.
+    Force(f64),
+    /// Rigid approach delta (m); the force is computed (0 if `delta <= min h`).
+    Approach(f64),
+}
+
+/// Solver of the normal contact problem.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// The fastest correct method for the grid size: NORM for small grids, CG otherwise.
+    Auto,
+    /// Kalker's NORM active-set method on dense Cholesky solves.
+    Norm,
+    /// Polonsky-Keer conjugate gradients with FFT convolution.
+    Cg,
+}
+
+impl Method {
+    /// Grids up to this many elements go to NORM under [`Method::Auto`].
+    pub const AUTO_NORM_MAX_ELEMENTS: usize = 64;
+
+    /// The method actually used for `grid`.
+    pub fn resolve(self, grid: &Grid) -> Method {
+        match self {
+            Method::Auto if grid.len() <= Self::AUTO_NORM_MAX_ELEMENTS => Method::Norm,
+            Method::Auto => Method::Cg,
+            m => m,
+        }
+    }
+}
+
+/// Options of a normal contact solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveOptions {
+    /// Solver.
+    pub method: Method,
+    /// Relative tolerance on complementarity and force balance, in `[1e-13, 0.1]`.
+    pub tol: f64,
+    /// Iteration limit (CG iterations or NORM active-set updates), >= 1.
+    pub max_iter: usize,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        SolveOptions {
+            method: Method::Auto,
+            tol: 1e-10,
+            max_iter: 2000,
+        }
+    }
+}
+
+impl SolveOptions {
+    fn validate(&self) -> Result<()> {
+        if !(self.tol.is_finite() && (1e-13..=0.1).contains(&self.tol)) {
+            return Err(Error::invalid("tol", self.tol, "a number in [1e-13, 0.1]"));
+        }
+        if self.max_iter == 0 {
+            return Err(Error::invalid("max_iter", self.max_iter, "at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// Final residuals of a solve (both relative).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Residual {
+    /// `max(|g| on p > 0, max(-g, 0) on p = 0) / (delta - min h)`.
+    pub complementarity: f64,
+    /// `|S sum p - F| / F` (0 for a prescribed approach, where F is computed).
+    pub force_balance: f64,
+}
+
+/// Solution of the normal contact problem.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NormalSolution {
+    /// Pressure per element (Pa), flat index `i * ny + j`.
+    pub pressure: Vec<f64>,
+    /// Rigid approach delta (m).
+    pub approach: f64,
+    /// Normal force `S sum p` (N).
+    pub force: f64,
+    /// `p > 0` per element.
+    pub contact_mask: Vec<bool>,
+    /// Area of the elements in contact (m^2).
+    pub contact_area: f64,
+    /// Iterations used (CG iterations or NORM active-set updates).
+    pub iterations: usize,
+    /// Final residuals.
+    pub residual: Residual,
+    /// The method used (never [`Method::Auto`]).
+    pub method: Method,
+}
+
+/// Reusable solver for one grid and modulus: the kernel and FFT plans are built once, and the work
+/// buffers are kept between solves (they never influence the result).
+pub struct NormalSolver {
+    kernel: Arc<Kernel>,
+    conv: ConvScratch,
+    cg: cg::CgBuffers,
+}
+
+impl NormalSolver {
+    /// Solver for `grid` and combined modulus `e_star` (Pa).
+    pub fn new(grid: Grid, e_star: f64) -> Result<Self> {
+        Ok(Self::from_kernel(Arc::new(Kernel::new(grid, e_star)?)))
+    }
+
+    pub(crate) fn from_kernel(kernel: Arc<Kernel>) -> Self {
+        let conv = kernel.scratch();
+        let cg = cg::CgBuffers::new(kernel.grid.len());
+        NormalSolver { kernel, conv, cg }
+    }
+
+    /// The grid of this solver.
+    pub fn grid(&self) -> Grid {
+        self.kernel.grid
+    }
+
+    /// The combined modulus of this solver (Pa).
+    pub fn e_star(&self) -> f64 {
+        self.kernel.e_star
+    }
+
+    /// Solves for the gap `gap` (m, `nx * ny` values, flat index `i * ny + j`) under `load`.
+    /// `initial_pressure` (Pa, >= 0) is a warm start: the previous solution of a nearby problem.
+    pub fn solve(
+        &mut self,
+        gap: &[f64],
+        load: Load,
+        opts: &SolveOptions,
+        initial_pressure: Option<&[f64]>,
+    ) -> Result<NormalSolution> {
+        let grid = self.kernel.grid;
+        let n = grid.len();
+        if gap.len() != n {
+            return Err(Error::invalid(
+                "gap",
+                format!("{} values", gap.len()),
+                format!("nx*ny = {n} values"),
+            ));
+        }
+        check_finite_slice("gap", gap)?;
+        opts.validate()?;
+        match load {
+            Load::Force(f) => check_positive("force", f)?,
+            Load::Approach(d) if !d.is_finite() => {
+                return Err(Error::invalid("approach", d, "a finite number"))
+            }
+            Load::Approach(_) => {}
+        }
+        if let Some(p0) = initial_pressure {
+            if p0.len() != n {
+                return Err(Error::invalid(
+                    "initial_pressure",
+                    format!("{} values", p0.len()),
+                    format!("nx*ny = {n} values"),
+                ));
+            }
+            check_finite_slice("initial_pressure", p0)?;
+            if let Some(i) = p0.iter().position(|&v| v < 0.0) {
+                return Err(Error::invalid(
+                    format!("initial_pressure[{i}]"),
+                    p0[i],
+                    "pressures >= 0",
+                ));
+            }
+        }
+        let method = opts.method.resolve(&grid);
+        let h_min = gap.iter().copied().fold(f64::INFINITY, f64::min);
+        if let Load::Approach(d) = load {
+            if d <= h_min {
+                // The bodies do not touch: no pressure anywhere.
+                return Ok(NormalSolution {
+                    pressure: vec![0.0; n],
+                    approach: d,
+                    force: 0.0,
+                    contact_mask: vec![false; n],
+                    contact_area: 0.0,
+                    iterations: 0,
+                    residual: Residual {
+                        complementarity: 0.0,
+                        force_balance: 0.0,
+                    },
+                    method,
+                });
+            }
+        }
+        let (pressure, approach, iterations) = match method {
+            Method::Norm => norm::solve(&self.kernel, gap, load, opts, initial_pressure)?,
+            _ => cg::solve(
+                &self.kernel,
+                &mut self.conv,
+                &mut self.cg,
+                gap,
+                load,
+                opts,
+                initial_pressure,
+            )?,
+        };
+        let u = &mut self.cg.u;
+        self.kernel.apply(&pressure, u, &mut self.conv);
+        let complementarity = complementarity(gap, u, &pressure, approach, h_min);
+        let force = grid.element_area() * pressure.iter().sum::<f64>();
+        let force_balance = match load {
+            Load::Force(f) => (force - f).abs() / f,
+            Load::Approach(_) => 0.0,
+        };
+        let residual = Residual {
+            complementarity,
+            force_balance,
+        };
+        if !(complementarity <= opts.tol && force_balance <= opts.tol) {
+            return Err(Error::NotConverged {
+                solver: format!("{method:?} normal contact solve (final check)"),
+                iterations,
+                residual: complementarity.max(force_balance),
+                tol: opts.tol,
+            });
+        }
+        if let Some(k) = (0..n).find(|&k| pressure[k] > 0.0 && grid.on_border(k)) {
+            return Err(Error::PcaTooSmall {
+                detail: format!(
+                    "the contact reaches the PCA border at element (i={}, j={}) of {}x{} \
+                     (pressure {:.3e} Pa); the PCA is too small: enlarge it",
+                    k / grid.ny,
+                    k % grid.ny,
+                    grid.nx,
+                    grid.ny,
+                    pressure[k]
+                ),
+            });
+        }
+        let contact_mask: Vec<bool> = pressure.iter().map(|&p| p > 0.0).collect();
+        let contact_area = contact_mask.iter().filter(|&&c| c).count() as f64 * grid.element_area();
+        Ok(NormalSolution {
+            pressure,
+            approach,
+            force,
+            contact_mask,
+            contact_area,
+            iterations,
+            residual,
+            method,
+        })
+    }
+}
+
+/// Relative complementarity residual of `(p, delta)` with deflections `u = A p`.
+pub(crate) fn complementarity(h: &[f64], u: &[f64], p: &[f64], delta: f64, h_min: f64) -> f64 {
+    let mut worst = 0.0_f64;
+    for ((&hj, &uj), &pj) in h.iter().zip(u).zip(p) {
+        let g = hj - delta + uj;
+        let v = if pj > 0.0 { g.abs() } else { (-g).max(0.0) };
+        worst = worst.max(v);
+    }
+    let scale = delta - h_min;
+    if scale > 0.0 {
+        worst / scale
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// One-shot solve: builds a [`NormalSolver`] for `grid` and solves once.
+pub fn solve_normal(
+    gap: &[f64],
+    grid: Grid,
+    e_star: f64,
+    load: Load,
+    opts: &SolveOptions,
+    initial_pressure: Option<&[f64]>,
+) -> Result<NormalSolution> {
+    NormalSolver::new(grid, e_star)?.solve(gap, load, opts, initial_pressure)
+}
+
+#[cfg(test)]
+mod tests;

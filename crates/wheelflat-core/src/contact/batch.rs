@@ -1,0 +1,78 @@
+//! Many independent normal contact problems in parallel (rayon).
+//!
+//! One [`Kernel`] (Love coefficients, FFT plans, kernel spectrum) is built per distinct grid and
+//! shared read-only; each worker thread keeps its own work buffers per grid. A problem's result
+//! depends only on its own data (buffers are fully overwritten before they are read, and every
+//! reduction runs in a fixed order inside one thread), so the output is bit-for-bit that of solving
+//! the problems one by one, whatever the number of threads.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use super::influence::Kernel;
+use super::{Grid, Load, NormalSolution, NormalSolver, SolveOptions};
+use crate::error::{check_positive, Result};
+
+/// One problem of a batch.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BatchProblem {
+    /// Undeformed gap (m), `grid.nx * grid.ny` values.
+    pub gap: Vec<f64>,
+    /// The PCA of this problem.
+    pub grid: Grid,
+    /// Prescribed force or approach.
+    pub load: Load,
+    /// Optional warm start (Pa).
+    pub initial_pressure: Option<Vec<f64>>,
+}
+
+fn grid_key(g: &Grid) -> (usize, usize, u64, u64) {
+    (g.nx, g.ny, g.dx.to_bits(), g.dy.to_bits())
+}
+
+/// Solves every problem (in parallel on the current rayon pool); results in input order.
+pub fn solve_normal_batch(
+    problems: &[BatchProblem],
+    e_star: f64,
+    opts: &SolveOptions,
+) -> Vec<Result<NormalSolution>> {
+    if let Err(e) = check_positive("e_star", e_star) {
+        return problems.iter().map(|_| Err(e.clone())).collect();
+    }
+    let mut keys: Vec<(usize, usize, u64, u64)> =
+        problems.iter().map(|p| grid_key(&p.grid)).collect();
+    keys.sort_unstable();
+    keys.dedup();
+    let kernels: HashMap<_, Result<Arc<Kernel>>> = keys
+        .par_iter()
+        .map(|k| {
+            let g = Grid {
+                nx: k.0,
+                ny: k.1,
+                dx: f64::from_bits(k.2),
+                dy: f64::from_bits(k.3),
+            };
+            (*k, Kernel::new(g, e_star).map(Arc::new))
+        })
+        .collect();
+    problems
+        .par_iter()
+        .map_init(
+            HashMap::new,
+            |solvers: &mut HashMap<_, NormalSolver>, prob| {
+                let key = grid_key(&prob.grid);
+                let kernel = match kernels.get(&key) {
+                    Some(Ok(k)) => k,
+                    Some(Err(e)) => return Err(e.clone()),
+                    None => unreachable!("every grid has a kernel"),
+                };
+                let solver = solvers
+                    .entry(key)
+                    .or_insert_with(|| NormalSolver::from_kernel(Arc::clone(kernel)));
+                solver.solve(&prob.gap, prob.load, opts, prob.initial_pressure.as_deref())
+            },
+        )
+        .collect()
+}

@@ -1,0 +1,245 @@
+//! Polonsky & Keer's constrained conjugate-gradient method (Wear 231, 1999, 206-219) with FFT
+//! convolution.
+//!
+//! Minimises the complementary energy `1/2 p'Ap + p'(h - delta)` over `p >= 0`. On the current
+//! contact set `C = {p > 0}` the gradient is the deformed gap shifted by the approach estimate
+//! (for a prescribed force, `delta` is the mean of `h + Ap` over C, and the pressures are rescaled to
+//! the force after each step). Conjugate directions are restarted whenever an element with negative
+//! gap enters the contact set.
+//!
+//! Only one full convolution per iteration, `w = A t` for the search direction `t`: the deflection
+//! `u = A p` of the new iterate is updated as `s (u - tau w) + A d`, where `d` holds the few
+//! elements changed by the projection onto `p >= 0` (summed directly when few, else `u` is
+//! recomputed by FFT). `u` is recomputed exactly before convergence is accepted.
+
+use super::influence::{ConvScratch, Kernel};
+use super::norm::quantile;
+use super::{complementarity, Load, SolveOptions};
+use crate::error::{Error, Result};
+
+/// Work buffers of the CG solver (kept by [`super::NormalSolver`]).
+pub(crate) struct CgBuffers {
+    pub(crate) u: Vec<f64>,
+    t: Vec<f64>,
+    w: Vec<f64>,
+    corr: Vec<(usize, f64)>,
+}
+
+impl CgBuffers {
+    pub(crate) fn new(n: usize) -> Self {
+        CgBuffers {
+            u: vec![0.0; n],
+            t: vec![0.0; n],
+            w: vec![0.0; n],
+            corr: Vec::new(),
+        }
+    }
+}
+
+/// Largest number of projection corrections applied by direct summation instead of an FFT.
+fn direct_limit(n: usize) -> usize {
+    // A direct column costs n multiply-adds, a convolution about 30 n log2(4n) flops.
+    4 + 2 * (usize::BITS - (4 * n).leading_zeros()) as usize
+}
+
+/// Initial pressure shape `sqrt(level - h)` where `h < level` (1 at the minimum if that is empty).
+fn shape_guess(h: &[f64], level: f64, p: &mut [f64]) {
+    let mut any = false;
+    for (pj, &hj) in p.iter_mut().zip(h) {
+        *pj = if hj < level { (level - hj).sqrt() } else { 0.0 };
+        any |= *pj > 0.0;
+    }
+    if !any {
+        let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
+        for (pj, &hj) in p.iter_mut().zip(h) {
+            *pj = if hj <= h_min { 1.0 } else { 0.0 };
+        }
+    }
+}
+
+fn not_converged(iterations: usize, residual: f64, tol: f64) -> Error {
+    Error::NotConverged {
+        solver: "Polonsky-Keer conjugate gradients".into(),
+        iterations,
+        residual,
+        tol,
+    }
+}
+
+/// Approach estimate: given for a prescribed approach, else the mean of `h + u` over the contact.
+fn approach_of(load: Load, h: &[f64], u: &[f64], p: &[f64]) -> f64 {
+    match load {
+        Load::Approach(d) => d,
+        Load::Force(_) => {
+            let (mut s, mut c) = (0.0, 0usize);
+            for ((&hj, &uj), &pj) in h.iter().zip(u).zip(p) {
+                if pj > 0.0 {
+                    s += hj + uj;
+                    c += 1;
+                }
+            }
+            if c > 0 {
+                s / c as f64
+            } else {
+                f64::NAN
+            }
+        }
+    }
+}
+
+/// Solves the normal problem; returns `(pressure, approach, iterations)`.
+pub(crate) fn solve(
+    kernel: &Kernel,
+    conv: &mut ConvScratch,
+    buf: &mut CgBuffers,
+    h: &[f64],
+    load: Load,
+    opts: &SolveOptions,
+    init: Option<&[f64]>,
+) -> Result<(Vec<f64>, f64, usize)> {
+    let n = h.len();
+    let area = kernel.grid.element_area();
+    let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
+    let CgBuffers { u, t, w, corr } = buf;
+    let mut p = vec![0.0; n];
+    let warm = init.filter(|p0| p0.iter().any(|&v| v > 0.0));
+    match (load, warm) {
+        (_, Some(p0)) => p.copy_from_slice(p0),
+        (Load::Force(_), None) => shape_guess(h, quantile(h, 0.25), &mut p),
+        (Load::Approach(d), None) => shape_guess(h, h_min + 0.5 * (d - h_min), &mut p),
+    }
+    kernel.apply(&p, u, conv);
+    let rescale = |p: &mut [f64], u: &mut [f64], s: f64| {
+        p.iter_mut().for_each(|v| *v *= s);
+        u.iter_mut().for_each(|v| *v *= s);
+    };
+    match load {
+        Load::Force(f) => {
+            let s = f / (area * p.iter().sum::<f64>());
+            rescale(&mut p, u, s);
+        }
+        Load::Approach(d) if warm.is_none() => {
+            // Best multiple of the shape: minimises the energy along it.
+            let num: f64 = p.iter().zip(h).map(|(&pj, &hj)| pj * (d - hj)).sum();
+            let den: f64 = p.iter().zip(u.iter()).map(|(&pj, &uj)| pj * uj).sum();
+            rescale(&mut p, u, (num / den).max(0.0));
+            if num <= 0.0 {
+                shape_guess(h, h_min, &mut p);
+                kernel.apply(&p, u, conv);
+            }
+        }
+        Load::Approach(_) => {}
+    }
+    let dlimit = direct_limit(n);
+    let mut g_old = 1.0;
+    let mut restart = true;
+    t.fill(0.0);
+    let mut last = f64::INFINITY;
+    for it in 1..=opts.max_iter {
+        let delta = approach_of(load, h, u, &p);
+        // Gradient on the contact set and the new conjugate direction.
+        let mut gg = 0.0;
+        for j in 0..n {
+            if p[j] > 0.0 {
+                let r = h[j] + u[j] - delta;
+                gg += r * r;
+            }
+        }
+        let beta = if restart { 0.0 } else { gg / g_old };
+        g_old = gg;
+        let mut rt = 0.0;
+        for j in 0..n {
+            if p[j] > 0.0 {
+                let r = h[j] + u[j] - delta;
+                t[j] = r + beta * t[j];
+                rt += r * t[j];
+            } else {
+                t[j] = 0.0;
+            }
+        }
+        kernel.apply(t, w, conv);
+        let wbar = match load {
+            Load::Force(_) => {
+                let (mut s, mut c) = (0.0, 0usize);
+                for j in 0..n {
+                    if p[j] > 0.0 {
+                        s += w[j];
+                        c += 1;
+                    }
+                }
+                s / c.max(1) as f64
+            }
+            Load::Approach(_) => 0.0,
+        };
+        let mut den = 0.0;
+        for j in 0..n {
+            if p[j] > 0.0 {
+                den += (w[j] - wbar) * t[j];
+            }
+        }
+        if !(den > 0.0 && rt.is_finite()) {
+            if gg == 0.0 {
+                // Exact solution on the set already; let the check below decide.
+                den = 1.0;
+            } else if !restart {
+                restart = true;
+                continue;
+            } else {
+                return Err(not_converged(it, last, opts.tol));
+            }
+        }
+        let tau = rt / den;
+        // Step, projection onto p >= 0, and entry of elements with negative gap.
+        corr.clear();
+        let mut entered = false;
+        for j in 0..n {
+            if p[j] > 0.0 {
+                let v = p[j] - tau * t[j];
+                if v < 0.0 {
+                    corr.push((j, -v));
+                    p[j] = 0.0;
+                } else {
+                    p[j] = v;
+                }
+            } else {
+                let g = h[j] + u[j] - delta;
+                if g < 0.0 {
+                    p[j] = -tau * g;
+                    if p[j] > 0.0 {
+                        corr.push((j, p[j]));
+                        entered = true;
+                    } else {
+                        p[j] = 0.0;
+                    }
+                }
+            }
+        }
+        restart = entered;
+        if corr.len() <= dlimit {
+            for (uj, &wj) in u.iter_mut().zip(w.iter()) {
+                *uj -= tau * wj;
+            }
+            kernel.add_sparse(corr, u);
+        } else {
+            kernel.apply(&p, u, conv);
+        }
+        if let Load::Force(f) = load {
+            let sum: f64 = p.iter().sum();
+            if sum.is_nan() || sum <= 0.0 {
+                return Err(not_converged(it, last, opts.tol));
+            }
+            rescale(&mut p, u, f / (area * sum));
+        }
+        let delta = approach_of(load, h, u, &p);
+        last = complementarity(h, u, &p, delta, h_min);
+        if last <= opts.tol {
+            kernel.apply(&p, u, conv);
+            let delta = approach_of(load, h, u, &p);
+            last = complementarity(h, u, &p, delta, h_min);
+            if last <= opts.tol {
+                return Ok((p, delta, it));
+            }
+        }
+    }
+    Err(not_converged(opts.max_iter, last, opts.tol))
+}

@@ -1,0 +1,158 @@
+//! Kalker's NORM active-set method (Kalker, Three-dimensional elastic bodies in rolling contact,
+//! 1990, ch. 3; the paper's Section 4).
+//!
+//! On the current contact set C the deformed gap vanishes, `A_CC p_C = delta - h_C`, solved with a
+//! dense Cholesky factorisation of `A_CC` (faer, sequential so that batch solves on rayon do not
+//! oversubscribe and give the same bits on any thread count). For a prescribed force the approach
+//! follows from the force balance: with `A_CC u = 1` and `A_CC w = h_C`,
+//! `delta = (F/S + 1'w) / (1'u)` and `p_C = delta u - w`. Then elements of C with `p < 0` leave the
+//! set; if none, elements outside with `g < -tol (delta - min h)` enter it; the set is final when
+//! neither happens.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::{factor, solve as llt_solve};
+use faer::{Conj, Mat, Par};
+
+use super::influence::Kernel;
+use super::{Load, SolveOptions};
+use crate::error::{Error, Result};
+
+/// Value below which a fraction `frac` of `h` lies (order statistic, deterministic).
+pub(crate) fn quantile(h: &[f64], frac: f64) -> f64 {
+    let mut v = h.to_vec();
+    let k = ((frac * v.len() as f64) as usize).min(v.len() - 1);
+    let (_, x, _) = v.select_nth_unstable_by(k, f64::total_cmp);
+    *x
+}
+
+/// Initial contact set: the warm start's support, or the region where the gap is small.
+fn initial_set(h: &[f64], load: Load, init: Option<&[f64]>) -> Vec<bool> {
+    if let Some(p0) = init {
+        if p0.iter().any(|&p| p > 0.0) {
+            return p0.iter().map(|&p| p > 0.0).collect();
+        }
+    }
+    let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
+    let level = match load {
+        // Hertz: the contact edge lies near h = delta / 2.
+        Load::Approach(d) => h_min + 0.5 * (d - h_min),
+        Load::Force(_) => quantile(h, 0.25),
+    };
+    h.iter().map(|&x| x <= level).collect()
+}
+
+fn not_converged(iterations: usize, residual: f64, tol: f64) -> Error {
+    Error::NotConverged {
+        solver: "NORM active set".into(),
+        iterations,
+        residual,
+        tol,
+    }
+}
+
+/// Solves the normal problem on the kernel's grid; returns `(pressure, approach, iterations)`.
+pub(crate) fn solve(
+    kernel: &Kernel,
+    h: &[f64],
+    load: Load,
+    opts: &SolveOptions,
+    init: Option<&[f64]>,
+) -> Result<(Vec<f64>, f64, usize)> {
+    let grid = kernel.grid;
+    let (n, ny) = (grid.len(), grid.ny);
+    let area = grid.element_area();
+    let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
+    let mut active = initial_set(h, load, init);
+    let coeff = |r: usize, s: usize| -> f64 {
+        kernel.coeff[(r / ny).abs_diff(s / ny) * ny + (r % ny).abs_diff(s % ny)]
+    };
+    let mut p = vec![0.0; n];
+    let mut last_violation = f64::INFINITY;
+    for it in 1..=opts.max_iter {
+        let idx: Vec<usize> = (0..n).filter(|&k| active[k]).collect();
+        if idx.is_empty() {
+            // Everything was released: restart from the first point of contact.
+            let k0 = (0..n).min_by(|&a, &b| h[a].total_cmp(&h[b])).unwrap_or(0);
+            active[k0] = true;
+            continue;
+        }
+        let m = idx.len();
+        let mut l = Mat::from_fn(m, m, |r, s| coeff(idx[r], idx[s]));
+        let req = factor::cholesky_in_place_scratch::<f64>(m, Par::Seq, Default::default());
+        factor::cholesky_in_place(
+            l.as_mut(),
+            Default::default(),
+            Par::Seq,
+            MemStack::new(&mut MemBuffer::new(req)),
+            Default::default(),
+        )
+        .map_err(|_| not_converged(it, f64::NAN, opts.tol))?;
+        let delta;
+        let mut rhs = match load {
+            Load::Force(_) => Mat::from_fn(m, 2, |r, c| if c == 0 { 1.0 } else { h[idx[r]] }),
+            Load::Approach(d) => Mat::from_fn(m, 1, |r, _| d - h[idx[r]]),
+        };
+        let sreq = llt_solve::solve_in_place_scratch::<f64>(m, rhs.ncols(), Par::Seq);
+        llt_solve::solve_in_place_with_conj(
+            l.as_ref(),
+            Conj::No,
+            rhs.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut MemBuffer::new(sreq)),
+        );
+        p.fill(0.0);
+        match load {
+            Load::Force(f) => {
+                let (mut su, mut sw) = (0.0, 0.0);
+                for r in 0..m {
+                    su += rhs[(r, 0)];
+                    sw += rhs[(r, 1)];
+                }
+                delta = (f / area + sw) / su;
+                for (r, &k) in idx.iter().enumerate() {
+                    p[k] = delta * rhs[(r, 0)] - rhs[(r, 1)];
+                }
+            }
+            Load::Approach(d) => {
+                delta = d;
+                for (r, &k) in idx.iter().enumerate() {
+                    p[k] = rhs[(r, 0)];
+                }
+            }
+        }
+        if !delta.is_finite() {
+            return Err(not_converged(it, f64::NAN, opts.tol));
+        }
+        let mut released = false;
+        for &k in &idx {
+            if p[k] < 0.0 {
+                active[k] = false;
+                p[k] = 0.0;
+                released = true;
+            }
+        }
+        if released {
+            continue;
+        }
+        // Deformed gap outside the set, from the set's pressures.
+        let limit = opts.tol * (delta - h_min);
+        let mut added = false;
+        let mut worst = 0.0_f64;
+        for k in 0..n {
+            if active[k] {
+                continue;
+            }
+            let g = h[k] - delta + idx.iter().map(|&s| coeff(k, s) * p[s]).sum::<f64>();
+            if g < -limit {
+                active[k] = true;
+                added = true;
+                worst = worst.max(-g / (delta - h_min));
+            }
+        }
+        if !added {
+            return Ok((p, delta, it));
+        }
+        last_violation = worst;
+    }
+    Err(not_converged(opts.max_iter, last_violation, opts.tol))
+}
