@@ -51,9 +51,6 @@ def solve_normal_batch(
 
 from typing import Any  # noqa: E402
 
-import numpy as np  # noqa: E402  (kept inside the section to keep sections apart)
-import numpy.typing as npt  # noqa: E402
-
 class FlatGeometry:
     """A wheel flat on a crowned rail; kind: fresh, rounded, intermediate, cosine, sampled."""
 

@@ -1,7 +1,13 @@
-//! Bindings of the core's geometry: one class, `FlatGeometry`, wrapping `WheelFlat`.
+//! Bindings of the core's geometry: the class `FlatGeometry` wrapping `WheelFlat`, and the flat
+//! contact solves on fitted PCAs (`flat_contact`, `flat_contact_table`).
 
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use wheelflat_core::contact::{Method, SolveOptions};
+use wheelflat_core::geometry::flat_contact::{
+    contact_table, FlatContactOptions, FlatContactSolver,
+};
 use wheelflat_core::geometry::{FlatShape, WheelFlat, Window};
 use wheelflat_core::Error;
 
@@ -229,7 +235,177 @@ impl FlatGeometry {
     }
 }
 
+fn contact_options(
+    nx: usize,
+    ny: usize,
+    e_star: f64,
+    tol: f64,
+    method: &str,
+    max_iter: usize,
+    margin: f64,
+) -> PyResult<FlatContactOptions> {
+    let method = match method {
+        "auto" => Method::Auto,
+        "norm" => Method::Norm,
+        "cg" => Method::Cg,
+        other => {
+            return py_result(Err(Error::invalid(
+                "method",
+                other,
+                "one of 'auto', 'norm', 'cg'",
+            )))
+        }
+    };
+    Ok(FlatContactOptions {
+        nx,
+        ny,
+        e_star,
+        solve: SolveOptions {
+            method,
+            tol,
+            max_iter,
+        },
+        margin,
+        ..FlatContactOptions::default()
+    })
+}
+
+/// The contact table: dict of (n_positions, n_forces) arrays.
+#[pyfunction]
+#[pyo3(signature = (flat, positions, forces, nx, ny, e_star, tol, method, max_iter, margin))]
+#[allow(clippy::too_many_arguments)]
+fn flat_contact_table<'py>(
+    py: Python<'py>,
+    flat: &FlatGeometry,
+    positions: PyReadonlyArray1<'py, f64>,
+    forces: PyReadonlyArray1<'py, f64>,
+    nx: usize,
+    ny: usize,
+    e_star: f64,
+    tol: f64,
+    method: &str,
+    max_iter: usize,
+    margin: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let opts = contact_options(nx, ny, e_star, tol, method, max_iter, margin)?;
+    let pos = slice("positions", &positions)?;
+    let frc = slice("forces", &forces)?;
+    let inner = &flat.inner;
+    let rows = py_result(without_gil(py, || contact_table(inner, pos, frc, &opts)))?;
+    let (np_, nf) = (pos.len(), frc.len());
+    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(np_ * nf); 9];
+    for (row, &s) in rows.into_iter().zip(pos) {
+        let row = row.map_err(|e| {
+            let msg = format!("at flat position s = {s} m: {e}");
+            let e = match e {
+                Error::PcaTooSmall { .. } => Error::PcaTooSmall { detail: msg },
+                Error::NotConverged {
+                    solver,
+                    iterations,
+                    residual,
+                    tol,
+                } => Error::NotConverged {
+                    solver: format!("{solver} at s = {s} m"),
+                    iterations,
+                    residual,
+                    tol,
+                },
+                other => other,
+            };
+            PyErr::from(crate::errors::CoreError(e))
+        })?;
+        for c in row {
+            let vals = [
+                c.approach,
+                c.contact_area,
+                c.peak_pressure,
+                c.pca.dx,
+                c.pca.dy,
+                c.pca.x0,
+                c.pca.y0,
+                c.iterations as f64,
+                c.solves as f64,
+            ];
+            for (col, v) in cols.iter_mut().zip(vals) {
+                col.push(v);
+            }
+        }
+    }
+    let names = [
+        "approach",
+        "contact_area",
+        "peak_pressure",
+        "pca_dx",
+        "pca_dy",
+        "pca_x0",
+        "pca_y0",
+        "iterations",
+        "solves",
+    ];
+    let d = PyDict::new(py);
+    for (name, col) in names.iter().zip(cols) {
+        d.set_item(*name, col.into_pyarray(py).reshape([np_, nf])?)?;
+    }
+    Ok(d)
+}
+
+/// One contact on a fitted PCA: dict with approach, force, contact_area, peak_pressure,
+/// pressure (nx, ny), gap (nx, ny), dx, dy, x0, y0, iterations, solves.
+#[pyfunction]
+#[pyo3(signature = (flat, s, force, approach, nx, ny, e_star, tol, method, max_iter, margin))]
+#[allow(clippy::too_many_arguments)]
+fn flat_contact<'py>(
+    py: Python<'py>,
+    flat: &FlatGeometry,
+    s: f64,
+    force: Option<f64>,
+    approach: Option<f64>,
+    nx: usize,
+    ny: usize,
+    e_star: f64,
+    tol: f64,
+    method: &str,
+    max_iter: usize,
+    margin: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let opts = contact_options(nx, ny, e_star, tol, method, max_iter, margin)?;
+    let inner = &flat.inner;
+    let (c, gap) = py_result(without_gil(py, || {
+        let mut solver = FlatContactSolver::new(opts)?;
+        let c = match (force, approach) {
+            (Some(f), None) => solver.solve(inner, s, f, None)?,
+            (None, Some(d)) => solver.solve_approach(inner, s, d, None)?,
+            _ => {
+                return Err(Error::invalid(
+                    "force, approach",
+                    format!("{force:?}, {approach:?}"),
+                    "exactly one of force and approach",
+                ))
+            }
+        };
+        let mut gap = vec![0.0; c.pca.len()];
+        inner.gap_into(s, &c.pca, &mut gap)?;
+        Ok((c, gap))
+    }))?;
+    let d = PyDict::new(py);
+    d.set_item("approach", c.approach)?;
+    d.set_item("force", c.force)?;
+    d.set_item("contact_area", c.contact_area)?;
+    d.set_item("peak_pressure", c.peak_pressure)?;
+    d.set_item("dx", c.pca.dx)?;
+    d.set_item("dy", c.pca.dy)?;
+    d.set_item("x0", c.pca.x0)?;
+    d.set_item("y0", c.pca.y0)?;
+    d.set_item("iterations", c.iterations)?;
+    d.set_item("solves", c.solves)?;
+    d.set_item("pressure", c.pressure.into_pyarray(py).reshape([nx, ny])?)?;
+    d.set_item("gap", gap.into_pyarray(py).reshape([nx, ny])?)?;
+    Ok(d)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<FlatGeometry>()?;
+    m.add_function(wrap_pyfunction!(flat_contact_table, m)?)?;
+    m.add_function(wrap_pyfunction!(flat_contact, m)?)?;
     Ok(())
 }

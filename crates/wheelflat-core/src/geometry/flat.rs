@@ -602,7 +602,11 @@ fn sublevel_intervals<F: Fn(f64) -> f64>(
         match (below, start) {
             (true, None) => start = Some(k),
             (false, Some(k0)) => {
-                let lo = if k0 == 0 { a } else { bisect(xs(k0), xs(k0 - 1)) };
+                let lo = if k0 == 0 {
+                    a
+                } else {
+                    bisect(xs(k0), xs(k0 - 1))
+                };
                 out.push((lo, bisect(xs(k - 1), xs(k))));
                 start = None;
             }
@@ -610,7 +614,11 @@ fn sublevel_intervals<F: Fn(f64) -> f64>(
         }
     }
     if let Some(k0) = start {
-        let lo = if k0 == 0 { a } else { bisect(xs(k0), xs(k0 - 1)) };
+        let lo = if k0 == 0 {
+            a
+        } else {
+            bisect(xs(k0), xs(k0 - 1))
+        };
         out.push((lo, b));
     }
     if out.is_empty() {

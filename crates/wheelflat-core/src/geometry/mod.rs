@@ -5,16 +5,21 @@
 //!   the crowned rail;
 //! - [`flat`]: a flat on a wheel on a rail: the irregularity function `r(s)` of Tunna's improved
 //!   model, the 3-D undeformed gap `h(x, y)` at flat position `s` (min h = 0), and the window of the
-//!   contact plane that a potential contact area must cover.
+//!   contact plane that a potential contact area must cover;
+//! - [`flat_contact`]: Kalker's normal contact of the flat at a position and force (or approach)
+//!   on a potential contact area fitted to the contact area, and the contact tables (eq. 10's
+//!   input) built from it.
 //!
 //! Conventions: `x` along the rail (rolling direction), `y` (also `eta`) lateral, origin at the
 //! nominal contact point; `s` is the position of the flat centre relative to it; `r(s) >= 0` is the
 //! DROP of the wheel centre. SI units.
 
 pub mod flat;
+pub mod flat_contact;
 pub mod shape;
 
 pub use flat::{FlatGap, Pca, WheelFlat, Window};
+pub use flat_contact::{contact_table, FlatContact, FlatContactOptions, FlatContactSolver};
 pub use shape::{
     circle, default_rounded_length, fresh_depth, fresh_length, FlatShape, MAX_DEPTH_FRACTION,
 };
