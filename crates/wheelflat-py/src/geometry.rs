@@ -293,7 +293,7 @@ fn flat_contact_table<'py>(
     let inner = &flat.inner;
     let rows = py_result(without_gil(py, || contact_table(inner, pos, frc, &opts)))?;
     let (np_, nf) = (pos.len(), frc.len());
-    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(np_ * nf); 9];
+    let mut cols: Vec<Vec<f64>> = (0..9).map(|_| Vec::with_capacity(np_ * nf)).collect();
     for (row, &s) in rows.into_iter().zip(pos) {
         let row = row.map_err(|e| {
             let msg = format!("at flat position s = {s} m: {e}");
