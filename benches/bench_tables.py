@@ -84,7 +84,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--stride", type=int, default=10, help="baseline: every n-th position")
-    ap.add_argument("--tol", type=float, default=1e-8)
+    ap.add_argument("--tol", type=float, default=1e-7, help="the tables' default")
     args = ap.parse_args()
 
     flat = wf.FreshFlat(length=0.05)
@@ -95,14 +95,17 @@ def main():
         f"cpu_count={os.cpu_count()}"
     )
     times = []
+    cpu = []
     table = None
     for _ in range(args.repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         table = wf.contact_table(
             flat, positions, forces, grid=(50, 50), tol=args.tol, progress=False
         )
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     rust = statistics.median(times)
+    rust_cpu = statistics.median(cpu)
     n = positions.size * forces.size
     print(
         f"rust table {positions.size} x {forces.size} = {n} contacts, 50x50: "
@@ -113,7 +116,7 @@ def main():
     e_star = table.metadata["material"]["e_star"]
     idx = np.arange(0, positions.size, args.stride)
     worst = 0.0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for i in idx:
         for j, f in enumerate(forces):
             dx, dy, x0, y0 = (
@@ -127,6 +130,7 @@ def main():
             d = pk_solve(h, dx, dy, e_star, f, tol=args.tol)
             worst = max(worst, abs(d / table.approach[i, j] - 1.0))
     base_subset = time.perf_counter() - t0
+    base_cpu = time.process_time() - c0
     base = base_subset * positions.size / idx.size
     print(
         f"numpy/scipy Polonsky-Keer: {idx.size} of {positions.size} positions x "
@@ -134,7 +138,16 @@ def main():
         f"{base:.1f} s ({1e3 * base_subset / (idx.size * forces.size):.1f} ms a solve); "
         f"largest approach difference to the Rust table {worst:.2e}"
     )
-    print(f"ratio numpy/rust: {base / rust:.1f}x")
+    print(f"ratio numpy/rust: {base / rust:.1f}x (wall clock)")
+    # On a shared machine the wall clock depends on the other load: the CPU time of all threads
+    # (process time) divided by the cores is what the table costs on dedicated cores.
+    ncpu = os.cpu_count() or 1
+    base_cpu_full = base_cpu * positions.size / idx.size
+    print(
+        f"rust table CPU time {rust_cpu:.2f} s (all threads), i.e. {rust_cpu / ncpu:.2f} s on "
+        f"{ncpu} dedicated cores; numpy CPU time extrapolated {base_cpu_full:.1f} s (1 thread); "
+        f"CPU-time ratio {base_cpu_full / rust_cpu:.1f}x"
+    )
 
 
 if __name__ == "__main__":
