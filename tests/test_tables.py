@@ -64,18 +64,20 @@ def test_monotone_and_symmetric(small_table):
 @settings(max_examples=8)
 @given(
     st.sampled_from(["fresh", "rounded", "intermediate"]),
-    st.floats(-0.05, 0.05),
+    st.floats(0.0005, 0.05),
 )
-def test_monotone_in_force_anywhere(kind, s):
+def test_monotone_in_force_and_mirror_symmetric_anywhere(kind, s):
     fresh = wf.FreshFlat(length=0.05)
     flat = {
         "fresh": fresh,
         "rounded": wf.RoundedFlat.from_fresh(fresh),
         "intermediate": wf.IntermediateFlat.from_fresh(fresh),
     }[kind]
-    t = wf.contact_table(flat, [s], [20e3, 80e3, 200e3], tol=1e-9)
-    assert np.all(np.diff(t.approach[0]) > 0)
+    t = wf.contact_table(flat, [-s, s], [20e3, 80e3, 200e3], tol=1e-9)
+    assert np.all(np.diff(t.approach, axis=1) > 0)
     assert np.all(t.approach > 0)
+    # The flats are symmetric: s and -s are mirror images (to the solver tolerance).
+    np.testing.assert_allclose(t.approach[0], t.approach[1], rtol=1e-6)
 
 
 def _flat(name):
@@ -204,3 +206,24 @@ def test_gap_at_force_is_fitted_to_the_contact(fresh):
     assert hz.a < 25 * dx < 1.25 * hz.a
     assert hz.b < 25 * dy < 1.25 * hz.b
     assert h.min() >= 0.0
+
+
+def test_same_bits_with_one_thread(small_table):
+    """Positions run in parallel, each depending only on its own inputs: one thread gives the
+    same bits."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy as np, wheelflat_rs as wf, sys\n"
+        "pos = np.array([-0.06, -0.03, -0.02, -0.01, 0.0, 0.01, 0.02, 0.03, 0.06])\n"
+        "f = np.array([10e3, 30e3, 60e3, 100e3, 160e3, 250e3])\n"
+        "t = wf.contact_table(wf.FreshFlat(length=0.05), pos, f, tol=1e-9)\n"
+        "sys.stdout.write(t.approach.tobytes().hex())\n"
+    )
+    env = dict(os.environ, RAYON_NUM_THREADS="1")
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    ).stdout
+    assert out == small_table.approach.tobytes().hex()
