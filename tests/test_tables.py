@@ -106,7 +106,20 @@ def _flat(name):
 )
 def test_fitted_pca_never_clips(name, s, force):
     """The contact solved on a much larger PCA lies inside the table's fitted PCA."""
-    flat = _flat(name)
+    _check_no_clip(_flat(name), s, force)
+
+
+@settings(max_examples=10)
+@given(
+    st.sampled_from(["fresh", "rounded", "short_cosine"]),
+    st.floats(-0.045, 0.045),
+    st.floats(10e3, 250e3),
+)
+def test_fitted_pca_never_clips_anywhere(name, s, force):
+    _check_no_clip(_flat(name), s, force)
+
+
+def _check_no_clip(flat, s, force):
     t = wf.contact_table(flat, [s], [force], tol=1e-9)
     dx, dy, x0, y0 = (float(v[0, 0]) for v in (t.pca_dx, t.pca_dy, t.pca_x0, t.pca_y0))
     fitted = (x0 - 25 * dx, x0 + 25 * dx, y0 - 25 * dy, y0 + 25 * dy)
