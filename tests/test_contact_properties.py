@@ -117,3 +117,28 @@ def test_batch_bitwise_equals_one_by_one(forces, method):
         one = wf.solve_normal_contact(gap, dx, dy, force=f, method=method)
         assert np.array_equal(s.pressure, one.pressure) and s.approach == one.approach
         assert s.iterations == one.iterations
+
+
+def test_batch_same_bits_with_one_or_two_threads():
+    """The rayon pool size (RAYON_NUM_THREADS, read at start-up) does not change a bit."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import numpy as np, wheelflat_rs as wf, sys\n"
+        "sys.path.insert(0, 'tests')\n"
+        "from contact_cases import hertz_case\n"
+        "gap, dx, dy, _ = hertz_case(24)\n"
+        "f = np.linspace(2e4, 1e5, 40)\n"
+        "s = wf.solve_normal_contact_batch([gap] * 40, dx, dy, forces=f)\n"
+        "sys.stdout.write(np.stack([x.pressure for x in s]).tobytes().hex())\n"
+    )
+    out = []
+    for threads in ("1", "2"):
+        env = {**os.environ, "RAYON_NUM_THREADS": threads}
+        res = subprocess.run(
+            [sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True
+        )
+        out.append(res.stdout)
+    assert out[0] == out[1] and len(out[0]) > 0

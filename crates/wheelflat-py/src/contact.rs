@@ -7,11 +7,43 @@ use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::sync::Mutex;
 use wheelflat_core::contact::{
     self, BatchProblem, Grid, Load, Method, NormalSolution, NormalSolver, SolveOptions,
 };
 
 use crate::errors::{py_result, without_gil, CoreError};
+
+/// Solvers of recent grids, so that repeated single solves on one grid build the kernel once.
+/// A solver is taken out while it is used (threads never share one) and put back afterwards;
+/// reusing a solver never changes a result.
+static SOLVERS: Mutex<Vec<(SolverKey, NormalSolver)>> = Mutex::new(Vec::new());
+const CACHED_SOLVERS: usize = 8;
+type SolverKey = (usize, usize, u64, u64, u64);
+
+fn solver_key(g: &Grid, e_star: f64) -> SolverKey {
+    (g.nx, g.ny, g.dx.to_bits(), g.dy.to_bits(), e_star.to_bits())
+}
+
+fn take_solver(grid: Grid, e_star: f64) -> wheelflat_core::Result<NormalSolver> {
+    let key = solver_key(&grid, e_star);
+    if let Ok(mut cache) = SOLVERS.lock() {
+        if let Some(pos) = cache.iter().position(|(k, _)| *k == key) {
+            return Ok(cache.swap_remove(pos).1);
+        }
+    }
+    NormalSolver::new(grid, e_star)
+}
+
+fn return_solver(solver: NormalSolver) {
+    let key = solver_key(&solver.grid(), solver.e_star());
+    if let Ok(mut cache) = SOLVERS.lock() {
+        if cache.len() >= CACHED_SOLVERS {
+            cache.remove(0);
+        }
+        cache.push((key, solver));
+    }
+}
 
 fn parse_method(method: &str) -> PyResult<Method> {
     match method {
@@ -159,7 +191,10 @@ fn solve_normal<'py>(
     };
     let grid = py_result(Grid::new(nx, ny, dx, dy))?;
     let sol = without_gil(py, || {
-        NormalSolver::new(grid, e_star)?.solve(&h, load, &opts, init.as_deref())
+        let mut solver = take_solver(grid, e_star)?;
+        let r = solver.solve(&h, load, &opts, init.as_deref());
+        return_solver(solver);
+        r
     })
     .map_err(CoreError)?;
     solution_dict(py, sol, nx, ny)

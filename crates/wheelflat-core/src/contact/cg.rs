@@ -13,7 +13,7 @@
 //! recomputed by FFT). `u` is recomputed exactly before convergence is accepted.
 
 use super::influence::{ConvScratch, Kernel};
-use super::norm::quantile;
+use super::norm::hertz_level;
 use super::{complementarity, Load, SolveOptions};
 use crate::error::{Error, Result};
 
@@ -22,6 +22,8 @@ pub(crate) struct CgBuffers {
     pub(crate) u: Vec<f64>,
     t: Vec<f64>,
     w: Vec<f64>,
+    r: Vec<f64>,
+    z: Vec<f64>,
     corr: Vec<(usize, f64)>,
 }
 
@@ -31,6 +33,8 @@ impl CgBuffers {
             u: vec![0.0; n],
             t: vec![0.0; n],
             w: vec![0.0; n],
+            r: vec![0.0; n],
+            z: vec![0.0; n],
             corr: Vec::new(),
         }
     }
@@ -38,9 +42,18 @@ impl CgBuffers {
 
 /// Largest number of projection corrections applied by direct summation instead of an FFT.
 fn direct_limit(n: usize) -> usize {
-    // A direct column costs n multiply-adds, a convolution about 30 n log2(4n) flops.
-    4 + 2 * (usize::BITS - (4 * n).leading_zeros()) as usize
+    // A direct column costs n multiply-adds, a padded convolution about 20 n log2(4n) flops
+    // with less regular memory access: measured break-even near log2(n) columns.
+    (usize::BITS - n.leading_zeros()) as usize
 }
+
+/// Whether the FFT preconditioner pays for its extra transform on this grid.
+fn use_preconditioner(grid: &super::Grid) -> bool {
+    grid.len() >= PRECONDITION_MIN_ELEMENTS
+}
+
+/// Grids from this many elements on use the preconditioned iteration.
+pub(crate) const PRECONDITION_MIN_ELEMENTS: usize = 0;
 
 /// Initial pressure shape `sqrt(level - h)` where `h < level` (1 at the minimum if that is empty).
 fn shape_guess(h: &[f64], level: f64, p: &mut [f64]) {
@@ -100,12 +113,23 @@ pub(crate) fn solve(
     let n = h.len();
     let area = kernel.grid.element_area();
     let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
-    let CgBuffers { u, t, w, corr } = buf;
+    let CgBuffers {
+        u,
+        t,
+        w,
+        r,
+        z,
+        corr,
+    } = buf;
     let mut p = vec![0.0; n];
     let warm = init.filter(|p0| p0.iter().any(|&v| v > 0.0));
     match (load, warm) {
         (_, Some(p0)) => p.copy_from_slice(p0),
-        (Load::Force(_), None) => shape_guess(h, quantile(h, 0.25), &mut p),
+        (Load::Force(f), None) => shape_guess(
+            h,
+            hertz_level(h, f, kernel.e_star, kernel.grid.element_area()),
+            &mut p,
+        ),
         (Load::Approach(d), None) => shape_guess(h, h_min + 0.5 * (d - h_min), &mut p),
     }
     kernel.apply(&p, u, conv);
@@ -131,28 +155,58 @@ pub(crate) fn solve(
         Load::Approach(_) => {}
     }
     let dlimit = direct_limit(n);
+    let precondition = use_preconditioner(&kernel.grid);
     let mut g_old = 1.0;
     let mut restart = true;
     t.fill(0.0);
     let mut last = f64::INFINITY;
     for it in 1..=opts.max_iter {
         let delta = approach_of(load, h, u, &p);
-        // Gradient on the contact set and the new conjugate direction.
-        let mut gg = 0.0;
+        // Gradient on the contact set, preconditioned, and the new conjugate direction.
+        let mut nc = 0usize;
         for j in 0..n {
-            if p[j] > 0.0 {
-                let r = h[j] + u[j] - delta;
-                gg += r * r;
-            }
+            r[j] = if p[j] > 0.0 {
+                nc += 1;
+                h[j] + u[j] - delta
+            } else {
+                0.0
+            };
         }
-        let beta = if restart { 0.0 } else { gg / g_old };
-        g_old = gg;
+        if precondition {
+            kernel.precondition(r, z, conv);
+            let mut zbar = 0.0;
+            for j in 0..n {
+                if p[j] > 0.0 {
+                    zbar += z[j];
+                } else {
+                    z[j] = 0.0;
+                }
+            }
+            // For a prescribed force the direction keeps the total force: zero mean on the set.
+            if matches!(load, Load::Force(_)) {
+                zbar /= nc.max(1) as f64;
+                for j in 0..n {
+                    if p[j] > 0.0 {
+                        z[j] -= zbar;
+                    }
+                }
+            }
+        } else {
+            z.copy_from_slice(r);
+        }
+        let rz: f64 = r.iter().zip(z.iter()).map(|(a, b)| a * b).sum();
+        let beta = if restart || !(g_old > 0.0) {
+            0.0
+        } else {
+            rz / g_old
+        };
+        g_old = rz;
+        let gg = rz;
         let mut rt = 0.0;
         for j in 0..n {
             if p[j] > 0.0 {
-                let r = h[j] + u[j] - delta;
-                t[j] = r + beta * t[j];
-                rt += r * t[j];
+                t[j] = z[j] + beta * t[j];
+                rt += r[j] * t[j];
             } else {
                 t[j] = 0.0;
             }

@@ -19,6 +19,7 @@
 use std::sync::Arc;
 
 use faer::Mat;
+use rayon::prelude::*;
 use realfft::num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::{Fft, FftPlanner};
@@ -50,17 +51,30 @@ pub fn love_coefficient(x: f64, y: f64, dx: f64, dy: f64, e_star: f64) -> f64 {
 }
 
 /// Coefficients for the index offsets `(di, dj)`, `0 <= di < nx`, `0 <= dj < ny`, at `di * ny + dj`.
+///
+/// The corners of the offset elements lie on the lattice `((i + 1/2) dx, (j + 1/2) dy)`, and `G` is
+/// odd in each argument, so `G` is evaluated once per lattice point (`(nx+1)(ny+1)` evaluations
+/// instead of `4 nx ny`); each coefficient is the same four-corner sum as [`love_coefficient`].
 pub(crate) fn kernel_coefficients(grid: &Grid, e_star: f64) -> Vec<f64> {
+    let (nx, ny) = (grid.nx, grid.ny);
+    // gl[(i+1) * (ny+1) + (j+1)] = G((i + 1/2) dx, (j + 1/2) dy) for i, j in -1..n.
+    let w = ny + 1;
+    let mut gl = vec![0.0; (nx + 1) * w];
+    for i in 0..=nx {
+        for j in 0..=ny {
+            let x = (i as f64 - 0.5) * grid.dx;
+            let y = (j as f64 - 0.5) * grid.dy;
+            gl[i * w + j] = love_g(x, y);
+        }
+    }
+    let scale = 1.0 / (std::f64::consts::PI * e_star);
     let mut c = Vec::with_capacity(grid.len());
-    for di in 0..grid.nx {
-        for dj in 0..grid.ny {
-            c.push(love_coefficient(
-                di as f64 * grid.dx,
-                dj as f64 * grid.dy,
-                grid.dx,
-                grid.dy,
-                e_star,
-            ));
+    for di in 0..nx {
+        for dj in 0..ny {
+            // Corners x + a = (di + 1/2) dx -> lattice di + 1, x - a -> di; same in y.
+            let v = gl[(di + 1) * w + dj + 1] - gl[(di + 1) * w + dj] - gl[di * w + dj + 1]
+                + gl[di * w + dj];
+            c.push(v * scale);
         }
     }
     c
@@ -88,28 +102,242 @@ pub fn influence_matrix(grid: &Grid, e_star: f64) -> Result<Mat<f64>> {
     }))
 }
 
-/// The influence operator of one grid and modulus: coefficients, FFT plans and the kernel spectrum.
-/// Immutable once built, so it is shared between threads; the mutable buffers are in [`ConvScratch`].
-pub(crate) struct Kernel {
-    pub(crate) grid: Grid,
-    pub(crate) e_star: f64,
-    /// Love coefficients by offset, `di * ny + dj`.
-    pub(crate) coeff: Vec<f64>,
-    /// Real spectrum of the circulant embedding, column-major `(ny+1) x 2nx`, scaled by 1/(4 nx ny).
+/// A 2-D circulant convolution of size `mx x my` applied to `nx x ny` fields (`mx >= nx`,
+/// `my >= ny`): the input is zero-padded, the output cropped. The circulant is even in both
+/// directions, so its spectrum is real. Real FFTs along y (the contiguous axis), then, per column
+/// of the transposed spectrum, complex FFT along x, multiplication and inverse FFT.
+///
+/// Large transforms split their rows and columns over the rayon pool. Every row and column is
+/// transformed by the same code whichever thread runs it, and nothing is summed across rows, so the
+/// result has the same bits on any number of threads.
+struct Circulant {
+    nx: usize,
+    ny: usize,
+    mx: usize,
+    my: usize,
+    /// Real spectrum, column-major `(my/2+1) x mx`, including the 1/(mx my) of the inverse FFT.
     spectrum: Vec<f64>,
     r2c: Arc<dyn RealToComplex<f64>>,
     c2r: Arc<dyn ComplexToReal<f64>>,
     fwd: Arc<dyn Fft<f64>>,
     inv: Arc<dyn Fft<f64>>,
+    parallel: bool,
 }
 
-/// Work buffers of one [`Kernel`] convolution.
-pub(crate) struct ConvScratch {
+/// Padded sizes from which a transform is split over threads (below, the split costs more).
+const PARALLEL_MIN_POINTS: usize = 1 << 15;
+
+/// Work buffers of one [`Circulant`].
+struct CircScratch {
     row_real: Vec<f64>,
-    row_cplx: Vec<Complex<f64>>,
+    /// Row spectra, row-major `nx x (my/2+1)`.
+    rows: Vec<Complex<f64>>,
+    /// Transposed spectra, column-major `(my/2+1) x mx`.
     spec: Vec<Complex<f64>>,
     rscratch: Vec<Complex<f64>>,
     cscratch: Vec<Complex<f64>>,
+}
+
+impl Circulant {
+    /// `entry(i, j)` gives the circulant's first column at `0 <= i < mx`, `0 <= j < my`;
+    /// `invert` makes it apply the inverse circulant instead (non-positive eigenvalues are raised
+    /// to a small fraction of the largest: only used as a preconditioner then).
+    fn new(
+        (nx, ny, mx, my): (usize, usize, usize, usize),
+        entry: impl Fn(usize, usize) -> f64,
+        invert: bool,
+    ) -> Circulant {
+        let mut rp = RealFftPlanner::<f64>::new();
+        let mut cp = FftPlanner::<f64>::new();
+        let mut c = Circulant {
+            nx: mx,
+            ny: my,
+            mx,
+            my,
+            spectrum: vec![1.0; (my / 2 + 1) * mx],
+            r2c: rp.plan_fft_forward(my),
+            c2r: rp.plan_fft_inverse(my),
+            fwd: cp.plan_fft_forward(mx),
+            inv: cp.plan_fft_inverse(mx),
+            parallel: false,
+        };
+        // The spectrum of the first column: transform it with a unit "spectrum" and no inverse.
+        let mut s = c.scratch();
+        let mut first = vec![0.0; mx * my];
+        for i in 0..mx {
+            for j in 0..my {
+                first[i * my + j] = entry(i, j);
+            }
+        }
+        c.forward(&first, &mut s);
+        for col in s.spec.chunks_mut(mx) {
+            c.fwd.process_with_scratch(col, &mut s.cscratch);
+        }
+        let scale = 1.0 / (mx as f64 * my as f64);
+        c.spectrum = if invert {
+            let top = s.spec.iter().map(|z| z.re).fold(0.0, f64::max);
+            s.spec
+                .iter()
+                .map(|z| scale / z.re.max(1e-6 * top))
+                .collect()
+        } else {
+            s.spec.iter().map(|z| z.re * scale).collect()
+        };
+        c.nx = nx;
+        c.ny = ny;
+        c.parallel = mx * my >= PARALLEL_MIN_POINTS;
+        c
+    }
+
+    fn scratch(&self) -> CircScratch {
+        let nc = self.my / 2 + 1;
+        CircScratch {
+            row_real: vec![0.0; self.my],
+            rows: vec![Complex::default(); self.mx * nc],
+            spec: vec![Complex::default(); nc * self.mx],
+            rscratch: vec![Complex::default(); self.rscratch_len()],
+            cscratch: vec![Complex::default(); self.cscratch_len()],
+        }
+    }
+
+    fn rscratch_len(&self) -> usize {
+        self.r2c.get_scratch_len().max(self.c2r.get_scratch_len())
+    }
+
+    fn cscratch_len(&self) -> usize {
+        self.fwd
+            .get_inplace_scratch_len()
+            .max(self.inv.get_inplace_scratch_len())
+    }
+
+    fn threads(&self) -> bool {
+        self.parallel && rayon::current_num_threads() > 1
+    }
+
+    /// Row FFTs of the `nx x ny` field `p` and transposition into `s.spec` (zero-padded to mx).
+    fn forward(&self, p: &[f64], s: &mut CircScratch) {
+        let (nx, ny, mx, my) = (self.nx, self.ny, self.mx, self.my);
+        let nc = my / 2 + 1;
+        let row_fft =
+            |i: usize, dst: &mut [Complex<f64>], rr: &mut [f64], rs: &mut [Complex<f64>]| {
+                let row = &p[i * ny..(i + 1) * ny];
+                if row.iter().all(|&v| v == 0.0) {
+                    dst.fill(Complex::default());
+                    return;
+                }
+                rr[..ny].copy_from_slice(row);
+                rr[ny..].fill(0.0);
+                // Lengths are fixed by construction, so the transform cannot fail.
+                let _ = self.r2c.process_with_scratch(rr, dst, rs);
+            };
+        let rows = &mut s.rows[..nx * nc];
+        if self.threads() {
+            let rlen = self.rscratch_len();
+            rows.par_chunks_mut(nc).enumerate().for_each_init(
+                || (vec![0.0; my], vec![Complex::default(); rlen]),
+                |(rr, rs), (i, dst)| row_fft(i, dst, rr, rs),
+            );
+        } else {
+            for (i, dst) in rows.chunks_mut(nc).enumerate() {
+                row_fft(i, dst, &mut s.row_real, &mut s.rscratch);
+            }
+        }
+        let rows = &s.rows;
+        let gather = |c: usize, col: &mut [Complex<f64>]| {
+            for (i, z) in col[..nx].iter_mut().enumerate() {
+                *z = rows[i * nc + c];
+            }
+            col[nx..].fill(Complex::default());
+        };
+        if self.threads() {
+            s.spec
+                .par_chunks_mut(mx)
+                .enumerate()
+                .for_each(|(c, col)| gather(c, col));
+        } else {
+            for (c, col) in s.spec.chunks_mut(mx).enumerate() {
+                gather(c, col);
+            }
+        }
+    }
+
+    fn apply(&self, p: &[f64], out: &mut [f64], s: &mut CircScratch) {
+        let (nx, ny, mx, my) = (self.nx, self.ny, self.mx, self.my);
+        let nc = my / 2 + 1;
+        self.forward(p, s);
+        let column = |c: usize, col: &mut [Complex<f64>], cs: &mut [Complex<f64>]| {
+            self.fwd.process_with_scratch(col, cs);
+            for (z, &k) in col.iter_mut().zip(&self.spectrum[c * mx..(c + 1) * mx]) {
+                *z *= k;
+            }
+            self.inv.process_with_scratch(col, cs);
+        };
+        if self.threads() {
+            let clen = self.cscratch_len();
+            s.spec.par_chunks_mut(mx).enumerate().for_each_init(
+                || vec![Complex::default(); clen],
+                |cs, (c, col)| column(c, col, cs),
+            );
+        } else {
+            for (c, col) in s.spec.chunks_mut(mx).enumerate() {
+                column(c, col, &mut s.cscratch);
+            }
+        }
+        let spec = &s.spec;
+        let row_ifft = |i: usize,
+                        src: &mut [Complex<f64>],
+                        dst: &mut [f64],
+                        rr: &mut [f64],
+                        rs: &mut [Complex<f64>]| {
+            for (c, z) in src.iter_mut().enumerate() {
+                *z = spec[c * mx + i];
+            }
+            // The result is real: the DC (and Nyquist) bins have zero imaginary part up to rounding.
+            src[0].im = 0.0;
+            if my % 2 == 0 {
+                src[nc - 1].im = 0.0;
+            }
+            let _ = self.c2r.process_with_scratch(src, rr, rs);
+            dst.copy_from_slice(&rr[..ny]);
+        };
+        let rows = &mut s.rows[..nx * nc];
+        if self.threads() {
+            let rlen = self.rscratch_len();
+            rows.par_chunks_mut(nc)
+                .zip(out.par_chunks_mut(ny))
+                .enumerate()
+                .for_each_init(
+                    || (vec![0.0; my], vec![Complex::default(); rlen]),
+                    |(rr, rs), (i, (src, dst))| row_ifft(i, src, dst, rr, rs),
+                );
+        } else {
+            for (i, (src, dst)) in rows.chunks_mut(nc).zip(out.chunks_mut(ny)).enumerate() {
+                row_ifft(i, src, dst, &mut s.row_real, &mut s.rscratch);
+            }
+        }
+    }
+}
+
+/// The influence operator of one grid and modulus: coefficients, the zero-padded FFT convolution
+/// (`2nx x 2ny`, exact linear convolution) and a preconditioner. Immutable once built, so it is
+/// shared between threads; the mutable buffers are in [`ConvScratch`].
+///
+/// The preconditioner is the inverse of Strang's circulant approximation of the block-Toeplitz
+/// matrix (the kernel folded periodically onto `nx x ny`), an FFT-based approximate inverse of
+/// the influence operator in the spirit of Vollebregt's BCCG (J. Comput. Phys. 257, 2014).
+pub(crate) struct Kernel {
+    pub(crate) grid: Grid,
+    pub(crate) e_star: f64,
+    /// Love coefficients by offset, `di * ny + dj`.
+    pub(crate) coeff: Vec<f64>,
+    conv: Circulant,
+    precond: Circulant,
+}
+
+/// Work buffers of one [`Kernel`].
+pub(crate) struct ConvScratch {
+    conv: CircScratch,
+    precond: CircScratch,
 }
 
 impl Kernel {
@@ -118,112 +346,53 @@ impl Kernel {
         check_positive("e_star", e_star)?;
         let (nx, ny) = (grid.nx, grid.ny);
         let coeff = kernel_coefficients(&grid, e_star);
-        let mut rp = RealFftPlanner::<f64>::new();
-        let mut cp = FftPlanner::<f64>::new();
-        let mut k = Kernel {
+        // Circulant embedding of the even kernel: offset i or i - 2n; the Nyquist row and column
+        // (offset n) never occur in the linear convolution: 0.
+        let fold_pad = |i: usize, n: usize| -> Option<usize> {
+            match i.cmp(&n) {
+                std::cmp::Ordering::Less => Some(i),
+                std::cmp::Ordering::Equal => None,
+                std::cmp::Ordering::Greater => Some(2 * n - i),
+            }
+        };
+        let conv = Circulant::new(
+            (nx, ny, 2 * nx, 2 * ny),
+            |i, j| match (fold_pad(i, nx), fold_pad(j, ny)) {
+                (Some(a), Some(b)) => coeff[a * ny + b],
+                _ => 0.0,
+            },
+            false,
+        );
+        let fold_per = |i: usize, n: usize| i.min(n - i);
+        let precond = Circulant::new(
+            (nx, ny, nx, ny),
+            |i, j| coeff[fold_per(i, nx) * ny + fold_per(j, ny)],
+            true,
+        );
+        Ok(Kernel {
             grid,
             e_star,
             coeff,
-            spectrum: Vec::new(),
-            r2c: rp.plan_fft_forward(2 * ny),
-            c2r: rp.plan_fft_inverse(2 * ny),
-            fwd: cp.plan_fft_forward(2 * nx),
-            inv: cp.plan_fft_inverse(2 * nx),
-        };
-        // Circulant embedding of the even kernel: c[i][j] = K(|i'|, |j'|) with i' the signed
-        // offset (i or i - 2nx); the Nyquist row and column (offset nx, ny) do not occur: 0.
-        let mut s = k.scratch();
-        let fold = |i: usize, n: usize| -> Option<usize> {
-            if i < n {
-                Some(i)
-            } else if i == n {
-                None
-            } else {
-                Some(2 * n - i)
-            }
-        };
-        for i in 0..2 * nx {
-            for j in 0..2 * ny {
-                s.row_real[j] = match (fold(i, nx), fold(j, ny)) {
-                    (Some(a), Some(b)) => k.coeff[a * ny + b],
-                    _ => 0.0,
-                };
-            }
-            k.row_forward(i, &mut s);
-        }
-        k.fwd.process_with_scratch(&mut s.spec, &mut s.cscratch);
-        let scale = 1.0 / (4.0 * nx as f64 * ny as f64);
-        k.spectrum = s.spec.iter().map(|z| z.re * scale).collect();
-        Ok(k)
+            conv,
+            precond,
+        })
     }
 
     pub(crate) fn scratch(&self) -> ConvScratch {
-        let (nx, ny) = (self.grid.nx, self.grid.ny);
         ConvScratch {
-            row_real: vec![0.0; 2 * ny],
-            row_cplx: vec![Complex::default(); ny + 1],
-            spec: vec![Complex::default(); (ny + 1) * 2 * nx],
-            rscratch: vec![
-                Complex::default();
-                self.r2c.get_scratch_len().max(self.c2r.get_scratch_len())
-            ],
-            cscratch: vec![
-                Complex::default();
-                self.fwd
-                    .get_inplace_scratch_len()
-                    .max(self.inv.get_inplace_scratch_len())
-            ],
-        }
-    }
-
-    /// Real FFT of `s.row_real` into column-major row `i` of `s.spec`.
-    fn row_forward(&self, i: usize, s: &mut ConvScratch) {
-        let nx2 = 2 * self.grid.nx;
-        // Lengths are fixed by construction, so the transform cannot fail.
-        let _ = self
-            .r2c
-            .process_with_scratch(&mut s.row_real, &mut s.row_cplx, &mut s.rscratch);
-        for (c, z) in s.row_cplx.iter().enumerate() {
-            s.spec[c * nx2 + i] = *z;
+            conv: self.conv.scratch(),
+            precond: self.precond.scratch(),
         }
     }
 
     /// `out = A p` (deflections in m for pressures in Pa), both of length `nx * ny`.
     pub(crate) fn apply(&self, p: &[f64], out: &mut [f64], s: &mut ConvScratch) {
-        let (nx, ny) = (self.grid.nx, self.grid.ny);
-        let nx2 = 2 * nx;
-        for i in 0..nx {
-            let row = &p[i * ny..(i + 1) * ny];
-            if row.iter().all(|&v| v == 0.0) {
-                for c in 0..=ny {
-                    s.spec[c * nx2 + i] = Complex::default();
-                }
-                continue;
-            }
-            s.row_real[..ny].copy_from_slice(row);
-            s.row_real[ny..].fill(0.0);
-            self.row_forward(i, s);
-        }
-        for c in 0..=ny {
-            s.spec[c * nx2 + nx..(c + 1) * nx2].fill(Complex::default());
-        }
-        self.fwd.process_with_scratch(&mut s.spec, &mut s.cscratch);
-        for (z, &k) in s.spec.iter_mut().zip(&self.spectrum) {
-            *z *= k;
-        }
-        self.inv.process_with_scratch(&mut s.spec, &mut s.cscratch);
-        for i in 0..nx {
-            for (c, z) in s.row_cplx.iter_mut().enumerate() {
-                *z = s.spec[c * nx2 + i];
-            }
-            // The result is real: the DC and Nyquist bins have zero imaginary part up to rounding.
-            s.row_cplx[0].im = 0.0;
-            s.row_cplx[ny].im = 0.0;
-            let _ =
-                self.c2r
-                    .process_with_scratch(&mut s.row_cplx, &mut s.row_real, &mut s.rscratch);
-            out[i * ny..(i + 1) * ny].copy_from_slice(&s.row_real[..ny]);
-        }
+        self.conv.apply(p, out, &mut s.conv);
+    }
+
+    /// `out = C^-1 r`, the approximate inverse of the influence operator (Pa for m).
+    pub(crate) fn precondition(&self, r: &[f64], out: &mut [f64], s: &mut ConvScratch) {
+        self.precond.apply(r, out, &mut s.precond);
     }
 
     /// `out += A d` for a sparse `d` given as `(index, value)` pairs, by direct summation.
@@ -232,10 +401,15 @@ impl Kernel {
         for &(k, v) in d {
             let (ki, kj) = (k / ny, k % ny);
             for i in 0..nx {
-                let base = ki.abs_diff(i) * ny;
+                let krow = &self.coeff[ki.abs_diff(i) * ny..(ki.abs_diff(i) + 1) * ny];
                 let o = &mut out[i * ny..(i + 1) * ny];
-                for (j, oj) in o.iter_mut().enumerate() {
-                    *oj += v * self.coeff[base + kj.abs_diff(j)];
+                // Columns left of kj see the kernel row reversed, the others see it in order.
+                let (left, right) = o.split_at_mut(kj);
+                for (oj, &c) in left.iter_mut().rev().zip(&krow[1..]) {
+                    *oj += v * c;
+                }
+                for (oj, &c) in right.iter_mut().zip(krow) {
+                    *oj += v * c;
                 }
             }
         }
@@ -270,6 +444,14 @@ mod tests {
         for &(nx, ny) in &[(1, 1), (1, 5), (4, 1), (5, 7), (8, 6)] {
             let grid = Grid::new(nx, ny, 1e-3, 0.7e-3).unwrap();
             let a = influence_matrix(&grid, 1e11).unwrap();
+            for r in 0..grid.len() {
+                for q in 0..grid.len() {
+                    let (di, dj) = ((r / ny).abs_diff(q / ny), (r % ny).abs_diff(q % ny));
+                    let direct =
+                        love_coefficient(di as f64 * 1e-3, dj as f64 * 0.7e-3, 1e-3, 0.7e-3, 1e11);
+                    assert!((a[(r, q)] - direct).abs() < 1e-12 * direct);
+                }
+            }
             let k = Kernel::new(grid, 1e11).unwrap();
             let mut s = k.scratch();
             let p: Vec<f64> = (0..grid.len())
@@ -288,6 +470,50 @@ mod tests {
                 );
                 assert!((sparse[r] - dense).abs() < 1e-12 * dense.abs().max(1e-9));
             }
+        }
+    }
+
+    #[test]
+    fn threaded_transforms_match_serial_bits_and_direct_sums() {
+        let grid = Grid::new(100, 90, 1e-4, 1.3e-4).unwrap();
+        let k = Kernel::new(grid, 1e11).unwrap();
+        assert!(k.conv.parallel);
+        let p: Vec<f64> = (0..grid.len())
+            .map(|i| {
+                if (i / 90) % 7 == 3 {
+                    0.0
+                } else {
+                    ((i * 31) % 17) as f64
+                }
+            })
+            .collect();
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut s = k.scratch();
+                let (mut a, mut b) = (vec![0.0; grid.len()], vec![0.0; grid.len()]);
+                k.apply(&p, &mut a, &mut s);
+                k.precondition(&p, &mut b, &mut s);
+                (a, b)
+            })
+        };
+        let (a1, b1) = run(1);
+        let (a2, b2) = run(2);
+        assert!(a1.iter().zip(&a2).all(|(x, y)| x.to_bits() == y.to_bits()));
+        assert!(b1.iter().zip(&b2).all(|(x, y)| x.to_bits() == y.to_bits()));
+        let pairs: Vec<(usize, f64)> = p
+            .iter()
+            .copied()
+            .enumerate()
+            .filter(|e| e.1 != 0.0)
+            .collect();
+        let mut direct = vec![0.0; grid.len()];
+        k.add_sparse(&pairs, &mut direct);
+        for (x, y) in a1.iter().zip(&direct) {
+            assert!((x - y).abs() < 1e-11 * y.abs());
         }
     }
 }

@@ -240,7 +240,9 @@ impl NormalSolver {
             )?,
         };
         let u = &mut self.cg.u;
-        self.kernel.apply(&pressure, u, &mut self.conv);
+        if method == Method::Norm {
+            self.kernel.apply(&pressure, u, &mut self.conv);
+        } // else CG has left u = A p freshly convolved from its final pressures.
         let complementarity = complementarity(gap, u, &pressure, approach, h_min);
         let force = grid.element_area() * pressure.iter().sum::<f64>();
         let force_balance = match load {

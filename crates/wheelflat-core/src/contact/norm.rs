@@ -17,16 +17,31 @@ use super::influence::Kernel;
 use super::{Load, SolveOptions};
 use crate::error::{Error, Result};
 
-/// Value below which a fraction `frac` of `h` lies (order statistic, deterministic).
-pub(crate) fn quantile(h: &[f64], frac: f64) -> f64 {
+/// Gap level `L` of the expected contact edge under the force `force`, from the Hertz contact of
+/// the equivalent circle: a gap whose level set `{h < L}` has area `S_L` behaves like a sphere of
+/// radius `R_e = S_L / (2 pi L)`, whose Hertz contact (`a^3 = 3 F R_e / (4 E*)`, edge at
+/// `h = a^2 / (2 R_e)`) gives `a = 3 F / (8 L E*)`; `L` solves `S_L = pi a^2`. Exact for a
+/// paraboloid, a good start for any smooth gap. Levels are measured from `min h`.
+pub(crate) fn hertz_level(h: &[f64], force: f64, e_star: f64, element_area: f64) -> f64 {
     let mut v = h.to_vec();
-    let k = ((frac * v.len() as f64) as usize).min(v.len() - 1);
-    let (_, x, _) = v.select_nth_unstable_by(k, f64::total_cmp);
-    *x
+    v.sort_unstable_by(f64::total_cmp);
+    let h_min = v[0];
+    // Area {h < v[k]} is k elements; find the first k where it reaches pi a(L)^2.
+    for (k, &level) in v.iter().enumerate().skip(1) {
+        let l = level - h_min;
+        if l <= 0.0 {
+            continue;
+        }
+        let a = 3.0 * force / (8.0 * l * e_star);
+        if k as f64 * element_area >= std::f64::consts::PI * a * a {
+            return level;
+        }
+    }
+    v[v.len() - 1]
 }
 
 /// Initial contact set: the warm start's support, or the region where the gap is small.
-fn initial_set(h: &[f64], load: Load, init: Option<&[f64]>) -> Vec<bool> {
+fn initial_set(kernel: &Kernel, h: &[f64], load: Load, init: Option<&[f64]>) -> Vec<bool> {
     if let Some(p0) = init {
         if p0.iter().any(|&p| p > 0.0) {
             return p0.iter().map(|&p| p > 0.0).collect();
@@ -36,7 +51,7 @@ fn initial_set(h: &[f64], load: Load, init: Option<&[f64]>) -> Vec<bool> {
     let level = match load {
         // Hertz: the contact edge lies near h = delta / 2.
         Load::Approach(d) => h_min + 0.5 * (d - h_min),
-        Load::Force(_) => quantile(h, 0.25),
+        Load::Force(f) => hertz_level(h, f, kernel.e_star, kernel.grid.element_area()),
     };
     h.iter().map(|&x| x <= level).collect()
 }
@@ -62,7 +77,7 @@ pub(crate) fn solve(
     let (n, ny) = (grid.len(), grid.ny);
     let area = grid.element_area();
     let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
-    let mut active = initial_set(h, load, init);
+    let mut active = initial_set(kernel, h, load, init);
     let coeff = |r: usize, s: usize| -> f64 {
         kernel.coeff[(r / ny).abs_diff(s / ny) * ny + (r % ny).abs_diff(s % ny)]
     };

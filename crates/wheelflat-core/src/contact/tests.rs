@@ -231,3 +231,46 @@ fn batch_is_bitwise_one_by_one_on_any_thread_count() {
     }
     assert!(one[5].is_err());
 }
+
+#[test]
+#[ignore]
+fn timing_probe() {
+    use std::time::Instant;
+    let (gap, grid, _) = hertz_problem(64, 1e5, 1.0, 1.0 / 0.6, 1.3);
+    let k = influence::Kernel::new(grid, steel()).unwrap();
+    let mut s = k.scratch();
+    let p: Vec<f64> = gap
+        .iter()
+        .map(|&h| if h < 5e-5 { 1e9 } else { 0.0 })
+        .collect();
+    let mut out = vec![0.0; grid.len()];
+    let t = Instant::now();
+    for _ in 0..1000 {
+        k.apply(&p, &mut out, &mut s);
+    }
+    eprintln!("apply: {:.1} us", t.elapsed().as_secs_f64() * 1e3);
+    let pairs: Vec<(usize, f64)> = (0..10).map(|i| (i * 300, 1.0)).collect();
+    let t = Instant::now();
+    for _ in 0..1000 {
+        k.add_sparse(&pairs, &mut out);
+    }
+    eprintln!("add_sparse x10: {:.1} us", t.elapsed().as_secs_f64() * 1e3);
+    let t = Instant::now();
+    for _ in 0..100 {
+        let _ = influence::Kernel::new(grid, steel()).unwrap();
+    }
+    eprintln!("kernel build: {:.1} us", t.elapsed().as_secs_f64() * 1e4);
+    let mut solver = NormalSolver::new(grid, steel()).unwrap();
+    let t = Instant::now();
+    let mut it = 0;
+    for _ in 0..20 {
+        it = solver
+            .solve(&gap, Load::Force(1e5), &opts(Method::Cg), None)
+            .unwrap()
+            .iterations;
+    }
+    eprintln!(
+        "solve 64: {:.1} us, {it} it",
+        t.elapsed().as_secs_f64() * 1e6 / 20.0
+    );
+}
