@@ -398,6 +398,7 @@ impl FlatContactSolver {
         let opts = self.opts;
         let mut boost = 1.0;
         let mut solves = 0;
+        let mut basins: Option<(f64, f64)> = None;
         let mut last_err = None;
         while solves < opts.max_solves {
             solves += 1;
@@ -410,24 +411,25 @@ impl FlatContactSolver {
                 Err(e) => return Err(e),
                 Ok(mut sol) => {
                     let pca_w = sol.pca.window();
-                    // A basin of {h < delta} of its own outside the PCA could hold contact.
-                    let mut outside = None;
+                    let mut target = self.fitted(&sol.contact, &sol.pca, boost);
+                    // A basin of {h < delta} apart from the contact could carry contact of its
+                    // own: it stays in the PCA (also when fitting, else the fit would drop it),
+                    // and once seen it stays for good: near the threshold a coarser PCA's
+                    // slightly lower approach would hide it and the fit would oscillate.
                     for (a, b) in flat.sublevel_intervals(s, sol.approach)? {
-                        if b < pca_w.x_min || a > pca_w.x_max {
-                            let e = Window {
-                                x_min: a,
-                                x_max: b,
-                                ..pca_w
-                            };
-                            outside = Some(outside.map_or(e, |o: Window| o.union(&e)));
+                        if b < sol.contact.x_min || a > sol.contact.x_max {
+                            basins = Some(basins.map_or((a, b), |(lo, hi)| (lo.min(a), hi.max(b))));
                         }
                     }
-                    if let Some(o) = outside {
-                        window = pca_w.union(&o).scaled(1.0 + opts.margin);
-                        warm = Some(sol);
-                        continue;
+                    if let Some((lo, hi)) = basins {
+                        target.x_min = target.x_min.min(lo);
+                        target.x_max = target.x_max.max(hi);
+                        if lo < pca_w.x_min || hi > pca_w.x_max {
+                            window = target.union(&pca_w);
+                            warm = Some(sol);
+                            continue;
+                        }
                     }
-                    let target = self.fitted(&sol.contact, &sol.pca, boost);
                     let loose = |t: f64, p: f64| t < (1.0 - opts.refit_slack) * p;
                     let (tx, ty) = (target.x_max - target.x_min, target.y_max - target.y_min);
                     let (px, py) = (pca_w.x_max - pca_w.x_min, pca_w.y_max - pca_w.y_min);
@@ -574,6 +576,30 @@ mod tests {
             // Both fit their PCA to the same contact; the discretisations differ by the fit.
             assert!((d.force / 100e3 - 1.0).abs() < 2e-3, "s={s}: {}", d.force);
         }
+    }
+
+    #[test]
+    fn two_basins_near_the_threshold_do_not_make_the_fit_oscillate() {
+        // A cosine flat shorter than its convexity limit touches in two places; at this position
+        // and force the second basin is just at the approach, seen on a fine PCA, not a coarse one.
+        let d = crate::geometry::fresh_depth(0.05, 0.5);
+        let flat = WheelFlat::new(
+            FlatShape::Cosine {
+                depth: d,
+                length: 0.05,
+            },
+            0.5,
+            0.3,
+            true,
+        )
+        .expect("ok");
+        let mut solver = FlatContactSolver::new(opts()).expect("ok");
+        let c = solver
+            .solve(&flat, 0.001953125, 156167.0, None)
+            .expect("fits");
+        assert!(c.solves <= 4, "{} solves", c.solves);
+        // The PCA keeps the second basin (x > 0) although it carries no contact.
+        assert!(c.pca.window().x_max > 0.015);
     }
 
     #[test]
