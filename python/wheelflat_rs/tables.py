@@ -162,7 +162,8 @@ class ContactTable:
         ``method="fit"``: ``K(s) delta^a(s)`` with ``K`` and ``a`` interpolated linearly between
         the table's positions. ``method="interp"``: at each of the two neighbouring positions, the
         tabulated ``F(delta)`` interpolated linearly in ``log F`` vs ``log delta`` (extended by the
-        end segments' power laws beyond the tabulated approaches), then linearly in ``s``.
+        end segments' power laws beyond the tabulated approaches; Hertz's exponent 1.5 for a
+        table of one force), then linearly in ``s``.
         ``approach <= 0`` gives 0 (no contact: the contact never pulls). A position outside the
         table is an error unless ``outside="nearest"`` (the end column, e.g. Hertz far from the
         flat).
@@ -215,10 +216,8 @@ class ContactTable:
         nf = lf.size
         if nf == 1:
             return self.forces[0] * (d / self.approach[rows, 0]) ** 1.5
-        k = np.empty(x.shape, dtype=np.intp)
-        for n in range(x.size):
-            k[n] = np.searchsorted(ld[n], x[n])
-        k = np.clip(k - 1, 0, nf - 2)
+        # Segment of each point along its own row (rows are increasing).
+        k = np.clip((ld < x[:, None]).sum(axis=1) - 1, 0, nf - 2)
         idx = np.arange(x.size)
         x0, x1 = ld[idx, k], ld[idx, k + 1]
         t = (x - x0) / (x1 - x0)
