@@ -7,7 +7,15 @@
 //! the force after each step). Conjugate directions are restarted whenever an element with negative
 //! gap enters the contact set.
 //!
-//! Only one full convolution per iteration, `w = A t` for the search direction `t`: the deflection
+//! Preconditioning (after Vollebregt's BCCG, J. Comput. Phys. 257, 2014): the gradient `r` on C is
+//! replaced by `z = P_C C^-1 r` (minus its mean over C for a prescribed force, so that the step
+//! keeps the force), with `C^-1` the FFT inverse of Strang's circulant approximation of the
+//! influence operator; `P_C C^-1 P_C` is symmetric positive definite, so the conjugate-gradient
+//! recurrences hold with `r'z` in place of `r'r`. It cuts the iterations several-fold (about 10
+//! to 15 from 64 x 64 to 256 x 256 at tol 1e-8, against 40 to 70 without) for one extra
+//! unpadded transform pair per iteration.
+//!
+//! One padded convolution per iteration, `w = A t` for the search direction `t`: the deflection
 //! `u = A p` of the new iterate is updated as `s (u - tau w) + A d`, where `d` holds the few
 //! elements changed by the projection onto `p >= 0` (summed directly when few, else `u` is
 //! recomputed by FFT). `u` is recomputed exactly before convergence is accepted.
@@ -42,18 +50,10 @@ impl CgBuffers {
 
 /// Largest number of projection corrections applied by direct summation instead of an FFT.
 fn direct_limit(n: usize) -> usize {
-    // A direct column costs n multiply-adds, a padded convolution about 20 n log2(4n) flops
-    // with less regular memory access: measured break-even near log2(n) columns.
-    (usize::BITS - n.leading_zeros()) as usize
+    // A direct column costs n multiply-adds; a padded convolution costs about as much as 40 to 70
+    // of them from 64 x 64 to 256 x 256 (measured), roughly growing like log2(n).
+    8 + 3 * (usize::BITS - n.leading_zeros()) as usize
 }
-
-/// Whether the FFT preconditioner pays for its extra transform on this grid.
-fn use_preconditioner(grid: &super::Grid) -> bool {
-    grid.len() >= PRECONDITION_MIN_ELEMENTS
-}
-
-/// Grids from this many elements on use the preconditioned iteration.
-pub(crate) const PRECONDITION_MIN_ELEMENTS: usize = 0;
 
 /// Initial pressure shape `sqrt(level - h)` where `h < level` (1 at the minimum if that is empty).
 fn shape_guess(h: &[f64], level: f64, p: &mut [f64]) {
@@ -155,8 +155,7 @@ pub(crate) fn solve(
         Load::Approach(_) => {}
     }
     let dlimit = direct_limit(n);
-    let precondition = use_preconditioner(&kernel.grid);
-    let mut g_old = 1.0;
+    let mut g_old: f64 = 1.0;
     let mut restart = true;
     t.fill(0.0);
     let mut last = f64::INFINITY;
@@ -172,30 +171,26 @@ pub(crate) fn solve(
                 0.0
             };
         }
-        if precondition {
-            kernel.precondition(r, z, conv);
-            let mut zbar = 0.0;
+        kernel.precondition(r, z, conv);
+        let mut zbar = 0.0;
+        for j in 0..n {
+            if p[j] > 0.0 {
+                zbar += z[j];
+            } else {
+                z[j] = 0.0;
+            }
+        }
+        // For a prescribed force the direction keeps the total force: zero mean on the set.
+        if matches!(load, Load::Force(_)) {
+            zbar /= nc.max(1) as f64;
             for j in 0..n {
                 if p[j] > 0.0 {
-                    zbar += z[j];
-                } else {
-                    z[j] = 0.0;
+                    z[j] -= zbar;
                 }
             }
-            // For a prescribed force the direction keeps the total force: zero mean on the set.
-            if matches!(load, Load::Force(_)) {
-                zbar /= nc.max(1) as f64;
-                for j in 0..n {
-                    if p[j] > 0.0 {
-                        z[j] -= zbar;
-                    }
-                }
-            }
-        } else {
-            z.copy_from_slice(r);
         }
         let rz: f64 = r.iter().zip(z.iter()).map(|(a, b)| a * b).sum();
-        let beta = if restart || !(g_old > 0.0) {
+        let beta = if restart || g_old.is_nan() || g_old <= 0.0 {
             0.0
         } else {
             rz / g_old

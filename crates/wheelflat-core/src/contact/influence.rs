@@ -124,6 +124,9 @@ struct Circulant {
     parallel: bool,
 }
 
+/// Block size of the transpositions (complex values: two cache lines).
+const TILE: usize = 8;
+
 /// Padded sizes from which a transform is split over threads (below, the split costs more).
 const PARALLEL_MIN_POINTS: usize = 1 << 15;
 
@@ -242,21 +245,29 @@ impl Circulant {
                 row_fft(i, dst, &mut s.row_real, &mut s.rscratch);
             }
         }
+        // Transpose in blocks of TILE columns: one cache line of a row feeds TILE columns.
         let rows = &s.rows;
-        let gather = |c: usize, col: &mut [Complex<f64>]| {
-            for (i, z) in col[..nx].iter_mut().enumerate() {
-                *z = rows[i * nc + c];
+        let gather = |b: usize, cols: &mut [Complex<f64>]| {
+            let c0 = b * TILE;
+            let width = cols.len() / mx;
+            for i in 0..nx {
+                let src = &rows[i * nc + c0..i * nc + c0 + width];
+                for (k, z) in src.iter().enumerate() {
+                    cols[k * mx + i] = *z;
+                }
             }
-            col[nx..].fill(Complex::default());
+            for k in 0..width {
+                cols[k * mx + nx..(k + 1) * mx].fill(Complex::default());
+            }
         };
         if self.threads() {
             s.spec
-                .par_chunks_mut(mx)
+                .par_chunks_mut(TILE * mx)
                 .enumerate()
-                .for_each(|(c, col)| gather(c, col));
+                .for_each(|(b, cols)| gather(b, cols));
         } else {
-            for (c, col) in s.spec.chunks_mut(mx).enumerate() {
-                gather(c, col);
+            for (b, cols) in s.spec.chunks_mut(TILE * mx).enumerate() {
+                gather(b, cols);
             }
         }
     }
@@ -283,36 +294,50 @@ impl Circulant {
                 column(c, col, &mut s.cscratch);
             }
         }
+        // Rows back from the transposed spectra, TILE rows at a time (one cache line of a
+        // column feeds TILE rows), then the inverse real FFT of each row.
         let spec = &s.spec;
-        let row_ifft = |i: usize,
-                        src: &mut [Complex<f64>],
-                        dst: &mut [f64],
-                        rr: &mut [f64],
-                        rs: &mut [Complex<f64>]| {
-            for (c, z) in src.iter_mut().enumerate() {
-                *z = spec[c * mx + i];
+        let rows_ifft = |b: usize,
+                         src: &mut [Complex<f64>],
+                         dst: &mut [f64],
+                         rr: &mut [f64],
+                         rs: &mut [Complex<f64>]| {
+            let i0 = b * TILE;
+            let height = src.len() / nc;
+            for c in 0..nc {
+                let col = &spec[c * mx + i0..c * mx + i0 + height];
+                for (k, z) in col.iter().enumerate() {
+                    src[k * nc + c] = *z;
+                }
             }
-            // The result is real: the DC (and Nyquist) bins have zero imaginary part up to rounding.
-            src[0].im = 0.0;
-            if my % 2 == 0 {
-                src[nc - 1].im = 0.0;
+            for (row, out_row) in src.chunks_mut(nc).zip(dst.chunks_mut(ny)) {
+                // The result is real: the DC (and Nyquist) bins have zero imaginary part up to
+                // rounding.
+                row[0].im = 0.0;
+                if my % 2 == 0 {
+                    row[nc - 1].im = 0.0;
+                }
+                let _ = self.c2r.process_with_scratch(row, rr, rs);
+                out_row.copy_from_slice(&rr[..ny]);
             }
-            let _ = self.c2r.process_with_scratch(src, rr, rs);
-            dst.copy_from_slice(&rr[..ny]);
         };
         let rows = &mut s.rows[..nx * nc];
         if self.threads() {
             let rlen = self.rscratch_len();
-            rows.par_chunks_mut(nc)
-                .zip(out.par_chunks_mut(ny))
+            rows.par_chunks_mut(TILE * nc)
+                .zip(out.par_chunks_mut(TILE * ny))
                 .enumerate()
                 .for_each_init(
                     || (vec![0.0; my], vec![Complex::default(); rlen]),
-                    |(rr, rs), (i, (src, dst))| row_ifft(i, src, dst, rr, rs),
+                    |(rr, rs), (b, (src, dst))| rows_ifft(b, src, dst, rr, rs),
                 );
         } else {
-            for (i, (src, dst)) in rows.chunks_mut(nc).zip(out.chunks_mut(ny)).enumerate() {
-                row_ifft(i, src, dst, &mut s.row_real, &mut s.rscratch);
+            for (b, (src, dst)) in rows
+                .chunks_mut(TILE * nc)
+                .zip(out.chunks_mut(TILE * ny))
+                .enumerate()
+            {
+                rows_ifft(b, src, dst, &mut s.row_real, &mut s.rscratch);
             }
         }
     }

@@ -57,7 +57,8 @@ pub enum Method {
 }
 
 impl Method {
-    /// Grids up to this many elements go to NORM under [`Method::Auto`].
+    /// Grids up to this many elements go to NORM under [`Method::Auto`]: measured on Hertz gaps,
+    /// NORM's dense factorisations only beat the preconditioned CG up to about 8 x 8 elements.
     pub const AUTO_NORM_MAX_ELEMENTS: usize = 64;
 
     /// The method actually used for `grid`.

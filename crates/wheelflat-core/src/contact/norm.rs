@@ -23,21 +23,44 @@ use crate::error::{Error, Result};
 /// `h = a^2 / (2 R_e)`) gives `a = 3 F / (8 L E*)`; `L` solves `S_L = pi a^2`. Exact for a
 /// paraboloid, a good start for any smooth gap. Levels are measured from `min h`.
 pub(crate) fn hertz_level(h: &[f64], force: f64, e_star: f64, element_area: f64) -> f64 {
-    let mut v = h.to_vec();
-    v.sort_unstable_by(f64::total_cmp);
-    let h_min = v[0];
-    // Area {h < v[k]} is k elements; find the first k where it reaches pi a(L)^2.
-    for (k, &level) in v.iter().enumerate().skip(1) {
-        let l = level - h_min;
-        if l <= 0.0 {
-            continue;
-        }
-        let a = 3.0 * force / (8.0 * l * e_star);
-        if k as f64 * element_area >= std::f64::consts::PI * a * a {
-            return level;
-        }
+    let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
+    let h_max = h.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let range = h_max - h_min;
+    if range.is_nan() || range <= 0.0 {
+        return h_max;
     }
-    v[v.len() - 1]
+    // Reached once the area of {h < level} (k elements) covers the equivalent Hertz circle.
+    let reached = |k: usize, level: f64| {
+        let l = level - h_min;
+        l > 0.0 && {
+            let a = 3.0 * force / (8.0 * l * e_star);
+            k as f64 * element_area >= std::f64::consts::PI * a * a
+        }
+    };
+    // The condition is monotonic in the level: find its bin in a histogram (one pass), then sort
+    // only that bin's values.
+    const BINS: usize = 256;
+    let bin = |x: f64| (((x - h_min) / range * BINS as f64) as usize).min(BINS - 1);
+    let mut counts = [0usize; BINS];
+    for &x in h {
+        counts[bin(x)] += 1;
+    }
+    let mut below = 0;
+    for (b, &c) in counts.iter().enumerate() {
+        let top = h_min + range * (b + 1) as f64 / BINS as f64;
+        if reached(below + c, top) {
+            let mut vals: Vec<f64> = h.iter().copied().filter(|&x| bin(x) == b).collect();
+            vals.sort_unstable_by(f64::total_cmp);
+            for (k, &level) in vals.iter().enumerate() {
+                if reached(below + k, level) {
+                    return level;
+                }
+            }
+            return top;
+        }
+        below += c;
+    }
+    h_max
 }
 
 /// Initial contact set: the warm start's support, or the region where the gap is small.
