@@ -6,7 +6,6 @@ import time
 
 import pytest
 from sweep_standin import build_table, oscillator_run
-
 from wheelflat_rs import study as st
 from wheelflat_rs.distributed import Deferred, ResultStore, execute
 
@@ -109,7 +108,7 @@ def test_a_worker_killed_mid_sweep_loses_and_duplicates_nothing(client):
         os.kill(pid, signal.SIGKILL)
 
     remote = execute(runs, oscillator_run, scheduler=client, chunk_size=2, on_chunk=kill_one)
-    assert killed
+    assert killed and killed[0] in workers_before
     deadline = time.monotonic() + 30
     while killed[0] in client.scheduler_info()["workers"] and time.monotonic() < deadline:
         time.sleep(0.1)
@@ -131,9 +130,7 @@ def test_interrupted_cluster_sweep_resumes(client, tmp_path):
             raise Stop
 
     with pytest.raises(Stop):
-        execute(
-            runs, oscillator_run, scheduler=client, chunk_size=2, store=tmp_path, on_chunk=stop
-        )
+        execute(runs, oscillator_run, scheduler=client, chunk_size=2, store=tmp_path, on_chunk=stop)
     done = ResultStore(tmp_path).done_ids()
     assert 4 <= len(done) < len(runs)
     resumed = execute(runs, oscillator_run, scheduler=client, chunk_size=2, store=tmp_path)
