@@ -387,3 +387,16 @@ def test_core_imports_without_the_optional_packages(tmp_path):
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"
+
+
+def test_run_grid_hashes_the_shared_objects_into_the_ids(tmp_path):
+    from wheelflat_rs.distributed import run_grid
+
+    grid = {"speed_kmh": [20.0, 60.0]}
+    a = run_grid(oscillator_run, {}, grid, shared={"table": {"scale": 1.0}}, store=tmp_path)
+    b = run_grid(oscillator_run, {}, grid, shared={"table": {"scale": 2.0}}, store=tmp_path)
+    assert set(a["run_id"]).isdisjoint(b["run_id"])  # another table: other runs, not reused
+    assert list(b["peak_force"]) != list(a["peak_force"])
+    again = run_grid(oscillator_run, {}, grid, shared={"table": {"scale": 1.0}})
+    pd.testing.assert_frame_equal(again, a, check_exact=True)
+    assert len(ResultStore(tmp_path).load()) == 4

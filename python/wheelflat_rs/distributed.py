@@ -44,12 +44,13 @@ from pathlib import Path
 from typing import Any
 
 from ._progress import Progress
-from .study import Run, Study, load_study
+from .study import Run, Study, grid_runs, load_study
 
 __all__ = [
     "Deferred",
     "ResultStore",
     "execute",
+    "run_grid",
     "run_study",
     "run_study_file",
 ]
@@ -328,8 +329,7 @@ def _iter_dask(
     resolved = dict(shared)
     resolved.update(futures_shared)
     if window is None:
-        nthreads = sum(client.nthreads().values()) or 1
-        window = 2 * nthreads
+        window = _default_window(sum(client.nthreads().values()) or 1)
 
     def submit(chunk: list[Run]):
         payload = [(r.run_id, r.index, r.params) for r in chunk]
@@ -376,6 +376,13 @@ def _iter_dask(
 # The engine
 
 
+def _default_window(n_workers: int) -> int:
+    # Enough chunks in flight that no worker waits for a round trip to this process (measured:
+    # a window of 4 tasks on 2 workers costs ~3x the per-task latency of a window of 32), few
+    # enough that a study of millions of runs never holds more than a handful of chunks at once.
+    return max(32, 4 * n_workers)
+
+
 def execute(
     runs: Sequence[Run],
     run_fn: RunFn,
@@ -397,7 +404,7 @@ def execute(
     Dask; it returns a mapping of outputs (scalars, or arrays stored as lists). ``shared`` maps
     names (those a run lists in ``Run.needs``) to objects passed once per worker (see the module
     docs). ``chunk_size`` runs make one task (default: enough for about four tasks per worker,
-    at most 64 runs). ``window`` bounds the chunks in flight (default twice the workers).
+    at most 64 runs). ``window`` bounds the chunks in flight (default ``max(32, 4 * workers)``).
     ``on_error="raise"`` stops at the first failing run; ``"record"`` stores the error message in
     an ``error`` column and goes on. ``on_chunk(n_done_chunks, rows)`` is called on this process
     after every chunk is collected (and stored): an exception there stops the sweep, keeping
@@ -481,7 +488,7 @@ def execute(
                 return {k: per_chunk[k] for r in chunk for k in r.needs}
 
             stream = _iter_executor(
-                executor, run_fn, chunks, shared_for, on_error, window or 2 * n_workers
+                executor, run_fn, chunks, shared_for, on_error, window or _default_window(n_workers)
             )
         with Progress(len(runs), desc=desc, enabled=progress) as bar:
             bar.update(len(runs) - len(todo))
@@ -505,6 +512,30 @@ def execute(
         if own_client:
             client.close()
     return _to_frame(tables, ids)
+
+
+def run_grid(
+    run_fn: RunFn,
+    fixed: Mapping[str, Any],
+    grid: Mapping[str, Sequence[Any]],
+    *,
+    shared: Mapping[str, Any] | None = None,
+    scheduler: Any = None,
+    store: str | os.PathLike | None = None,
+    **kwargs: Any,
+):
+    """Every combination of ``grid`` (with ``fixed``) through ``run_fn``; a DataFrame.
+
+    ``shared`` objects (e.g. the track, vehicle and flat of a sweep) go to every run and are
+    hashed into the run ids, so a store is only resumed by the same sweep of the same objects.
+    """
+    shared = dict(shared or {})
+    context = content_key(sorted(shared.items())) if shared else ""
+    runs = [
+        Run(r.run_id, r.index, r.params, tuple(shared))
+        for r in grid_runs(fixed, grid, context=context)
+    ]
+    return execute(runs, run_fn, scheduler=scheduler, store=store, shared=shared, **kwargs)
 
 
 # ---------------------------------------------------------------------------------------------
