@@ -38,7 +38,7 @@ import pickle
 import threading
 import uuid
 from collections import OrderedDict
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -472,9 +472,10 @@ def execute(
 
     tables = st.tables() if st is not None else []
     n_chunks = 0
+    stream: Iterator | None = None
     try:
         if client is not None:
-            stream: Iterable = _iter_dask(client, run_fn, chunks, shared, on_error, window)
+            stream = _iter_dask(client, run_fn, chunks, shared, on_error, window)
         else:
             if scheduler == "processes":
                 per_chunk = {
@@ -507,6 +508,8 @@ def execute(
                 if on_chunk is not None:
                     on_chunk(n_chunks, rows)
     finally:
+        if stream is not None:
+            stream.close()  # cancels the chunks still in flight, now rather than at collection
         if own_executor:
             executor.shutdown(wait=True, cancel_futures=True)
         if own_client:
