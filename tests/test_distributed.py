@@ -35,6 +35,9 @@ STUDY = """
 
     [grid.track]
     stiffness = [1.0e8, 2.0e8]
+
+    [fixed.track.railpad]
+    damping = 2.0e4
 """
 
 
@@ -55,6 +58,7 @@ def test_grid_expansion_order_and_values(tmp_path):
     p = pts[0]
     assert p["flat.depth"] == 1e-4 and p["contact"] == "hertz"
     assert p["track.preset"] == "case_a" and p["flat.type"] == "fresh"
+    assert p["track.railpad.damping"] == 2e4
     assert study.chunk_size == 3 and study.name == "demo"
 
 
@@ -93,7 +97,8 @@ def test_run_ids_stable_across_expansions(tmp_path):
         ("[studdy]\nname='x'", "studdy"),
         ("[study]\nchunksize=3", "chunksize"),
         ("[grid]\nspeed=[1.0]", "speed"),
-        ("[fixed]\nflat.depth.x=1.0", "flat.depth"),
+        ("[fixed]\nflat.depth.x=1.0", "flat.depth.x"),
+        ("[grid.flat.shape]\nx=[1.0]", "flat.shape.x"),
         ("[grid.wheel]\nradius=[0.4]", "grid.wheel"),
         ("[monte_carlo]\nsamples=3\nspeed_kmh={dist='normal', mean=1.0, sd=1.0}", "sd"),
         ("[monte_carlo]\nsamples=3\nspeed_kmh={dist='gauss', mean=1.0}", "gauss"),

@@ -67,6 +67,7 @@ __all__ = ["Run", "Study", "load_study", "run_id"]
 SCALAR_PARAMETERS = ("speed_kmh", "contact", "integrator")
 #: Parameter groups whose members are free-form names (validated where they are used).
 GROUPS = ("flat", "track", "vehicle", "simulate", "table")
+NESTED_GROUPS = ("track", "vehicle")
 #: Values every run gets unless the study says otherwise.
 DEFAULTS: dict[str, Any] = {
     "track.preset": "case_a",
@@ -236,10 +237,12 @@ def _check_name(key: str, section: str) -> None:
     if key == "sample":
         raise ValueError(f"{section}.sample: 'sample' is reserved for the Monte Carlo index")
     if rest:
-        if head not in GROUPS or "." in rest:
+        # Track and vehicle parameters are nested (track.railpad.stiffness); the others are flat.
+        if head not in GROUPS or ("." in rest and head not in NESTED_GROUPS):
             raise ValueError(
                 f"unknown parameter '{section}.{key}': a dotted name must be "
-                f"<group>.<name> with group one of {', '.join(GROUPS)}"
+                f"<group>.<name> with group one of {', '.join(GROUPS)} "
+                f"(<group>.<section>.<name> for {', '.join(NESTED_GROUPS)})"
             )
     elif key not in SCALAR_PARAMETERS:
         raise ValueError(
@@ -249,21 +252,32 @@ def _check_name(key: str, section: str) -> None:
         )
 
 
+def _is_leaf(value: Any, leaf_tables: bool) -> bool:
+    return not isinstance(value, dict) or (leaf_tables and "dist" in value)
+
+
 def _flatten(section: str, table: Mapping[str, Any], *, leaf_tables: bool) -> dict[str, Any]:
-    """``{"flat": {"length": x}}`` -> ``{"flat.length": x}`` (groups one level deep)."""
+    """``{"track": {"railpad": {"stiffness": x}}}`` -> ``{"track.railpad.stiffness": x}``.
+
+    With ``leaf_tables`` a table holding ``dist`` is a value (a Monte Carlo distribution).
+    """
     out: dict[str, Any] = {}
-    for key, value in table.items():
-        if isinstance(value, dict) and key in GROUPS and not (leaf_tables and "dist" in value):
-            for sub, v in value.items():
-                if isinstance(v, dict) and not leaf_tables:
-                    raise ValueError(f"{section}.{key}.{sub}: expected a value, got a table")
-                out[f"{key}.{sub}"] = v
-        elif isinstance(value, dict) and not (leaf_tables and "dist" in value):
+
+    def walk(prefix: str, value: Any) -> None:
+        if _is_leaf(value, leaf_tables):
+            out[prefix] = value
+            return
+        head = prefix.partition(".")[0]
+        if head not in GROUPS:
             raise ValueError(
-                f"unknown parameter group '{section}.{key}' (expected one of {', '.join(GROUPS)})"
+                f"unknown parameter group '{section}.{prefix}' "
+                f"(expected one of {', '.join(GROUPS)})"
             )
-        else:
-            out[key] = value
+        for sub, v in value.items():
+            walk(f"{prefix}.{sub}", v)
+
+    for key, value in table.items():
+        walk(key, value)
     return out
 
 
