@@ -405,3 +405,16 @@ def test_run_grid_hashes_the_shared_objects_into_the_ids(tmp_path):
     again = run_grid(oscillator_run, {}, grid, shared={"table": {"scale": 1.0}})
     pd.testing.assert_frame_equal(again, a, check_exact=True)
     assert len(ResultStore(tmp_path).load()) == 4
+
+
+def test_unpicklable_objects_are_named_before_anything_runs():
+    import threading
+
+    runs = [st.Run(r.run_id, r.index, r.params, ("lock",)) for r in standin_runs()[:2]]
+    shared = {"lock": threading.Lock()}
+    # threads share memory: nothing to pickle
+    assert len(execute(runs, oscillator_run, shared=shared)) == 2
+    with pytest.raises(TypeError, match=r"shared\['lock'\].*cannot be pickled"):
+        execute(runs, oscillator_run, shared=shared, scheduler="processes")
+    with pytest.raises(TypeError, match="run_fn"):
+        execute(runs, lambda p, s: {}, shared={"lock": 1}, scheduler="processes")

@@ -376,6 +376,18 @@ def _iter_dask(
 # The engine
 
 
+def _check_picklable(run_fn: RunFn, shared: Mapping[str, Any], dumps: Callable) -> None:
+    """Fail early, naming the culprit, when something cannot travel to another process."""
+    for name, obj in [("run_fn", run_fn), *((f"shared[{k!r}]", v) for k, v in shared.items())]:
+        try:
+            dumps(obj)
+        except Exception as exc:
+            raise TypeError(
+                f"{name} ({type(obj).__name__}) cannot be pickled, so it cannot be sent to "
+                f"another process: {exc}. Use scheduler='threads', or a picklable object"
+            ) from exc
+
+
 def _default_window(n_workers: int) -> int:
     # Enough chunks in flight that no worker waits for a round trip to this process (measured:
     # a window of 4 tasks on 2 workers costs ~3x the per-task latency of a window of 32), few
@@ -462,6 +474,11 @@ def execute(
             "dask.distributed.Client, a scheduler address ('tcp://host:8786') or an Executor"
         )
 
+    if client is not None:
+        # Dask falls back to cloudpickle (lambdas, functions of __main__), processes do not.
+        _check_picklable(run_fn, shared, _require("distributed.protocol.pickle", "Dask").dumps)
+    elif scheduler == "processes":
+        _check_picklable(run_fn, shared, pickle.dumps)
     if client is not None:
         n_workers = max(sum(client.nthreads().values()), 1)
     else:
