@@ -309,7 +309,8 @@ def test_interrupted_store_resumes_to_the_same_dataset(tmp_path, scheduler):
         )
     store = ResultStore(tmp_path / "cut")
     done = store.done_ids()
-    assert 6 <= len(done) < len(runs)  # at least the three chunks seen, not everything
+    assert len(store.parts()) == 3  # the chunks collected before the stop, no more
+    assert 5 <= len(done) <= 6 < len(runs)  # chunks of two runs, the last chunk of one
     partial = store.load()
     assert len(partial) == len(done)
 

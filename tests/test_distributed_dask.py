@@ -131,7 +131,7 @@ def test_interrupted_cluster_sweep_resumes(client, tmp_path):
 
     with pytest.raises(Stop):
         execute(runs, oscillator_run, scheduler=client, chunk_size=2, store=tmp_path, on_chunk=stop)
-    done = ResultStore(tmp_path).done_ids()
-    assert 4 <= len(done) < len(runs)
+    store = ResultStore(tmp_path)
+    assert len(store.parts()) == 2 and len(store.done_ids()) == 4 < len(runs)
     resumed = execute(runs, oscillator_run, scheduler=client, chunk_size=2, store=tmp_path)
     pd.testing.assert_frame_equal(resumed, full, check_exact=True)
