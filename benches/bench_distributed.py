@@ -18,7 +18,6 @@ import time
 import warnings
 
 import numpy as np
-
 from wheelflat_rs import study as st
 from wheelflat_rs.distributed import execute
 
