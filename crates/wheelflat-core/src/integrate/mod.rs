@@ -1,1 +1,521 @@
 //! Explicit Runge-Kutta integrators: fixed-step RK4 and adaptive Dormand-Prince RK45.
+//!
+//! Both work on a first-order system `y' = f(t, y)` ([`OdeSystem`]) with caller-owned buffers:
+//! the work vectors are allocated once per integration, never per step.
+//!
+//! - [`rk4`]: the classical 4-stage method with a fixed step; output times are hit exactly by
+//!   shortening the step that would pass them (step clipping).
+//! - [`rk45`]: Dormand & Prince RK5(4)7M (Hairer, Norsett & Wanner, Solving ODEs I, sec. II.5),
+//!   FSAL, local extrapolation (the 5th-order solution is propagated). Error norm
+//!   `sqrt(mean((e_i / (atol_i + rtol max(|y_i|, |y_new,i|)))^2))`, step accepted when <= 1,
+//!   new step `h * clamp(0.9 err^(-1/5), 0.2, 5)` (no growth right after a rejection), a step
+//!   ceiling `max_step`. Output at requested times comes from the 4th-order continuous
+//!   extension of Shampine (1986) as given by Hairer et al. (dense output `contd5`), so output
+//!   times never constrain the step.
+//!
+//! A state that becomes non-finite stops the integration with [`Error::Integration`].
+
+use crate::error::{check_positive, Error, Result};
+
+/// A first-order system `y' = f(t, y)`.
+pub trait OdeSystem {
+    /// Size of the state.
+    fn dim(&self) -> usize;
+    /// Writes `f(t, y)` to `dydt`.
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]);
+}
+
+/// Counters of one integration.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct IntegrationStats {
+    /// Right-hand side evaluations.
+    pub rhs_evaluations: usize,
+    /// Accepted steps.
+    pub accepted_steps: usize,
+    /// Rejected steps (RK45 only).
+    pub rejected_steps: usize,
+    /// Smallest accepted step (s).
+    pub min_step: f64,
+    /// Largest accepted step (s).
+    pub max_step: f64,
+}
+
+fn check_times(t0: f64, t_out: &[f64]) -> Result<()> {
+    if !t0.is_finite() {
+        return Err(Error::invalid("t0", t0, "a finite time"));
+    }
+    let mut prev = t0;
+    for (i, &t) in t_out.iter().enumerate() {
+        if !t.is_finite() || t < prev {
+            return Err(Error::invalid(
+                format!("output_times[{i}]"),
+                t,
+                "finite, non-decreasing output times >= t0",
+            ));
+        }
+        prev = t;
+    }
+    Ok(())
+}
+
+fn finite(y: &[f64]) -> bool {
+    y.iter().all(|v| v.is_finite())
+}
+
+/// Fixed-step RK4 from `t0`, reporting the state at every time of `t_out` (sorted, `>= t0`)
+/// through `observe(sys, index, t, y)`, and after every step through `on_step(sys, t, y)`.
+pub fn rk4<S: OdeSystem>(
+    sys: &mut S,
+    t0: f64,
+    y0: &[f64],
+    step: f64,
+    t_out: &[f64],
+    mut observe: impl FnMut(&mut S, usize, f64, &[f64]),
+    mut on_step: impl FnMut(&mut S, f64, &[f64]),
+) -> Result<IntegrationStats> {
+    check_positive("step", step)?;
+    check_times(t0, t_out)?;
+    let n = sys.dim();
+    if y0.len() != n {
+        return Err(Error::invalid(
+            "y0",
+            y0.len(),
+            format!("a state of length {n}"),
+        ));
+    }
+    let mut y = y0.to_vec();
+    let (mut k1, mut k2, mut k3, mut k4, mut yt) = (
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+    );
+    let mut stats = IntegrationStats {
+        min_step: f64::INFINITY,
+        ..Default::default()
+    };
+    let mut t = t0;
+    for (idx, &target) in t_out.iter().enumerate() {
+        while target - t > 1e-12 * step {
+            // Clip the last step onto the output time; a sliver below 1e-12 h is rounding.
+            let h = step.min(target - t);
+            sys.rhs(t, &y, &mut k1);
+            for i in 0..n {
+                yt[i] = y[i] + 0.5 * h * k1[i];
+            }
+            sys.rhs(t + 0.5 * h, &yt, &mut k2);
+            for i in 0..n {
+                yt[i] = y[i] + 0.5 * h * k2[i];
+            }
+            sys.rhs(t + 0.5 * h, &yt, &mut k3);
+            for i in 0..n {
+                yt[i] = y[i] + h * k3[i];
+            }
+            sys.rhs(t + h, &yt, &mut k4);
+            for i in 0..n {
+                y[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+            }
+            t = if target - (t + h) <= 1e-12 * step {
+                target
+            } else {
+                t + h
+            };
+            stats.rhs_evaluations += 4;
+            stats.accepted_steps += 1;
+            stats.min_step = stats.min_step.min(h);
+            stats.max_step = stats.max_step.max(h);
+            if !finite(&y) {
+                return Err(Error::Integration {
+                    time: t,
+                    detail: "the state became non-finite (NaN or infinity); the step may be \
+                             too large for the stiffest mode"
+                        .into(),
+                });
+            }
+            on_step(sys, t, &y);
+        }
+        observe(sys, idx, target, &y);
+    }
+    Ok(stats)
+}
+
+/// Settings of the adaptive RK45.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rk45Options {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance of each state component (one value, or one per component).
+    pub atol: Vec<f64>,
+    /// Step ceiling (s).
+    pub max_step: f64,
+    /// First trial step (s).
+    pub first_step: f64,
+    /// Limit on the number of steps (accepted + rejected).
+    pub max_steps: usize,
+}
+
+impl Default for Rk45Options {
+    fn default() -> Self {
+        Rk45Options {
+            rtol: 1e-6,
+            atol: vec![1e-9],
+            max_step: f64::INFINITY,
+            first_step: 1e-6,
+            max_steps: 10_000_000,
+        }
+    }
+}
+
+// Dormand-Prince 5(4) coefficients.
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+// Error coefficients: 5th-order minus 4th-order weights.
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+// Continuous extension (Shampine 1986; Hairer et al. dense output).
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+/// Adaptive Dormand-Prince RK45 from `t0` to the last of `t_out`, reporting the dense-output
+/// state at each time of `t_out` through `observe(sys, index, t, y)`, and the state after each
+/// accepted step through `on_step(sys, t, y)`.
+pub fn rk45<S: OdeSystem>(
+    sys: &mut S,
+    t0: f64,
+    y0: &[f64],
+    t_out: &[f64],
+    opts: &Rk45Options,
+    mut observe: impl FnMut(&mut S, usize, f64, &[f64]),
+    mut on_step: impl FnMut(&mut S, f64, &[f64]),
+) -> Result<IntegrationStats> {
+    check_times(t0, t_out)?;
+    let n = sys.dim();
+    if y0.len() != n {
+        return Err(Error::invalid(
+            "y0",
+            y0.len(),
+            format!("a state of length {n}"),
+        ));
+    }
+    check_positive("rtol", opts.rtol)?;
+    if !(opts.max_step > 0.0) {
+        return Err(Error::invalid(
+            "max_step",
+            opts.max_step,
+            "a step ceiling > 0 (s)",
+        ));
+    }
+    check_positive("first_step", opts.first_step)?;
+    if opts.atol.len() != 1 && opts.atol.len() != n {
+        return Err(Error::invalid(
+            "atol",
+            format!("length {}", opts.atol.len()),
+            format!("one value or {n} values"),
+        ));
+    }
+    for (i, a) in opts.atol.iter().enumerate() {
+        check_positive(&format!("atol[{i}]"), *a)?;
+    }
+    let atol = |i: usize| {
+        if opts.atol.len() == 1 {
+            opts.atol[0]
+        } else {
+            opts.atol[i]
+        }
+    };
+    let mut stats = IntegrationStats {
+        min_step: f64::INFINITY,
+        ..Default::default()
+    };
+    let Some(&t_end) = t_out.last() else {
+        return Ok(stats);
+    };
+    let mut y = y0.to_vec();
+    let mut k: Vec<Vec<f64>> = (0..7).map(|_| vec![0.0; n]).collect();
+    let mut yt = vec![0.0; n];
+    let mut ynew = vec![0.0; n];
+    let mut dense = vec![0.0; n];
+    let mut t = t0;
+    let mut next_out = 0usize;
+    while next_out < t_out.len() && t_out[next_out] <= t0 {
+        observe(sys, next_out, t_out[next_out], &y);
+        next_out += 1;
+    }
+    sys.rhs(t, &y, &mut k[0]);
+    stats.rhs_evaluations += 1;
+    let mut h = opts.first_step.min(opts.max_step);
+    let mut rejected_last = false;
+    let mut steps = 0usize;
+    while next_out < t_out.len() {
+        steps += 1;
+        if steps > opts.max_steps {
+            return Err(Error::Integration {
+                time: t,
+                detail: format!("step limit {} reached", opts.max_steps),
+            });
+        }
+        let last = t + h >= t_end;
+        if last {
+            h = t_end - t;
+        }
+        if h <= 1e-14 * t.abs().max(1e-300) {
+            return Err(Error::Integration {
+                time: t,
+                detail: format!("step size underflow (h = {h:.3e} s)"),
+            });
+        }
+        // Stages 2..7.
+        let (k1, rest) = k.split_at_mut(1);
+        let k1 = &k1[0];
+        let [k2, k3, k4, k5, k6, k7] = rest else {
+            unreachable!("seven stage buffers")
+        };
+        for i in 0..n {
+            yt[i] = y[i] + h * A21 * k1[i];
+        }
+        sys.rhs(t + C2 * h, &yt, k2);
+        for i in 0..n {
+            yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
+        }
+        sys.rhs(t + C3 * h, &yt, k3);
+        for i in 0..n {
+            yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+        }
+        sys.rhs(t + C4 * h, &yt, k4);
+        for i in 0..n {
+            yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+        }
+        sys.rhs(t + C5 * h, &yt, k5);
+        for i in 0..n {
+            yt[i] =
+                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        }
+        sys.rhs(t + h, &yt, k6);
+        for i in 0..n {
+            ynew[i] =
+                y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+        }
+        let t_new = if last { t_end } else { t + h };
+        sys.rhs(t_new, &ynew, k7);
+        stats.rhs_evaluations += 6;
+        let mut err2 = 0.0;
+        for i in 0..n {
+            let e =
+                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            let sc = atol(i) + opts.rtol * y[i].abs().max(ynew[i].abs());
+            err2 += (e / sc) * (e / sc);
+        }
+        let err = (err2 / n as f64).sqrt();
+        if !err.is_finite() {
+            if !finite(&ynew) && h < 1e-12 {
+                return Err(Error::Integration {
+                    time: t,
+                    detail: "the state became non-finite (NaN or infinity)".into(),
+                });
+            }
+            h *= 0.2;
+            rejected_last = true;
+            stats.rejected_steps += 1;
+            continue;
+        }
+        if err > 1.0 {
+            h *= (0.9 * err.powf(-0.2)).max(0.2);
+            rejected_last = true;
+            stats.rejected_steps += 1;
+            continue;
+        }
+        // Accepted: dense output for every requested time inside (t, t_new].
+        while next_out < t_out.len() && t_out[next_out] <= t_new {
+            let to = t_out[next_out];
+            let th = ((to - t) / h).clamp(0.0, 1.0);
+            let th1 = 1.0 - th;
+            for i in 0..n {
+                let ydiff = ynew[i] - y[i];
+                let bspl = h * k1[i] - ydiff;
+                let r4 = ydiff - h * k7[i] - bspl;
+                let r5 = h
+                    * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+                dense[i] = y[i] + th * (ydiff + th1 * (bspl + th * (r4 + th1 * r5)));
+            }
+            observe(sys, next_out, to, &dense);
+            next_out += 1;
+        }
+        stats.accepted_steps += 1;
+        stats.min_step = stats.min_step.min(h);
+        stats.max_step = stats.max_step.max(h);
+        std::mem::swap(&mut y, &mut ynew);
+        t = t_new;
+        // FSAL: the last stage is the first stage of the next step.
+        k.swap(0, 6);
+        on_step(sys, t, &y);
+        let mut fac = if err > 0.0 { 0.9 * err.powf(-0.2) } else { 5.0 };
+        fac = fac.clamp(0.2, 5.0);
+        if rejected_last {
+            fac = fac.min(1.0);
+        }
+        rejected_last = false;
+        h = (h * fac).min(opts.max_step);
+    }
+    Ok(stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Damped oscillator x'' + 2 z w x' + w^2 x = 0, x(0) = 1, x'(0) = 0: closed form.
+    struct Osc {
+        w: f64,
+        z: f64,
+    }
+    impl OdeSystem for Osc {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&mut self, _t: f64, y: &[f64], d: &mut [f64]) {
+            d[0] = y[1];
+            d[1] = -self.w * self.w * y[0] - 2.0 * self.z * self.w * y[1];
+        }
+    }
+    fn exact(o: &Osc, t: f64) -> f64 {
+        let wd = o.w * (1.0 - o.z * o.z).sqrt();
+        (-o.z * o.w * t).exp() * ((wd * t).cos() + o.z * o.w / wd * (wd * t).sin())
+    }
+
+    #[test]
+    fn rk4_is_fourth_order() {
+        let mut o = Osc { w: 2.0, z: 0.05 };
+        let mut errs = vec![];
+        for h in [0.04, 0.02, 0.01] {
+            let mut x = 0.0;
+            rk4(
+                &mut o,
+                0.0,
+                &[1.0, 0.0],
+                h,
+                &[4.0],
+                |_, _, _, y| x = y[0],
+                |_, _, _| {},
+            )
+            .expect("rk4");
+            errs.push((x - exact(&Osc { w: 2.0, z: 0.05 }, 4.0)).abs());
+        }
+        for w in errs.windows(2) {
+            let order = (w[0] / w[1]).log2();
+            assert!((order - 4.0).abs() < 0.15, "order {order}, {errs:?}");
+        }
+    }
+
+    #[test]
+    fn rk45_meets_tolerance_and_dense_output_is_accurate() {
+        let o0 = Osc { w: 2.0, z: 0.05 };
+        let times: Vec<f64> = (1..=200).map(|i| 0.05 * i as f64).collect();
+        for tol in [1e-5, 1e-8] {
+            let mut o = Osc { w: 2.0, z: 0.05 };
+            let opts = Rk45Options {
+                rtol: tol,
+                atol: vec![tol],
+                ..Default::default()
+            };
+            let mut worst: f64 = 0.0;
+            let stats = rk45(
+                &mut o,
+                0.0,
+                &[1.0, 0.0],
+                &times,
+                &opts,
+                |_, _, t, y| worst = worst.max((y[0] - exact(&o0, t)).abs()),
+                |_, _, _| {},
+            )
+            .expect("rk45");
+            // Global error stays within a small multiple of the local tolerance.
+            assert!(worst < 20.0 * tol, "tol {tol}: error {worst}, {stats:?}");
+            assert!(worst > 1e-3 * tol, "suspiciously exact: {worst}");
+        }
+    }
+
+    #[test]
+    fn rk45_respects_step_ceiling_and_rejects() {
+        let mut o = Osc { w: 50.0, z: 0.0 };
+        let opts = Rk45Options {
+            rtol: 1e-9,
+            atol: vec![1e-9],
+            max_step: 1e-3,
+            first_step: 0.5,
+            ..Default::default()
+        };
+        let s = rk45(
+            &mut o,
+            0.0,
+            &[1.0, 0.0],
+            &[0.1],
+            &opts,
+            |_, _, _, _| {},
+            |_, _, _| {},
+        )
+        .expect("rk45");
+        assert!(s.max_step <= 1e-3 + 1e-15);
+        let opts = Rk45Options {
+            first_step: 0.5,
+            max_step: 1.0,
+            ..opts
+        };
+        let s = rk45(
+            &mut o,
+            0.0,
+            &[1.0, 0.0],
+            &[0.1],
+            &opts,
+            |_, _, _, _| {},
+            |_, _, _| {},
+        )
+        .expect("rk45");
+        assert!(s.rejected_steps > 0);
+    }
+
+    #[test]
+    fn nan_is_an_error() {
+        let mut o = Osc { w: 1.0, z: 0.0 };
+        let e = rk4(
+            &mut o,
+            0.0,
+            &[f64::NAN, 0.0],
+            0.1,
+            &[1.0],
+            |_, _, _, _| {},
+            |_, _, _| {},
+        );
+        assert!(matches!(e, Err(Error::Integration { .. })));
+    }
+}

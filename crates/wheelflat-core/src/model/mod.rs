@@ -1,1 +1,333 @@
-//! The coupled vehicle-track model (physics reference, section 4).
+//! The coupled vehicle-track model (physics reference, section 4) and its simulation driver.
+//!
+//! - [`contact`]: contact laws (Hertz eq. 1, the power-law table of eq. 10, direct tables);
+//! - [`irregularity`]: the sampled wheel-centre drop `r(s)`;
+//! - [`system`]: the coupled ODE (eq. 3 for rails and sleepers, eq. 4 for the vehicle) and its
+//!   static equilibrium;
+//! - [`simulate`]: one run from static equilibrium through the flat impact.
+//!
+//! A run: the wheelset moves at constant speed `v`; the flat (on `flat_wheel`) meets the rail at
+//! `x_f` (default: in the bay containing the middle of the track, `1/sqrt(2)` of a bay after its
+//! first sleeper). The run starts `time_before` before the flat's leading sample reaches the
+//! contact, from the static equilibrium at that position, and ends `time_after` after its last
+//! sample has passed.
+
+pub mod contact;
+pub mod irregularity;
+pub mod system;
+
+use crate::error::{check_positive, Error, Result};
+use crate::integrate::{rk4, rk45, IntegrationStats, Rk45Options};
+use crate::track::TrackModel;
+use crate::vehicle::Vehicle;
+pub use contact::{ContactLaw, ForceTable, Hertz, PowerLawTable};
+pub use irregularity::SampledIrregularity;
+use std::sync::Arc;
+pub use system::{ContactPoint, CoupledModel};
+
+/// Time integrator of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Integrator {
+    /// Fixed-step RK4 with this step (s); it must resolve the highest kept mode (`h w_max <= 1`).
+    Rk4 {
+        /// Step (s).
+        step: f64,
+    },
+    /// Adaptive Dormand-Prince RK45.
+    Rk45 {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Displacement tolerance (m), scaled per state component.
+        atol: f64,
+        /// Step ceiling (s).
+        max_step: f64,
+    },
+}
+
+impl Default for Integrator {
+    fn default() -> Self {
+        Integrator::Rk45 {
+            rtol: 1e-6,
+            atol: 1e-10,
+            max_step: 1e-4,
+        }
+    }
+}
+
+/// Settings of one run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSettings {
+    /// Speed (m/s).
+    pub speed: f64,
+    /// Wheel carrying the flat (0 left, 1 right).
+    pub flat_wheel: usize,
+    /// Rail position where the flat centre meets the rail (m); `None` for the default.
+    pub flat_position: Option<f64>,
+    /// Time simulated before the flat reaches the contact (s).
+    pub time_before: f64,
+    /// Time simulated after the flat has passed (s).
+    pub time_after: f64,
+    /// Spacing of the output samples (s).
+    pub output_step: f64,
+    /// Integrator.
+    pub integrator: Integrator,
+}
+
+impl Default for RunSettings {
+    fn default() -> Self {
+        RunSettings {
+            speed: 50.0 / 3.6,
+            flat_wheel: 0,
+            flat_position: None,
+            time_before: 0.002,
+            time_after: 0.025,
+            output_step: 1e-5,
+            integrator: Integrator::default(),
+        }
+    }
+}
+
+/// Output of one run (per-wheel arrays are indexed `[wheel][sample]`).
+#[derive(Clone, Debug)]
+pub struct SimulationResult {
+    /// Sample times (s), `t = 0` at the start of the run.
+    pub time: Vec<f64>,
+    /// Contact force (N).
+    pub contact_force: [Vec<f64>; 2],
+    /// Contact compression (m).
+    pub approach: [Vec<f64>; 2],
+    /// Wheel displacement (m, down positive).
+    pub wheel_displacement: [Vec<f64>; 2],
+    /// Rail displacement under the wheel (m, down positive).
+    pub rail_displacement: [Vec<f64>; 2],
+    /// Flat position `s` relative to the contact point (m).
+    pub flat_position: Vec<f64>,
+    /// Irregularity `r(s)` seen by the flat wheel (m).
+    pub irregularity: Vec<f64>,
+    /// Largest contact force of the flat wheel (N), over the samples and every accepted step.
+    pub peak_force: f64,
+    /// Time of `peak_force` (s).
+    pub peak_time: f64,
+    /// Static contact forces (N).
+    pub static_force: [f64; 2],
+    /// Static rail displacement under the wheels (m).
+    pub static_rail_displacement: [f64; 2],
+    /// Static wheel displacement (m).
+    pub static_wheel_displacement: [f64; 2],
+    /// Intervals of lost contact `(wheel, t_start, t_end)`, zero crossings of the compression
+    /// interpolated between samples.
+    pub lost_contact: Vec<(usize, f64, f64)>,
+    /// Integrator counters.
+    pub stats: IntegrationStats,
+    /// Rail modes per rail, sleeper modes per sleeper.
+    pub n_modes: (usize, usize),
+    /// Contact position at `t = 0` and the flat's meeting point (m).
+    pub positions: (f64, f64),
+}
+
+/// Default meeting point of the flat: the bay containing the middle of the track, at `1/sqrt 2`
+/// of the bay after its first sleeper.
+pub fn default_flat_position(track: &TrackModel) -> f64 {
+    let p = &track.params;
+    let j = (p.n_bays / 2).saturating_sub(1);
+    p.sleeper_position(j) + p.sleeper_spacing * std::f64::consts::FRAC_1_SQRT_2
+}
+
+/// One run from static equilibrium.
+pub fn simulate(
+    track: Arc<TrackModel>,
+    vehicle: Vehicle,
+    law: Arc<dyn ContactLaw>,
+    irregularity: Option<SampledIrregularity>,
+    settings: &RunSettings,
+) -> Result<SimulationResult> {
+    let st = settings;
+    check_positive("speed", st.speed)?;
+    if st.speed > 200.0 {
+        return Err(Error::invalid("speed", st.speed, "a speed in (0, 200] m/s"));
+    }
+    crate::error::check_non_negative("time_before", st.time_before)?;
+    crate::error::check_non_negative("time_after", st.time_after)?;
+    check_positive("output_step", st.output_step)?;
+    let x_flat = st
+        .flat_position
+        .unwrap_or_else(|| default_flat_position(&track));
+    if !x_flat.is_finite() {
+        return Err(Error::invalid(
+            "flat_position",
+            x_flat,
+            "a finite rail position (m)",
+        ));
+    }
+    let (s_lo, s_hi) = irregularity
+        .as_ref()
+        .map(|i| i.support())
+        .unwrap_or((0.0, 0.0));
+    let s_start = s_lo - st.speed * st.time_before;
+    let duration = st.time_before + (s_hi - s_lo) / st.speed + st.time_after;
+    let x0 = x_flat + s_start;
+    let x_end = x0 + st.speed * duration;
+    let p = &track.params;
+    let (lo, hi) = (
+        2.0 * p.sleeper_spacing,
+        p.length() - 2.0 * p.sleeper_spacing,
+    );
+    if x0 < lo || x_end > hi {
+        return Err(Error::invalid(
+            "run window",
+            format!("contact from {x0:.3} m to {x_end:.3} m"),
+            format!(
+                "a window inside [{lo:.3}, {hi:.3}] m of the rail span (shorten time_before / \
+                 time_after, lower the speed or lengthen the track)"
+            ),
+        ));
+    }
+    let n_out = (duration / st.output_step).floor() as usize + 1;
+    if n_out > 5_000_000 {
+        return Err(Error::invalid(
+            "output_step",
+            st.output_step,
+            format!("a step giving at most 5e6 samples over {duration:.4} s"),
+        ));
+    }
+    let times: Vec<f64> = (0..n_out).map(|i| i as f64 * st.output_step).collect();
+    let mut model = CoupledModel::new(
+        track.clone(),
+        vehicle,
+        law,
+        irregularity,
+        st.flat_wheel,
+        x0,
+        st.speed,
+        x_flat,
+    )?;
+    let y0 = model.static_state(0.0)?;
+    let c0 = model.contact(0.0, &y0);
+    let empty = || [Vec::with_capacity(n_out), Vec::with_capacity(n_out)];
+    let mut res = SimulationResult {
+        time: times.clone(),
+        contact_force: empty(),
+        approach: empty(),
+        wheel_displacement: empty(),
+        rail_displacement: empty(),
+        flat_position: Vec::with_capacity(n_out),
+        irregularity: Vec::with_capacity(n_out),
+        peak_force: 0.0,
+        peak_time: 0.0,
+        static_force: [c0[0].force, c0[1].force],
+        static_rail_displacement: [c0[0].rail, c0[1].rail],
+        static_wheel_displacement: [c0[0].wheel, c0[1].wheel],
+        lost_contact: vec![],
+        stats: IntegrationStats::default(),
+        n_modes: (track.rail.len(), track.sleeper.len()),
+        positions: (x0, x_flat),
+    };
+    let fw = st.flat_wheel;
+    let mut peak = (f64::NEG_INFINITY, 0.0);
+    let record = |m: &mut CoupledModel, _i: usize, t: f64, y: &[f64], r: &mut SimulationResult| {
+        let c = m.contact(t, y);
+        for w in 0..2 {
+            r.contact_force[w].push(c[w].force);
+            r.approach[w].push(c[w].approach);
+            r.wheel_displacement[w].push(c[w].wheel);
+            r.rail_displacement[w].push(c[w].rail);
+        }
+        r.flat_position.push(m.flat_position(t));
+        r.irregularity.push(c[fw].irregularity);
+    };
+    let peak_ref = &mut peak;
+    let mut on_step = |m: &mut CoupledModel, t: f64, y: &[f64]| {
+        let f = m.contact(t, y)[fw].force;
+        if f > peak_ref.0 {
+            *peak_ref = (f, t);
+        }
+    };
+    let stats = match st.integrator {
+        Integrator::Rk4 { step } => {
+            check_positive("step", step)?;
+            let wmax = model.max_omega();
+            if step * wmax > 1.0 {
+                return Err(Error::invalid(
+                    "step",
+                    step,
+                    format!(
+                        "a step <= 1/w_max = {:.3e} s to resolve the highest kept mode \
+                         ({:.0} Hz) with RK4",
+                        1.0 / wmax,
+                        wmax / (2.0 * std::f64::consts::PI)
+                    ),
+                ));
+            }
+            rk4(
+                &mut model,
+                0.0,
+                &y0,
+                step,
+                &times,
+                |m, i, t, y| record(m, i, t, y, &mut res),
+                &mut on_step,
+            )?
+        }
+        Integrator::Rk45 {
+            rtol,
+            atol,
+            max_step,
+        } => {
+            check_positive("rtol", rtol)?;
+            check_positive("atol", atol)?;
+            check_positive("max_step", max_step)?;
+            let opts = Rk45Options {
+                rtol,
+                atol: model.atol_vector(atol),
+                max_step,
+                first_step: (0.1 / model.max_omega()).min(max_step),
+                max_steps: 50_000_000,
+            };
+            rk45(
+                &mut model,
+                0.0,
+                &y0,
+                &times,
+                &opts,
+                |m, i, t, y| record(m, i, t, y, &mut res),
+                &mut on_step,
+            )?
+        }
+    };
+    res.stats = stats;
+    for (i, f) in res.contact_force[fw].iter().enumerate() {
+        if *f > peak.0 {
+            peak = (*f, res.time[i]);
+        }
+    }
+    res.peak_force = peak.0.max(0.0);
+    res.peak_time = peak.1;
+    // Lost-contact intervals from the sampled compression.
+    for w in 0..2 {
+        let d = &res.approach[w];
+        let t = &res.time;
+        let cross = |i: usize| {
+            // Zero of the compression between samples i-1 and i.
+            let (a, b) = (d[i - 1], d[i]);
+            t[i - 1] + (t[i] - t[i - 1]) * a / (a - b)
+        };
+        let mut start: Option<f64> = if d[0] <= 0.0 { Some(t[0]) } else { None };
+        for i in 1..d.len() {
+            match (start, d[i] <= 0.0) {
+                (None, true) => start = Some(cross(i)),
+                (Some(t0), false) => {
+                    res.lost_contact.push((w, t0, cross(i)));
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(t0) = start {
+            res.lost_contact.push((w, t0, t[t.len() - 1]));
+        }
+    }
+    Ok(res)
+}
+
+#[cfg(test)]
+mod tests;

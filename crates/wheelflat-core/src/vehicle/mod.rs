@@ -1,1 +1,289 @@
-//! The lumped vehicle of eq. 4 (physics reference, section 4).
+//! The lumped vehicle of eq. 4: `M w'' + D w' + K w = F_ext`.
+//!
+//! Down positive. The default vehicle (parameters reference) has four degrees of freedom,
+//! `w = [z_w, theta_w, z_s0, z_s1]`: wheelset bounce and roll, and one sprung mass above each
+//! wheel's primary suspension. Wheel `i` (0 left, 1 right) sits at lateral offset
+//! `y_0 = +a`, `y_1 = -a` (`a` half the distance between the contact points), so its vertical
+//! displacement is `z_w + y_i theta_w`; the primary springs sit at `+-a_s`. External forces are
+//! gravity on every mass, a constant force on each sprung mass that makes up the static wheel
+//! load `Q` (`P = Q - (m_w / 2 + m_s) g`), and the contact forces, which push the wheels up
+//! (`F_ext = f - B^T F`, `B` the 2 x n map from `w` to the wheel displacements).
+//!
+//! A user vehicle is any `(M, D, K, f, B)` with `M` symmetric positive definite; the static
+//! contact forces follow from its own equilibrium.
+
+use crate::error::{check_finite_slice, check_positive, Error, Result};
+use nalgebra::{DMatrix, DVector};
+
+/// Parameters of the default vehicle (per wheel unless stated).
+#[derive(Clone, Debug, PartialEq)]
+pub struct VehicleParams {
+    /// Wheelset mass (kg, whole wheelset).
+    pub wheelset_mass: f64,
+    /// Wheelset roll inertia (kg m^2).
+    pub roll_inertia: f64,
+    /// Sprung mass above each wheel's primary suspension (kg).
+    pub sprung_mass: f64,
+    /// Primary suspension stiffness per wheel (N/m).
+    pub primary_stiffness: f64,
+    /// Primary suspension damping per wheel (N s/m).
+    pub primary_damping: f64,
+    /// Static wheel load (N, per wheel).
+    pub static_load: f64,
+    /// Half the lateral distance between the two contact points (m).
+    pub contact_half_spacing: f64,
+    /// Half the lateral distance between the two primary suspensions (m).
+    pub suspension_half_spacing: f64,
+    /// Gravitational acceleration (m/s^2).
+    pub gravity: f64,
+}
+
+impl Default for VehicleParams {
+    fn default() -> Self {
+        VehicleParams {
+            wheelset_mass: 1600.0,
+            roll_inertia: 800.0,
+            sprung_mass: 650.0,
+            primary_stiffness: 1.2e6,
+            primary_damping: 10e3,
+            static_load: 100e3,
+            contact_half_spacing: 0.75,
+            suspension_half_spacing: 1.0,
+            gravity: 9.81,
+        }
+    }
+}
+
+impl VehicleParams {
+    /// Builds the matrices of eq. 4.
+    pub fn build(&self) -> Result<Vehicle> {
+        check_positive("vehicle.wheelset_mass", self.wheelset_mass)?;
+        check_positive("vehicle.roll_inertia", self.roll_inertia)?;
+        check_positive("vehicle.sprung_mass", self.sprung_mass)?;
+        check_positive("vehicle.primary_stiffness", self.primary_stiffness)?;
+        crate::error::check_non_negative("vehicle.primary_damping", self.primary_damping)?;
+        check_positive("vehicle.static_load", self.static_load)?;
+        check_positive("vehicle.contact_half_spacing", self.contact_half_spacing)?;
+        check_positive(
+            "vehicle.suspension_half_spacing",
+            self.suspension_half_spacing,
+        )?;
+        crate::error::check_non_negative("vehicle.gravity", self.gravity)?;
+        let g = self.gravity;
+        let p = self.static_load - (0.5 * self.wheelset_mass + self.sprung_mass) * g;
+        if p < 0.0 {
+            return Err(Error::invalid(
+                "vehicle.static_load",
+                self.static_load,
+                format!(
+                    "at least the weight carried by one wheel, {} N",
+                    (0.5 * self.wheelset_mass + self.sprung_mass) * g
+                ),
+            ));
+        }
+        let m = DMatrix::from_diagonal(&DVector::from_vec(vec![
+            self.wheelset_mass,
+            self.roll_inertia,
+            self.sprung_mass,
+            self.sprung_mass,
+        ]));
+        // Primary spring i between the wheelset point z_w + y_i theta (y = +-a_s) and z_si.
+        let mut k = DMatrix::<f64>::zeros(4, 4);
+        let mut c = DMatrix::<f64>::zeros(4, 4);
+        for (i, y) in [self.suspension_half_spacing, -self.suspension_half_spacing]
+            .iter()
+            .enumerate()
+        {
+            let e = [
+                1.0,
+                *y,
+                if i == 0 { -1.0 } else { 0.0 },
+                if i == 1 { -1.0 } else { 0.0 },
+            ];
+            for a in 0..4 {
+                for b in 0..4 {
+                    k[(a, b)] += self.primary_stiffness * e[a] * e[b];
+                    c[(a, b)] += self.primary_damping * e[a] * e[b];
+                }
+            }
+        }
+        let f = DVector::from_vec(vec![
+            self.wheelset_mass * g,
+            0.0,
+            self.sprung_mass * g + p,
+            self.sprung_mass * g + p,
+        ]);
+        let a = self.contact_half_spacing;
+        let b = DMatrix::from_row_slice(2, 4, &[1.0, a, 0.0, 0.0, 1.0, -a, 0.0, 0.0]);
+        Vehicle::from_matrices(m, c, k, f, b)
+    }
+}
+
+/// A vehicle as the matrices of eq. 4 with precomputed `M^-1` products for the right-hand side.
+#[derive(Clone, Debug)]
+pub struct Vehicle {
+    /// Mass matrix.
+    pub mass: DMatrix<f64>,
+    /// Damping matrix.
+    pub damping: DMatrix<f64>,
+    /// Stiffness matrix.
+    pub stiffness: DMatrix<f64>,
+    /// Constant external force (gravity and static load).
+    pub force: DVector<f64>,
+    /// Map from `w` to the two wheel displacements (2 x n).
+    pub wheel_map: DMatrix<f64>,
+    /// `M^-1 D`, row-major.
+    pub(crate) minv_d: Vec<f64>,
+    /// `M^-1 K`, row-major.
+    pub(crate) minv_k: Vec<f64>,
+    /// `M^-1 f`.
+    pub(crate) minv_f: Vec<f64>,
+    /// `M^-1 B^T`, row-major n x 2.
+    pub(crate) minv_bt: Vec<f64>,
+}
+
+impl Vehicle {
+    /// A vehicle from user matrices (validated: shapes, finiteness, `M` symmetric positive
+    /// definite, `D` and `K` symmetric).
+    pub fn from_matrices(
+        mass: DMatrix<f64>,
+        damping: DMatrix<f64>,
+        stiffness: DMatrix<f64>,
+        force: DVector<f64>,
+        wheel_map: DMatrix<f64>,
+    ) -> Result<Self> {
+        let n = mass.nrows();
+        if n == 0 || n > 200 {
+            return Err(Error::invalid(
+                "vehicle.mass",
+                n,
+                "an n x n matrix, 1 <= n <= 200",
+            ));
+        }
+        for (name, m) in [
+            ("mass", &mass),
+            ("damping", &damping),
+            ("stiffness", &stiffness),
+        ] {
+            if m.nrows() != n || m.ncols() != n {
+                return Err(Error::invalid(
+                    format!("vehicle.{name}"),
+                    format!("shape ({}, {})", m.nrows(), m.ncols()),
+                    format!("shape ({n}, {n})"),
+                ));
+            }
+            check_finite_slice(&format!("vehicle.{name}"), m.as_slice())?;
+            let asym = (m - m.transpose()).abs().max();
+            if asym > 1e-9 * m.abs().max().max(1e-300) {
+                return Err(Error::invalid(
+                    format!("vehicle.{name}"),
+                    "a non-symmetric matrix",
+                    "a symmetric matrix",
+                ));
+            }
+        }
+        if force.len() != n {
+            return Err(Error::invalid(
+                "vehicle.force",
+                format!("length {}", force.len()),
+                format!("length {n}"),
+            ));
+        }
+        check_finite_slice("vehicle.force", force.as_slice())?;
+        if wheel_map.nrows() != 2 || wheel_map.ncols() != n {
+            return Err(Error::invalid(
+                "vehicle.wheel_map",
+                format!("shape ({}, {})", wheel_map.nrows(), wheel_map.ncols()),
+                format!("shape (2, {n})"),
+            ));
+        }
+        check_finite_slice("vehicle.wheel_map", wheel_map.as_slice())?;
+        let chol = mass.clone().cholesky().ok_or_else(|| {
+            Error::invalid(
+                "vehicle.mass",
+                "a matrix that is not positive definite",
+                "a symmetric positive definite mass matrix (all masses > 0)",
+            )
+        })?;
+        let minv = chol.inverse();
+        let row_major = |m: DMatrix<f64>| -> Vec<f64> {
+            let mut v = Vec::with_capacity(m.nrows() * m.ncols());
+            for i in 0..m.nrows() {
+                for j in 0..m.ncols() {
+                    v.push(m[(i, j)]);
+                }
+            }
+            v
+        };
+        Ok(Vehicle {
+            minv_d: row_major(&minv * &damping),
+            minv_k: row_major(&minv * &stiffness),
+            minv_f: (&minv * &force).as_slice().to_vec(),
+            minv_bt: row_major(&minv * wheel_map.transpose()),
+            mass,
+            damping,
+            stiffness,
+            force,
+            wheel_map,
+        })
+    }
+
+    /// Number of degrees of freedom.
+    pub fn dof(&self) -> usize {
+        self.mass.nrows()
+    }
+
+    /// Static equilibrium with the wheels held at zero displacement: `(w, F)` with
+    /// `K w + B^T F = f`, `B w = 0` (the reaction forces are the static wheel loads).
+    pub fn static_on_rigid_rails(&self) -> Result<(Vec<f64>, [f64; 2])> {
+        let n = self.dof();
+        let mut a = DMatrix::<f64>::zeros(n + 2, n + 2);
+        let mut rhs = DVector::<f64>::zeros(n + 2);
+        for i in 0..n {
+            for j in 0..n {
+                a[(i, j)] = self.stiffness[(i, j)];
+            }
+            for r in 0..2 {
+                a[(i, n + r)] = self.wheel_map[(r, i)];
+                a[(n + r, i)] = self.wheel_map[(r, i)];
+            }
+            rhs[i] = self.force[i];
+        }
+        let sol = a.lu().solve(&rhs).ok_or_else(|| {
+            Error::invalid(
+                "vehicle.stiffness",
+                "a vehicle with no static equilibrium on rigid rails",
+                "a stiffness matrix that holds every mass once the wheels are supported",
+            )
+        })?;
+        Ok((sol.as_slice()[..n].to_vec(), [sol[n], sol[n + 1]]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_vehicle_carries_the_static_load() {
+        let v = VehicleParams::default().build().expect("vehicle");
+        let (_, f) = v.static_on_rigid_rails().expect("static");
+        assert!(
+            (f[0] - 100e3).abs() < 1e-6 && (f[1] - 100e3).abs() < 1e-6,
+            "{f:?}"
+        );
+    }
+
+    #[test]
+    fn rejects_bad_vehicles() {
+        let p = VehicleParams {
+            sprung_mass: -1.0,
+            ..Default::default()
+        };
+        assert!(p.build().unwrap_err().to_string().contains("sprung_mass"));
+        let m = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, -1.0]));
+        let z = DMatrix::zeros(2, 2);
+        let e = Vehicle::from_matrices(m, z.clone(), z, DVector::zeros(2), DMatrix::zeros(2, 2));
+        assert!(e.unwrap_err().to_string().contains("positive definite"));
+    }
+}

@@ -1,0 +1,600 @@
+//! The coupled vehicle-track system as a first-order ODE, and its static equilibrium.
+//!
+//! State layout (`nr` rail modes per rail, `ns` sleepers with `nm` modes each, `nv` vehicle
+//! DOFs), all modal coordinates in the phase-space form of eq. 3:
+//!
+//! ```text
+//! [ q_rail (2 nr) | p_rail (2 nr) | q_sleeper (ns nm) | p_sleeper (ns nm) | w (nv) | w' (nv) ]
+//! q' = -2 zeta w q + p,   p' = -w^2 q + f,   f_m = sum_k phi_m(x_k) F_k
+//! ```
+//!
+//! Forces (down positive displacements; a compressive element force `P` pushes the upper body up):
+//! railpad `P = pad(u_rail(x_j) - u_seat, rate)`, on the rail `-P`, on the sleeper `+P`; ballast
+//! point `B = ballast(u_point, rate)`, on the sleeper `-B`; contact on wheel `i`
+//! `F_i = law(w_wheel,i - w_rail,i(x_c) - r_i(s), s)` (0 when negative), on the rail `+F_i`, on the
+//! vehicle `-B^T F`. The contact point moves at constant speed, `x_c = x_0 + v t`, and the flat
+//! centre meets the rail at `x_f`: `s = x_c - x_f`.
+//!
+//! The right-hand side allocates nothing: all work vectors live in the struct.
+
+use super::contact::ContactLaw;
+use super::irregularity::SampledIrregularity;
+use crate::error::{Error, Result};
+use crate::integrate::OdeSystem;
+use crate::track::TrackModel;
+use crate::vehicle::Vehicle;
+use nalgebra::{DMatrix, DVector};
+use std::sync::Arc;
+
+/// Contact quantities of one wheel at one instant.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactPoint {
+    /// Contact force (N).
+    pub force: f64,
+    /// Compression (m).
+    pub approach: f64,
+    /// Wheel displacement (m, down positive, including the drop into the flat).
+    pub wheel: f64,
+    /// Rail displacement under the wheel (m).
+    pub rail: f64,
+    /// Irregularity `r(s)` (m).
+    pub irregularity: f64,
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    // Four accumulators so the reduction vectorises; fixed order keeps results deterministic.
+    let n = a.len().min(b.len());
+    let (mut s0, mut s1, mut s2, mut s3) = (0.0, 0.0, 0.0, 0.0);
+    let chunks = n / 4;
+    for c in 0..chunks {
+        let i = 4 * c;
+        s0 += a[i] * b[i];
+        s1 += a[i + 1] * b[i + 1];
+        s2 += a[i + 2] * b[i + 2];
+        s3 += a[i + 3] * b[i + 3];
+    }
+    let mut s = (s0 + s1) + (s2 + s3);
+    for i in 4 * chunks..n {
+        s += a[i] * b[i];
+    }
+    s
+}
+
+#[inline]
+fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
+    }
+}
+
+/// The coupled vehicle-track ODE.
+pub struct CoupledModel {
+    pub(crate) track: Arc<TrackModel>,
+    pub(crate) vehicle: Vehicle,
+    pub(crate) law: Arc<dyn ContactLaw>,
+    pub(crate) irregularity: Option<SampledIrregularity>,
+    pub(crate) flat_wheel: usize,
+    pub(crate) x0: f64,
+    pub(crate) speed: f64,
+    pub(crate) x_flat: f64,
+    nr: usize,
+    ns: usize,
+    nm: usize,
+    nv: usize,
+    rail_w2: Vec<f64>,
+    rail_2zw: Vec<f64>,
+    sl_w2: Vec<f64>,
+    sl_2zw: Vec<f64>,
+    /// Flattened sleeper shapes: seats `[r * nm + k]`, ballast `[b * nm + k]`.
+    seat: Vec<f64>,
+    ballast: Vec<f64>,
+    n_ballast: usize,
+    // Work vectors.
+    phi_c: Vec<f64>,
+    qd_rail: Vec<f64>,
+    qd_sl: Vec<f64>,
+    /// Linear contact `k_ref delta` in place of the law (static solve only).
+    static_k_ref: Option<f64>,
+}
+
+impl CoupledModel {
+    /// Assembles the model; `x0` is the contact position at `t = 0`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        track: Arc<TrackModel>,
+        vehicle: Vehicle,
+        law: Arc<dyn ContactLaw>,
+        irregularity: Option<SampledIrregularity>,
+        flat_wheel: usize,
+        x0: f64,
+        speed: f64,
+        x_flat: f64,
+    ) -> Result<Self> {
+        if flat_wheel > 1 {
+            return Err(Error::invalid(
+                "flat_wheel",
+                flat_wheel,
+                "0 (left) or 1 (right)",
+            ));
+        }
+        let nr = track.rail.len();
+        let ns = track.n_sleepers();
+        let nm = track.sleeper.len();
+        let nv = vehicle.dof();
+        let rail_w2: Vec<f64> = (0..2 * nr)
+            .map(|i| track.rail.omega[i % nr].powi(2))
+            .collect();
+        let rail_2zw: Vec<f64> = (0..2 * nr)
+            .map(|i| 2.0 * track.rail.damping_ratio * track.rail.omega[i % nr])
+            .collect();
+        let sl = &track.sleeper;
+        let sl_w2: Vec<f64> = sl.omega.iter().map(|w| w * w).collect();
+        let sl_2zw: Vec<f64> = sl
+            .omega
+            .iter()
+            .zip(&sl.damping_ratio)
+            .map(|(w, z)| 2.0 * z * w)
+            .collect();
+        let seat: Vec<f64> = sl.seat[0]
+            .iter()
+            .chain(sl.seat[1].iter())
+            .copied()
+            .collect();
+        let ballast: Vec<f64> = sl.ballast.iter().flatten().copied().collect();
+        let n_ballast = sl.ballast.len();
+        Ok(CoupledModel {
+            track,
+            vehicle,
+            law,
+            irregularity,
+            flat_wheel,
+            x0,
+            speed,
+            x_flat,
+            nr,
+            ns,
+            nm,
+            nv,
+            rail_w2,
+            rail_2zw,
+            sl_w2,
+            sl_2zw,
+            seat,
+            ballast,
+            n_ballast,
+            phi_c: vec![0.0; nr],
+            qd_rail: vec![0.0; 2 * nr],
+            qd_sl: vec![0.0; ns * nm],
+            static_k_ref: None,
+        })
+    }
+
+    fn offsets(&self) -> (usize, usize, usize, usize, usize, usize) {
+        let (nr2, s) = (2 * self.nr, self.ns * self.nm);
+        (
+            0,
+            nr2,
+            2 * nr2,
+            2 * nr2 + s,
+            2 * nr2 + 2 * s,
+            2 * nr2 + 2 * s + self.nv,
+        )
+    }
+
+    /// Contact position at time `t`.
+    pub fn contact_position(&self, t: f64) -> f64 {
+        self.x0 + self.speed * t
+    }
+
+    /// Flat position `s` at time `t`.
+    pub fn flat_position(&self, t: f64) -> f64 {
+        self.contact_position(t) - self.x_flat
+    }
+
+    /// Contact quantities of both wheels for state `y` at time `t` (updates the shape buffer).
+    pub fn contact(&mut self, t: f64, y: &[f64]) -> [ContactPoint; 2] {
+        let (_, _, _, _, vw, _) = self.offsets();
+        let xc = self.contact_position(t);
+        self.track.rail.shapes_at(xc, &mut self.phi_c);
+        let s = xc - self.x_flat;
+        let mut out = [ContactPoint::default(); 2];
+        for (r, o) in out.iter_mut().enumerate() {
+            let wr = dot(&self.phi_c, &y[r * self.nr..(r + 1) * self.nr]);
+            let mut ww = 0.0;
+            for j in 0..self.nv {
+                ww += self.vehicle.wheel_map[(r, j)] * y[vw + j];
+            }
+            let (irr, s_r) = match (&self.irregularity, r == self.flat_wheel) {
+                (Some(ir), true) => (ir.eval(s), s),
+                _ => (0.0, f64::INFINITY),
+            };
+            let delta = ww - wr - irr;
+            let force = match self.static_k_ref {
+                Some(k) => k * delta,
+                None => self.law.force(delta, s_r),
+            };
+            *o = ContactPoint {
+                force,
+                approach: delta,
+                wheel: ww,
+                rail: wr,
+                irregularity: irr,
+            };
+        }
+        out
+    }
+
+    /// Highest kept angular frequency (rad/s).
+    pub fn max_omega(&self) -> f64 {
+        let r = self.track.rail.omega.iter().cloned().fold(0.0, f64::max);
+        let s = self.track.sleeper.omega.iter().cloned().fold(0.0, f64::max);
+        r.max(s)
+    }
+
+    /// Absolute tolerances per state component for a displacement tolerance `atol` (m):
+    /// modal coordinates are scaled by their mode amplitude, velocity-like components by
+    /// `max(w, 2 pi 100 Hz)`.
+    pub fn atol_vector(&self, atol: f64) -> Vec<f64> {
+        let (_, rp, sq, sp, vw, vv) = self.offsets();
+        let n = self.dim();
+        let mut a = vec![atol; n];
+        let w_floor = 2.0 * std::f64::consts::PI * 100.0;
+        let sl = &self.track.sleeper;
+        // Typical sleeper mode amplitude at the seats (at least the heave value).
+        let sl_amp: Vec<f64> = (0..self.nm)
+            .map(|k| {
+                sl.seat[0][k]
+                    .abs()
+                    .max(sl.seat[1][k].abs())
+                    .max(sl.seat[0][0].abs())
+            })
+            .collect();
+        for i in 0..2 * self.nr {
+            let m = i % self.nr;
+            let aq = atol / self.track.rail.amplitude[m];
+            a[i] = aq;
+            a[rp + i] = aq * self.track.rail.omega[m].max(w_floor);
+        }
+        for j in 0..self.ns {
+            for k in 0..self.nm {
+                let aq = atol / sl_amp[k];
+                a[sq + j * self.nm + k] = aq;
+                a[sp + j * self.nm + k] = aq * sl.omega[k].max(w_floor);
+            }
+        }
+        for i in 0..self.nv {
+            a[vw + i] = atol;
+            a[vv + i] = atol * w_floor;
+        }
+        a
+    }
+
+    // ---- static equilibrium -------------------------------------------------------------
+
+    fn static_len(&self) -> usize {
+        2 * self.nr + self.ns * self.nm + self.nv
+    }
+
+    fn x_to_y(&self, x: &[f64], y: &mut [f64]) {
+        let (_, rp, sq, sp, vw, vv) = self.offsets();
+        let (nr2, s) = (2 * self.nr, self.ns * self.nm);
+        for i in 0..nr2 {
+            y[i] = x[i];
+            // p = 2 zeta w q makes q' = 0: no damper sees a velocity.
+            y[rp + i] = self.rail_2zw[i] * x[i];
+        }
+        for i in 0..s {
+            y[sq + i] = x[nr2 + i];
+            y[sp + i] = self.sl_2zw[i % self.nm] * x[nr2 + i];
+        }
+        for i in 0..self.nv {
+            y[vw + i] = x[nr2 + s + i];
+            y[vv + i] = 0.0;
+        }
+    }
+
+    fn static_residual(&mut self, t: f64, x: &[f64], y: &mut [f64], dy: &mut [f64], r: &mut [f64]) {
+        let (_, rp, _, sp, _, vv) = self.offsets();
+        let (nr2, s) = (2 * self.nr, self.ns * self.nm);
+        self.x_to_y(x, y);
+        self.rhs(t, y, dy);
+        r[..nr2].copy_from_slice(&dy[rp..rp + nr2]);
+        r[nr2..nr2 + s].copy_from_slice(&dy[sp..sp + s]);
+        r[nr2 + s..].copy_from_slice(&dy[vv..vv + self.nv]);
+    }
+
+    fn jacobian(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        r0: &[f64],
+        y: &mut [f64],
+        dy: &mut [f64],
+    ) -> DMatrix<f64> {
+        let n = x.len();
+        let mut jac = DMatrix::<f64>::zeros(n, n);
+        let mut xp = x.to_vec();
+        let mut rp = vec![0.0; n];
+        for j in 0..n {
+            let h = 1e-7 * x[j].abs().max(1e-6);
+            xp[j] = x[j] + h;
+            self.static_residual(t, &xp, y, dy, &mut rp);
+            for i in 0..n {
+                jac[(i, j)] = (rp[i] - r0[i]) / h;
+            }
+            xp[j] = x[j];
+        }
+        jac
+    }
+
+    /// Static equilibrium at time `t` (contact position `x_c(t)`): the full state with all
+    /// velocities zero.
+    ///
+    /// The track and the vehicle are linear and meet only at the two contacts, so the track is
+    /// condensed to its 2x2 static flexibility `G` at the contact points (from the factorised
+    /// static track), and the vehicle with the contacts is solved for the two compressions:
+    /// with a reference contact spring `k_ref`, `F = k_ref delta + N(delta)`, the linear
+    /// system `[K B^T; -k_ref B  I + k_ref G] [w; F] = [f; N - k_ref r]` gives `delta` affine in
+    /// `N`, and a 2x2 Newton iteration settles `delta = delta_lin + H N(delta)`. Nonlinear
+    /// supports then get full Newton iterations from that start.
+    pub fn static_state(&mut self, t: f64) -> Result<Vec<f64>> {
+        let n = self.static_len();
+        let dim = self.dim();
+        let (mut y, mut dy) = (vec![0.0; dim], vec![0.0; dim]);
+        let (nr2, s) = (2 * self.nr, self.ns * self.nm);
+        let nv = self.nv;
+        let (_, f_rigid) = self.vehicle.static_on_rigid_rails()?;
+        let f_guess = 0.5 * (f_rigid[0] + f_rigid[1]).max(1.0);
+        let xc = self.contact_position(t);
+        let s_flat = xc - self.x_flat;
+        let mut s_r = [f64::INFINITY; 2];
+        let mut irr = [0.0; 2];
+        if let Some(ir) = &self.irregularity {
+            s_r[self.flat_wheel] = s_flat;
+            irr[self.flat_wheel] = ir.eval(s_flat);
+        }
+        let d_guess = self.law.approach(f_guess, f64::INFINITY);
+        let k_ref = (1.5 * f_guess / d_guess.max(1e-9)).clamp(1e6, 1e12);
+        self.track.rail.shapes_at(xc, &mut self.phi_c);
+        let phi_c = self.phi_c.clone();
+        let nr = self.nr;
+        let rail_at = |q: &[f64], r: usize| -> f64 {
+            phi_c
+                .iter()
+                .zip(&q[r * nr..(r + 1) * nr])
+                .map(|(a, b)| a * b)
+                .sum()
+        };
+        let mut gmat = [[0.0; 2]; 2];
+        for c in 0..2 {
+            let mut f = [0.0; 2];
+            f[c] = 1.0;
+            let (q, _) = self.track.static_response(&phi_c, f)?;
+            for (r, row) in gmat.iter_mut().enumerate() {
+                row[c] = rail_at(&q, r);
+            }
+        }
+        let veh = &self.vehicle;
+        let mut a = DMatrix::<f64>::zeros(nv + 2, nv + 2);
+        for i in 0..nv {
+            for j in 0..nv {
+                a[(i, j)] = veh.stiffness[(i, j)];
+            }
+            for r in 0..2 {
+                a[(i, nv + r)] = veh.wheel_map[(r, i)];
+                a[(nv + r, i)] = -k_ref * veh.wheel_map[(r, i)];
+            }
+        }
+        for r in 0..2 {
+            for c in 0..2 {
+                a[(nv + r, nv + c)] = k_ref * gmat[r][c] + if r == c { 1.0 } else { 0.0 };
+            }
+        }
+        let singular = || Error::Integration {
+            time: t,
+            detail: "the static problem of the track and vehicle is singular (is the vehicle \
+                     held by its suspension?)"
+                .into(),
+        };
+        let lu = a.lu();
+        let wheel_map = veh.wheel_map.clone();
+        let force = veh.force.clone();
+        // delta and (w, F) for a given N.
+        let solve_lin = |nn: [f64; 2]| -> Result<(DVector<f64>, [f64; 2])> {
+            let mut rhs = DVector::<f64>::zeros(nv + 2);
+            for i in 0..nv {
+                rhs[i] = force[i];
+            }
+            for r in 0..2 {
+                rhs[nv + r] = nn[r] - k_ref * irr[r];
+            }
+            let sol = lu.solve(&rhs).ok_or_else(singular)?;
+            let mut d = [0.0; 2];
+            for r in 0..2 {
+                let mut ww = 0.0;
+                for i in 0..nv {
+                    ww += wheel_map[(r, i)] * sol[i];
+                }
+                d[r] = ww - gmat[r][0] * sol[nv] - gmat[r][1] * sol[nv + 1] - irr[r];
+            }
+            Ok((sol, d))
+        };
+        let (_, d_lin) = solve_lin([0.0, 0.0])?;
+        let (_, d_e0) = solve_lin([1.0, 0.0])?;
+        let (_, d_e1) = solve_lin([0.0, 1.0])?;
+        let hm = [
+            [d_e0[0] - d_lin[0], d_e1[0] - d_lin[0]],
+            [d_e0[1] - d_lin[1], d_e1[1] - d_lin[1]],
+        ];
+        let law = self.law.clone();
+        let nfun = |r: usize, d: f64| law.force(d, s_r[r]) - k_ref * d;
+        let mut d = d_lin;
+        let mut converged = false;
+        let mut last = f64::INFINITY;
+        for _ in 0..100 {
+            let nvv = [nfun(0, d[0]), nfun(1, d[1])];
+            let phi = [
+                d[0] - d_lin[0] - hm[0][0] * nvv[0] - hm[0][1] * nvv[1],
+                d[1] - d_lin[1] - hm[1][0] * nvv[0] - hm[1][1] * nvv[1],
+            ];
+            let mut dn = [0.0; 2];
+            for r in 0..2 {
+                let h = 1e-7 * d[r].abs().max(1e-9);
+                dn[r] = (nfun(r, d[r] + h) - nfun(r, d[r] - h)) / (2.0 * h);
+            }
+            let j = [
+                [1.0 - hm[0][0] * dn[0], -hm[0][1] * dn[1]],
+                [-hm[1][0] * dn[0], 1.0 - hm[1][1] * dn[1]],
+            ];
+            let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+            if det == 0.0 || !det.is_finite() {
+                break;
+            }
+            let step = [
+                (j[1][1] * phi[0] - j[0][1] * phi[1]) / det,
+                (-j[1][0] * phi[0] + j[0][0] * phi[1]) / det,
+            ];
+            d = [d[0] - step[0], d[1] - step[1]];
+            last = step[0].abs().max(step[1].abs());
+            if last <= 1e-16 + 1e-13 * d[0].abs().max(d[1].abs()) {
+                converged = true;
+                break;
+            }
+        }
+        if !converged || d[0] <= 0.0 || d[1] <= 0.0 {
+            return Err(Error::NotConverged {
+                solver: "static contact equilibrium".into(),
+                iterations: 100,
+                residual: last,
+                tol: 1e-13,
+            });
+        }
+        let (sol, _) = solve_lin([nfun(0, d[0]), nfun(1, d[1])])?;
+        let forces = [sol[nv], sol[nv + 1]];
+        let (q, qsl) = self.track.static_response(&phi_c, forces)?;
+        let mut x = Vec::with_capacity(n);
+        x.extend_from_slice(&q);
+        x.extend_from_slice(&qsl);
+        x.extend(sol.iter().take(nv));
+        // Verify against the equations of motion themselves (same code as the time loop).
+        let mut r = vec![0.0; n];
+        self.static_residual(t, &x, &mut y, &mut dy, &mut r);
+        let linear = self.track.params.railpad.is_linear() && self.track.params.ballast.is_linear();
+        let scale_modal = (0..nr2)
+            .map(|i| (self.rail_w2[i] * x[i]).abs())
+            .fold(0.0f64, f64::max);
+        let res_modal = r[..nr2 + s].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let res_veh = r[nr2 + s..].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let g_scale = self
+            .vehicle
+            .minv_f
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+            .max(1.0);
+        if res_modal <= 1e-7 * scale_modal && res_veh <= 1e-7 * g_scale {
+            self.x_to_y(&x, &mut y);
+            return Ok(y);
+        }
+        if linear {
+            return Err(Error::NotConverged {
+                solver: "static equilibrium check".into(),
+                iterations: 1,
+                residual: res_modal / scale_modal.max(1e-300),
+                tol: 1e-7,
+            });
+        }
+        // Nonlinear supports: full Newton from the linear solution.
+        for it in 0..40 {
+            self.static_residual(t, &x, &mut y, &mut dy, &mut r);
+            let jac = self.jacobian(t, &x, &r.clone(), &mut y, &mut dy);
+            let step = jac
+                .lu()
+                .solve(&DVector::from_column_slice(&r))
+                .ok_or_else(singular)?;
+            for i in 0..n {
+                x[i] -= step[i];
+            }
+            let smax = step.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let xmax = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if smax <= 1e-10 * xmax {
+                self.x_to_y(&x, &mut y);
+                return Ok(y);
+            }
+            if it == 39 {
+                return Err(Error::NotConverged {
+                    solver: "static equilibrium with nonlinear supports".into(),
+                    iterations: 40,
+                    residual: smax / xmax.max(1e-300),
+                    tol: 1e-10,
+                });
+            }
+        }
+        unreachable!("loop returns")
+    }
+}
+
+impl OdeSystem for CoupledModel {
+    fn dim(&self) -> usize {
+        4 * self.nr + 2 * self.ns * self.nm + 2 * self.nv
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let (_, rp, sq, sp, vw, vv) = self.offsets();
+        let (nr, nm, nr2) = (self.nr, self.nm, 2 * self.nr);
+        // Modal velocities and the undamped modal restoring terms.
+        for i in 0..nr2 {
+            let v = -self.rail_2zw[i] * y[i] + y[rp + i];
+            self.qd_rail[i] = v;
+            dy[i] = v;
+            dy[rp + i] = -self.rail_w2[i] * y[i];
+        }
+        for j in 0..self.ns {
+            for k in 0..nm {
+                let i = j * nm + k;
+                let v = -self.sl_2zw[k] * y[sq + i] + y[sp + i];
+                self.qd_sl[i] = v;
+                dy[sq + i] = v;
+                dy[sp + i] = -self.sl_w2[k] * y[sq + i];
+            }
+        }
+        let pad = self.track.params.railpad;
+        let bp = self.track.ballast_point;
+        for j in 0..self.ns {
+            let phi = &self.track.rail_at_sleepers[j * nr..(j + 1) * nr];
+            let qs = &y[sq + j * nm..sq + (j + 1) * nm];
+            let qds = &self.qd_sl[j * nm..(j + 1) * nm];
+            for r in 0..2 {
+                let ur = dot(phi, &y[r * nr..(r + 1) * nr]);
+                let vr = dot(phi, &self.qd_rail[r * nr..(r + 1) * nr]);
+                let seat = &self.seat[r * nm..(r + 1) * nm];
+                let us = dot(seat, qs);
+                let vs = dot(seat, qds);
+                let p = pad.force(ur - us, vr - vs);
+                axpy(-p, phi, &mut dy[rp + r * nr..rp + (r + 1) * nr]);
+                axpy(p, seat, &mut dy[sp + j * nm..sp + (j + 1) * nm]);
+            }
+            for b in 0..self.n_ballast {
+                let psi = &self.ballast[b * nm..(b + 1) * nm];
+                let f = bp.force(dot(psi, qs), dot(psi, qds));
+                axpy(-f, psi, &mut dy[sp + j * nm..sp + (j + 1) * nm]);
+            }
+        }
+        let cp = self.contact(t, y);
+        let forces = [cp[0].force, cp[1].force];
+        for (r, f) in forces.iter().enumerate() {
+            axpy(*f, &self.phi_c, &mut dy[rp + r * nr..rp + (r + 1) * nr]);
+        }
+        let nv = self.nv;
+        let veh = &self.vehicle;
+        for i in 0..nv {
+            let mut a = veh.minv_f[i];
+            for j in 0..nv {
+                a -= veh.minv_d[i * nv + j] * y[vv + j] + veh.minv_k[i * nv + j] * y[vw + j];
+            }
+            a -= veh.minv_bt[i * 2] * forces[0] + veh.minv_bt[i * 2 + 1] * forces[1];
+            dy[vw + i] = y[vv + i];
+            dy[vv + i] = a;
+        }
+    }
+}

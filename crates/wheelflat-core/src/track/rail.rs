@@ -1,0 +1,234 @@
+//! Rail modes: a simply supported Timoshenko beam, lower branch, mass-normalised.
+//!
+//! Timoshenko beam (deflection `w`, section rotation `psi`, down positive):
+//!
+//! ```text
+//! kappa G A (w'' - psi') + q = rho A  w_tt
+//! E I psi'' + kappa G A (w' - psi) = rho I psi_tt
+//! ```
+//!
+//! With simply supported ends at `x = 0` and `x = L`, `w = W sin(k x)`, `psi = Psi cos(k x)`,
+//! `k = m pi / L` (m = 1, 2, ...) satisfy the boundary conditions exactly, and the frequencies are
+//! the roots of
+//!
+//! ```text
+//! rho A rho I w^4 - [rho A (E I k^2 + kappa G A) + rho I kappa G A k^2] w^2 + kappa G A E I k^4 = 0
+//! ```
+//!
+//! The smaller root is the lower (flexural) branch kept by the model; the upper branch starts at
+//! the shear cut-off `sqrt(kappa G A / rho I)` (about 5 kHz for UIC60) and is dominated by section
+//! rotation. The amplitude ratio is `Psi / W = (kappa G A k^2 - rho A w^2) / (kappa G A k)`, and
+//! the mode is mass-normalised with the kinetic energy of both fields,
+//! `(L/2) (rho A W^2 + rho I Psi^2) = 1`, which reduces to the familiar `W = sqrt(2 / (rho A L))`
+//! when rotary inertia is neglected. Modes are kept while their frequency does not exceed the
+//! user's limit (the lower branch rises monotonically with `m`, so the kept set is m = 1..N).
+
+use crate::error::{check_non_negative, check_positive, Error, Result};
+
+/// Section and material of a rail (one rail; the track has two identical rails).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RailSection {
+    /// Young's modulus (Pa).
+    pub young: f64,
+    /// Shear modulus (Pa).
+    pub shear_modulus: f64,
+    /// Density (kg/m^3).
+    pub density: f64,
+    /// Cross-section area (m^2).
+    pub area: f64,
+    /// Second moment of area about the horizontal axis (m^4).
+    pub inertia: f64,
+    /// Timoshenko shear coefficient kappa (-).
+    pub shear_coefficient: f64,
+    /// Modal damping ratio of every rail mode (-).
+    pub damping_ratio: f64,
+}
+
+impl RailSection {
+    /// UIC60 rail in standard rail steel (parameters reference: standard values).
+    pub fn uic60() -> Self {
+        RailSection {
+            young: 210e9,
+            shear_modulus: 81e9,
+            density: 7850.0,
+            area: 76.86e-4,
+            inertia: 3055e-8,
+            shear_coefficient: 0.4,
+            damping_ratio: 0.01,
+        }
+    }
+
+    /// Checks every field.
+    pub fn validate(&self, prefix: &str) -> Result<()> {
+        check_positive(&format!("{prefix}young"), self.young)?;
+        check_positive(&format!("{prefix}shear_modulus"), self.shear_modulus)?;
+        check_positive(&format!("{prefix}density"), self.density)?;
+        check_positive(&format!("{prefix}area"), self.area)?;
+        check_positive(&format!("{prefix}inertia"), self.inertia)?;
+        check_positive(
+            &format!("{prefix}shear_coefficient"),
+            self.shear_coefficient,
+        )?;
+        check_non_negative(&format!("{prefix}damping_ratio"), self.damping_ratio)?;
+        if self.damping_ratio >= 1.0 {
+            return Err(Error::invalid(
+                format!("{prefix}damping_ratio"),
+                self.damping_ratio,
+                "a damping ratio in [0, 1)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Lower-branch angular frequency (rad/s) of the simply supported mode of wavenumber `k`.
+    pub fn lower_branch_omega(&self, k: f64) -> f64 {
+        let (ra, ri) = (self.density * self.area, self.density * self.inertia);
+        let kga = self.shear_coefficient * self.shear_modulus * self.area;
+        let ei = self.young * self.inertia;
+        let a = ra * ri;
+        let b = ra * (ei * k * k + kga) + ri * kga * k * k;
+        let c = kga * ei * k.powi(4);
+        // Smaller root of a x^2 - b x + c = 0 in the cancellation-free form 2c / (b + sqrt(D)).
+        let disc = (b * b - 4.0 * a * c).max(0.0);
+        let w2 = 2.0 * c / (b + disc.sqrt());
+        w2.sqrt()
+    }
+
+    /// Euler-Bernoulli angular frequency of wavenumber `k` (for comparisons).
+    pub fn euler_omega(&self, k: f64) -> f64 {
+        k * k * (self.young * self.inertia / (self.density * self.area)).sqrt()
+    }
+}
+
+/// The kept modes of one simply supported rail of length `length`.
+#[derive(Clone, Debug)]
+pub struct RailModes {
+    /// Span between the simple supports (m).
+    pub length: f64,
+    /// Wavenumbers `m pi / L` (1/m), m = 1..N.
+    pub wavenumber: Vec<f64>,
+    /// Angular frequencies (rad/s).
+    pub omega: Vec<f64>,
+    /// Mass-normalised deflection amplitudes `W_m` (the mode is `W_m sin(k_m x)`).
+    pub amplitude: Vec<f64>,
+    /// Modal damping ratio.
+    pub damping_ratio: f64,
+}
+
+impl RailModes {
+    /// Lower-branch modes with frequency up to `max_frequency_hz`.
+    pub fn new(section: &RailSection, length: f64, max_frequency_hz: f64) -> Result<Self> {
+        section.validate("rail.")?;
+        check_positive("track length", length)?;
+        check_positive("rail_max_frequency", max_frequency_hz)?;
+        let w_max = 2.0 * std::f64::consts::PI * max_frequency_hz;
+        let (ra, ri) = (
+            section.density * section.area,
+            section.density * section.inertia,
+        );
+        let kga = section.shear_coefficient * section.shear_modulus * section.area;
+        let mut modes = RailModes {
+            length,
+            wavenumber: vec![],
+            omega: vec![],
+            amplitude: vec![],
+            damping_ratio: section.damping_ratio,
+        };
+        for m in 1..=100_000usize {
+            let k = m as f64 * std::f64::consts::PI / length;
+            let w = section.lower_branch_omega(k);
+            if w > w_max {
+                break;
+            }
+            let ratio = (kga * k * k - ra * w * w) / (kga * k);
+            let amp = (2.0 / (length * (ra + ri * ratio * ratio))).sqrt();
+            modes.wavenumber.push(k);
+            modes.omega.push(w);
+            modes.amplitude.push(amp);
+        }
+        if modes.omega.is_empty() {
+            return Err(Error::invalid(
+                "rail_max_frequency",
+                max_frequency_hz,
+                format!(
+                    "a limit above the first rail mode ({:.3} Hz)",
+                    section.lower_branch_omega(std::f64::consts::PI / length)
+                        / (2.0 * std::f64::consts::PI)
+                ),
+            ));
+        }
+        Ok(modes)
+    }
+
+    /// Number of kept modes.
+    pub fn len(&self) -> usize {
+        self.omega.len()
+    }
+
+    /// True when no mode is kept (never after a successful `new`).
+    pub fn is_empty(&self) -> bool {
+        self.omega.is_empty()
+    }
+
+    /// Mode values `W_m sin(k_m x)` at `x`, written to `out` (len N), by the Chebyshev recurrence
+    /// `sin((m+1) t) = 2 cos t sin(m t) - sin((m-1) t)` (one sine and one cosine per call: this
+    /// runs in the right-hand side at every contact evaluation).
+    pub fn shapes_at(&self, x: f64, out: &mut [f64]) {
+        let t = std::f64::consts::PI * x / self.length;
+        let (s1, c1) = t.sin_cos();
+        let two_c = 2.0 * c1;
+        let (mut prev, mut cur) = (0.0, s1);
+        for (o, a) in out.iter_mut().zip(&self.amplitude) {
+            *o = a * cur;
+            let next = two_c * cur - prev;
+            prev = cur;
+            cur = next;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slender_limit_is_euler_and_shear_lowers_frequency() {
+        let s = RailSection::uic60();
+        let k = 0.1;
+        let (wt, we) = (s.lower_branch_omega(k), s.euler_omega(k));
+        assert!((wt / we - 1.0).abs() < 2e-3, "{wt} {we}");
+        let k = std::f64::consts::PI / 0.6;
+        assert!(s.lower_branch_omega(k) < 0.85 * s.euler_omega(k));
+    }
+
+    #[test]
+    fn pinned_pinned_frequency_of_uic60() {
+        // Wavelength twice the sleeper spacing (0.6 m): about 1.07 kHz as Timoshenko, 1.42 kHz as
+        // Euler (parameters reference).
+        let s = RailSection::uic60();
+        let k = std::f64::consts::PI / 0.6;
+        let f = s.lower_branch_omega(k) / (2.0 * std::f64::consts::PI);
+        let fe = s.euler_omega(k) / (2.0 * std::f64::consts::PI);
+        assert!((f - 1070.0).abs() < 40.0, "{f}");
+        assert!((fe - 1420.0).abs() < 30.0, "{fe}");
+    }
+
+    #[test]
+    fn recurrence_matches_direct_sine() {
+        let modes = RailModes::new(&RailSection::uic60(), 24.0, 5000.0).expect("modes");
+        let mut v = vec![0.0; modes.len()];
+        modes.shapes_at(12.124, &mut v);
+        for (m, val) in v.iter().enumerate() {
+            let d = modes.amplitude[m] * (modes.wavenumber[m] * 12.124).sin();
+            assert!((val - d).abs() < 1e-12, "{m}");
+        }
+    }
+
+    #[test]
+    fn rejects_bad_section() {
+        let mut s = RailSection::uic60();
+        s.area = -1.0;
+        let e = RailModes::new(&s, 24.0, 5000.0).unwrap_err();
+        assert!(e.to_string().contains("rail.area"));
+    }
+}
