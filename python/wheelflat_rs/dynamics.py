@@ -1,3 +1,873 @@
-"""dynamics."""
+"""The coupled vehicle-track model: tracks, vehicles, runs and speed sweeps.
 
-__all__: list[str] = []
+Rails and sleepers are Timoshenko beams handled by modal superposition, railpads and ballast are
+spring-dampers, the vehicle is the lumped system of eq. 4, and the wheel meets the rail through a
+Hertzian or tabulated (non-Hertzian) contact that can lose contact. The equations, conventions and
+model choices are in ``docs/dynamics.md``; the numerics run in the Rust core with the GIL released.
+
+Conventions: SI units (m, N, s, kg, Pa) except where a name says otherwise (``speed_kmh``);
+displacements down positive; wheel 0 is the left wheel on rail 0 and carries the flat unless told
+otherwise; ``s`` is the position of the flat centre relative to the contact point (positive while
+the flat is still ahead).
+
+A flat is any object with ``flat.irregularity(s_array) -> r_array`` (the drop of the wheel centre,
+m, >= 0, vectorised) and ``flat.length`` (m, the support beyond which r = 0); an optional
+``flat.wheel_radius`` (m) is used for the Hertz constant.
+
+A contact table for ``contact="table"`` is any object (or dict) with ``positions`` (m, flat
+positions ``s``) and either
+
+- ``fit()`` returning the fitted eq. 10 coefficients, as an object with attributes ``K`` (N/m^a)
+  and ``a`` or a ``(K, a)`` pair, one value per position (``table_method="fit"``, the paper's
+  method), or
+- ``forces`` (N, increasing) and ``approach`` (m, shape ``(n_positions, n_forces)``) for direct
+  interpolation (``table_method="interpolate"``).
+
+A table given only for ``s >= 0`` is taken as symmetric and mirrored to ``s < 0``.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import itertools
+import math
+import os
+import time as _time
+import tomllib
+from collections.abc import Iterable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from importlib import resources
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from ._progress import Progress
+
+__all__ = [
+    "Rail",
+    "Sleeper",
+    "Support",
+    "Track",
+    "Vehicle",
+    "SimulationResult",
+    "SweepTable",
+    "simulate",
+    "sweep",
+    "hertz_constant",
+]
+
+
+def _check(name: str, value: Any, *, positive: bool = False, nonneg: bool = False) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"invalid {name}: got {value!r}, expected a number")
+    if not math.isfinite(value):
+        raise ValueError(f"invalid {name}: got {value!r}, expected a finite number")
+    if positive and not value > 0:
+        raise ValueError(f"invalid {name}: got {value!r}, expected a finite number > 0")
+    if nonneg and not value >= 0:
+        raise ValueError(f"invalid {name}: got {value!r}, expected a finite number >= 0")
+
+
+def _check_fields(obj: Any, prefix: str, positive: Iterable[str], nonneg: Iterable[str]) -> None:
+    for n in positive:
+        _check(f"{prefix}{n}", getattr(obj, n), positive=True)
+    for n in nonneg:
+        _check(f"{prefix}{n}", getattr(obj, n), nonneg=True)
+
+
+@dataclass
+class Rail:
+    """Rail section and material (UIC60 by default); modal damping ratio of every rail mode."""
+
+    young: float = 210e9
+    shear_modulus: float = 81e9
+    density: float = 7850.0
+    area: float = 76.86e-4
+    inertia: float = 3055e-8
+    shear_coefficient: float = 0.4
+    damping_ratio: float = 0.01
+
+    def __post_init__(self) -> None:
+        _check_fields(
+            self,
+            "rail.",
+            ("young", "shear_modulus", "density", "area", "inertia", "shear_coefficient"),
+            ("damping_ratio",),
+        )
+
+    @property
+    def mass_per_length(self) -> float:
+        """kg/m."""
+        return self.density * self.area
+
+
+@dataclass
+class Sleeper:
+    """Sleeper: ``model="flexible"`` (free-free Timoshenko modes up to ``max_frequency`` Hz) or
+    ``"rigid"`` (heave and pitch only)."""
+
+    model: str = "flexible"
+    length: float = 2.6
+    young: float = 10e9
+    shear_modulus: float = 0.7e9
+    density: float = 800.0
+    area: float = 0.0375
+    inertia: float = 7.03125e-5
+    shear_coefficient: float = 5.0 / 6.0
+    damping_ratio: float = 0.03
+    max_frequency: float = 3000.0
+    n_elements: int = 160
+
+    def __post_init__(self) -> None:
+        if self.model not in ("flexible", "rigid"):
+            raise ValueError(
+                f"invalid sleeper.model: got {self.model!r}, expected 'flexible' or 'rigid'"
+            )
+        _check_fields(
+            self,
+            "sleeper.",
+            (
+                "length",
+                "young",
+                "shear_modulus",
+                "density",
+                "area",
+                "inertia",
+                "shear_coefficient",
+                "max_frequency",
+            ),
+            ("damping_ratio",),
+        )
+        if not isinstance(self.n_elements, int) or not 8 <= self.n_elements <= 2000:
+            raise ValueError(
+                f"invalid sleeper.n_elements: got {self.n_elements!r}, expected an int in [8, 2000]"
+            )
+
+    @property
+    def mass(self) -> float:
+        """kg."""
+        return self.density * self.area * self.length
+
+
+@dataclass
+class Support:
+    """A spring-damper per rail seat: ``law`` is "linear" (``k d + c v``), "tensionless" (no
+    tension: 0 when ``d <= 0`` or the force would pull) or "cubic" (``k d + k3 d^3 + c v``)."""
+
+    stiffness: float
+    damping: float
+    law: str = "linear"
+    k3: float = 0.0
+    n_points: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.law not in ("linear", "tensionless", "cubic"):
+            raise ValueError(
+                f"invalid support law: got {self.law!r}, "
+                "expected 'linear', 'tensionless' or 'cubic'"
+            )
+        _check("stiffness", self.stiffness, positive=True)
+        _check("damping", self.damping, nonneg=True)
+        _check("k3", self.k3)
+
+
+_SECTIONS = {"track", "rail", "sleeper", "railpad", "ballast"}
+_TOP = {"name", "description"}
+_TRACK_KEYS = {"n_bays", "sleeper_spacing", "gauge", "rail_max_frequency"}
+
+
+@dataclass
+class Track:
+    """A track: rails, sleepers, railpads, ballast and the modelled extent.
+
+    ``Track.case_a()`` / ``Track.case_b()`` are the paper's two cases (reconstructed values, see
+    the TOML files in ``wheelflat_rs/data``); every field can be changed, or a case loaded from a
+    user's TOML file with ``Track.from_toml(path)``.
+    """
+
+    rail: Rail = field(default_factory=Rail)
+    sleeper: Sleeper = field(default_factory=Sleeper)
+    railpad: Support = field(default_factory=lambda: Support(120e6, 20e3))
+    ballast: Support = field(default_factory=lambda: Support(180e6, 60e3, n_points=8))
+    n_bays: int = 40
+    sleeper_spacing: float = 0.6
+    gauge: float = 1.5
+    rail_max_frequency: float = 5000.0
+    name: str = "custom"
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.n_bays, int) or not 4 <= self.n_bays <= 2000:
+            raise ValueError(f"invalid n_bays: got {self.n_bays!r}, expected an int in [4, 2000]")
+        _check("sleeper_spacing", self.sleeper_spacing, positive=True)
+        _check("gauge", self.gauge, positive=True)
+        _check("rail_max_frequency", self.rail_max_frequency, positive=True)
+        if self.ballast.n_points is None:
+            self.ballast.n_points = 8
+
+    # ---- construction ------------------------------------------------------------------
+    @classmethod
+    def case_a(cls) -> Track:
+        """Case A: stiff track with hardwood sleepers (reconstruction)."""
+        return cls._from_resource("case_a.toml")
+
+    @classmethod
+    def case_b(cls) -> Track:
+        """Case B: soft track with concrete sleepers (reconstruction)."""
+        return cls._from_resource("case_b.toml")
+
+    @classmethod
+    def _from_resource(cls, name: str) -> Track:
+        text = resources.files("wheelflat_rs").joinpath("data", name).read_text("utf-8")
+        return cls.from_toml_string(text, source=name)
+
+    @classmethod
+    def from_toml(cls, path: str | os.PathLike[str]) -> Track:
+        """Loads a track from a TOML file laid out like the built-in case files. Missing keys
+        take the defaults of this class; unknown keys are an error naming the key."""
+        with open(path, encoding="utf-8") as fh:
+            return cls.from_toml_string(fh.read(), source=str(path))
+
+    @classmethod
+    def from_toml_string(cls, text: str, source: str = "<string>") -> Track:
+        """Same as :meth:`from_toml` from the file's text."""
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as e:
+            raise ValueError(f"{source}: not valid TOML: {e}") from None
+        for key in data:
+            if key not in _SECTIONS | _TOP:
+                raise ValueError(f"{source}: unknown key {key!r} (expected one of "
+                                 f"{sorted(_SECTIONS | _TOP)})")
+
+        def section(name: str, allowed: Iterable[str]) -> dict[str, Any]:
+            sec = data.get(name, {})
+            if not isinstance(sec, dict):
+                raise ValueError(f"{source}: [{name}] must be a table")
+            allowed = set(allowed)
+            for k in sec:
+                if k not in allowed:
+                    raise ValueError(
+                        f"{source}: unknown key {name}.{k!r} (expected one of {sorted(allowed)})"
+                    )
+            return dict(sec)
+
+        rail_keys = [f.name for f in dataclasses.fields(Rail)]
+        sleeper_keys = [f.name for f in dataclasses.fields(Sleeper)]
+        sup_keys = ["stiffness", "damping", "law", "k3"]
+        tr = section("track", _TRACK_KEYS)
+        pad = section("railpad", sup_keys)
+        bal = section("ballast", [*sup_keys, "n_points"])
+        defaults = cls()
+        pad = {**dataclasses.asdict(defaults.railpad), **pad}
+        bal = {**dataclasses.asdict(defaults.ballast), **bal}
+        pad.pop("n_points", None)
+        return cls(
+            rail=Rail(**section("rail", rail_keys)),
+            sleeper=Sleeper(**section("sleeper", sleeper_keys)),
+            railpad=Support(**pad),
+            ballast=Support(**bal),
+            name=str(data.get("name", "custom")),
+            description=str(data.get("description", "")),
+            **tr,
+        )
+
+    def to_toml(self) -> str:
+        """The track as a TOML document that :meth:`from_toml` reads back."""
+        out = io.StringIO()
+        out.write(f"name = {_toml_value(self.name)}\n")
+        out.write(f"description = {_toml_value(self.description)}\n\n[track]\n")
+        for k in ("n_bays", "sleeper_spacing", "gauge", "rail_max_frequency"):
+            out.write(f"{k} = {_toml_value(getattr(self, k))}\n")
+        for name, obj in (
+            ("rail", self.rail),
+            ("sleeper", self.sleeper),
+            ("railpad", self.railpad),
+            ("ballast", self.ballast),
+        ):
+            out.write(f"\n[{name}]\n")
+            for k, v in dataclasses.asdict(obj).items():
+                if v is None or (name == "railpad" and k == "n_points"):
+                    continue
+                out.write(f"{k} = {_toml_value(v)}\n")
+        return out.getvalue()
+
+    # ---- the modal model ---------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """Plain parameters as the core reads them."""
+        d = {
+            "rail": dataclasses.asdict(self.rail),
+            "sleeper": dataclasses.asdict(self.sleeper),
+            "railpad": dataclasses.asdict(self.railpad),
+            "ballast": dataclasses.asdict(self.ballast),
+            "n_bays": self.n_bays,
+            "sleeper_spacing": float(self.sleeper_spacing),
+            "gauge": float(self.gauge),
+            "rail_max_frequency": float(self.rail_max_frequency),
+        }
+        return d
+
+    def model(self) -> Any:
+        """The built modal track (cached on the parameter values)."""
+        self.__post_init__()
+        for s in (self.rail, self.sleeper, self.railpad, self.ballast):
+            s.__post_init__()
+        key = repr(self.to_dict())
+        m = _MODEL_CACHE.get(key)
+        if m is None:
+            m = _core.DynTrackModel(self.to_dict())
+            if len(_MODEL_CACHE) >= 8:
+                _MODEL_CACHE.pop(next(iter(_MODEL_CACHE)))
+            _MODEL_CACHE[key] = m
+        return m
+
+    @property
+    def length(self) -> float:
+        """Length of the simply supported rail span (m)."""
+        return self.n_bays * self.sleeper_spacing
+
+    def rail_frequencies(self) -> np.ndarray:
+        """Kept rail mode frequencies (Hz)."""
+        return np.asarray(self.model().rail_frequencies())
+
+    def sleeper_frequencies(self) -> np.ndarray:
+        """Kept sleeper mode frequencies (Hz), the two rigid modes (0 Hz) first."""
+        return np.asarray(self.model().sleeper_frequencies())
+
+    def position(self, position: float | str) -> float:
+        """A rail position (m) from a distance or "sleeper" / "midspan" (near the middle)."""
+        if isinstance(position, str):
+            return float(self.model().named_position(position))
+        _check("position", position, nonneg=True)
+        return float(position)
+
+    def default_flat_position(self) -> float:
+        """Where the flat centre meets the rail by default (m): 1/sqrt(2) of the bay containing
+        the middle of the track after its first sleeper."""
+        return float(self.model().default_flat_position())
+
+    def receptance(
+        self, frequencies: Sequence[float] | np.ndarray, position: float | str = "midspan"
+    ) -> np.ndarray:
+        """Complex vertical point receptance (m/N) of rail 0 at ``position`` for frequencies in Hz,
+        from the same modes as the time model (linear parts of the support laws)."""
+        f = np.asarray(frequencies, dtype=float).ravel()
+        re, im = self.model().receptance(f.tolist(), self.position(position))
+        return np.asarray(re) + 1j * np.asarray(im)
+
+
+_MODEL_CACHE: dict[str, Any] = {}
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v)
+    s = str(v).replace("\\", "\\\\").replace('"', '\\"')
+    return f'"{s}"'
+
+
+@dataclass
+class Vehicle:
+    """The lumped vehicle of eq. 4 (per-wheel values unless stated; reconstruction values).
+
+    Degrees of freedom ``[z_wheelset, roll, z_sprung_left, z_sprung_right]``; set ``matrices`` to
+    a dict with ``mass``, ``damping``, ``stiffness`` (n x n), ``force`` (n, constant external force
+    including gravity, down positive) and ``wheel_map`` (2 x n, wheel displacements from the DOFs)
+    to use your own vehicle instead.
+    """
+
+    wheelset_mass: float = 1600.0
+    roll_inertia: float = 800.0
+    sprung_mass: float = 650.0
+    primary_stiffness: float = 1.2e6
+    primary_damping: float = 10e3
+    static_load: float = 100e3
+    contact_half_spacing: float = 0.75
+    suspension_half_spacing: float = 1.0
+    gravity: float = 9.81
+    matrices: dict[str, Any] | None = None
+
+    def __post_init__(self) -> None:
+        _check_fields(
+            self,
+            "vehicle.",
+            (
+                "wheelset_mass",
+                "roll_inertia",
+                "sprung_mass",
+                "primary_stiffness",
+                "static_load",
+                "contact_half_spacing",
+                "suspension_half_spacing",
+            ),
+            ("primary_damping", "gravity"),
+        )
+
+    @classmethod
+    def default(cls) -> Vehicle:
+        """The default wheelset with primary suspension and sprung masses."""
+        return cls()
+
+    @classmethod
+    def from_matrices(cls, mass, damping, stiffness, force, wheel_map) -> Vehicle:
+        """A user vehicle from the matrices of eq. 4 (validated by the core)."""
+        m = {
+            "mass": np.asarray(mass, dtype=float).tolist(),
+            "damping": np.asarray(damping, dtype=float).tolist(),
+            "stiffness": np.asarray(stiffness, dtype=float).tolist(),
+            "force": np.asarray(force, dtype=float).ravel().tolist(),
+            "wheel_map": np.asarray(wheel_map, dtype=float).tolist(),
+        }
+        v = cls(matrices=m)
+        v.system_matrices()  # validate now
+        return v
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain parameters as the core reads them."""
+        self.__post_init__()
+        return dataclasses.asdict(self)
+
+    def system_matrices(self) -> dict[str, np.ndarray]:
+        """The matrices of eq. 4: ``mass``, ``damping``, ``stiffness``, ``force``, ``wheel_map``."""
+        m, d, k, f, b = _core.dyn_vehicle_matrices(self.to_dict())
+        return {
+            "mass": np.array(m),
+            "damping": np.array(d),
+            "stiffness": np.array(k),
+            "force": np.array(f),
+            "wheel_map": np.array(b),
+        }
+
+
+def hertz_constant(
+    wheel_radius: float = 0.5,
+    rail_radius: float = 0.3,
+    E: float = 210e9,
+    nu: float = 0.3,
+    *,
+    E_rail: float | None = None,
+    nu_rail: float | None = None,
+) -> float:
+    """K_H of eq. 1 (N/m^1.5) for a wheel of rolling radius ``wheel_radius`` on a rail head of
+    transverse radius ``rail_radius`` (elliptic-integral Hertz solution)."""
+    return float(
+        _core.dyn_hertz_constant(
+            float(wheel_radius),
+            float(rail_radius),
+            float(E),
+            float(nu),
+            float(E if E_rail is None else E_rail),
+            float(nu if nu_rail is None else nu_rail),
+        )
+    )
+
+
+@dataclass
+class SimulationResult:
+    """One run. Per-wheel arrays have shape ``(2, n)`` (row 0 the left wheel, on rail 0)."""
+
+    time: np.ndarray
+    contact_force: np.ndarray
+    approach: np.ndarray
+    wheel_displacement: np.ndarray
+    rail_displacement: np.ndarray
+    flat_position: np.ndarray
+    irregularity: np.ndarray
+    peak_force: float
+    peak_time: float
+    static_force: np.ndarray
+    static_rail_displacement: np.ndarray
+    static_wheel_displacement: np.ndarray
+    lost_contact: list[tuple[int, float, float]]
+    stats: dict[str, Any]
+    settings: dict[str, Any]
+
+    @property
+    def force(self) -> np.ndarray:
+        """Contact force of the wheel with the flat (N)."""
+        return self.contact_force[self.settings["flat_wheel"]]
+
+    @property
+    def lost_contact_duration(self) -> float:
+        """Total time without contact of the flat wheel (s)."""
+        w = self.settings["flat_wheel"]
+        return float(sum(b - a for (i, a, b) in self.lost_contact if i == w))
+
+
+def _as_array(x: Any, name: str) -> np.ndarray:
+    a = np.asarray(x, dtype=float)
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"invalid {name}: contains NaN or infinity")
+    return a
+
+
+def _get(obj: Any, name: str) -> Any:
+    if isinstance(obj, dict):
+        return obj.get(name)
+    return getattr(obj, name, None)
+
+
+def _mirror(pos: np.ndarray, *cols: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Mirrors a table given for s >= 0 to s < 0 (symmetric flat)."""
+    if pos.size > 1 and pos[0] >= 0.0:
+        keep = pos > 0.0
+        p = np.concatenate([-pos[keep][::-1], pos])
+        out = [np.concatenate([c[keep][::-1], c], axis=0) for c in cols]
+        return (p, *out)
+    return (pos, *cols)
+
+
+def _contact_spec(
+    contact: str, table: Any, table_method: str | None, k_hertz: float | None, wheel_radius: float,
+    rail_radius: float, E: float, nu: float,
+) -> dict[str, Any]:
+    if contact == "hertz":
+        if k_hertz is None:
+            k_hertz = hertz_constant(wheel_radius, rail_radius, E, nu)
+        _check("k_hertz", k_hertz, positive=True)
+        return {"kind": "hertz", "k_hertz": float(k_hertz)}
+    if contact == "table":
+        if table is None:
+            raise ValueError("contact='table' needs table=... (an object with positions and fit())")
+        pos = _get(table, "positions")
+        if pos is None:
+            raise ValueError("invalid table: it has no 'positions' (m)")
+        pos = _as_array(pos, "table.positions").ravel()
+        method = table_method
+        if method is None:
+            method = "fit" if callable(_get(table, "fit")) else "interpolate"
+        if method == "fit":
+            fit = _get(table, "fit")
+            if not callable(fit):
+                raise ValueError("invalid table: table_method='fit' needs a fit() method")
+            res = fit()
+            if isinstance(res, tuple) and len(res) == 2:
+                k, a = res
+            else:
+                k, a = _get(res, "K"), _get(res, "a")
+                p2 = _get(res, "positions")
+                if p2 is not None:
+                    pos = _as_array(p2, "fit.positions").ravel()
+            if k is None or a is None:
+                raise ValueError("invalid table.fit() result: expected K and a arrays")
+            k = _as_array(k, "table K").ravel()
+            a = _as_array(a, "table a").ravel()
+            pos, k, a = _mirror(pos, k, a)
+            return {"kind": "power_law", "positions": pos, "K": k, "a": a}
+        if method == "interpolate":
+            forces, approach = _get(table, "forces"), _get(table, "approach")
+            if forces is None or approach is None:
+                raise ValueError(
+                    "invalid table: table_method='interpolate' needs 'forces' (N) and "
+                    "'approach' (m, shape (n_positions, n_forces))"
+                )
+            forces = _as_array(forces, "table.forces").ravel()
+            approach = _as_array(approach, "table.approach")
+            if approach.shape != (pos.size, forces.size):
+                raise ValueError(
+                    f"invalid table.approach: shape {approach.shape}, expected "
+                    f"(n_positions, n_forces) = ({pos.size}, {forces.size})"
+                )
+            pos, approach = _mirror(pos, approach)
+            return {
+                "kind": "force_table",
+                "positions": pos,
+                "forces": forces,
+                "approach": approach.tolist(),
+            }
+        raise ValueError(
+            f"invalid table_method: got {table_method!r}, expected 'fit' or 'interpolate'"
+        )
+    if contact == "kalker":
+        raise ValueError(
+            "invalid contact: 'kalker' (in-loop Kalker solve) is not available in this version; "
+            "use 'hertz' or 'table'"
+        )
+    raise ValueError(f"invalid contact: got {contact!r}, expected 'hertz' or 'table'")
+
+
+def _sample_flat(flat: Any, n: int, wheel_radius: float) -> tuple[np.ndarray, np.ndarray]:
+    length = _get(flat, "length")
+    if length is None:
+        raise ValueError("invalid flat: it has no 'length' (m)")
+    _check("flat.length", float(length), positive=True)
+    if length >= wheel_radius:
+        raise ValueError(
+            f"invalid flat.length: got {length!r}, expected a flat shorter than the wheel "
+            f"radius {wheel_radius} m"
+        )
+    if not isinstance(n, int) or n < 11:
+        raise ValueError(f"invalid irregularity_samples: got {n!r}, expected an int >= 11")
+    s = np.linspace(-0.5 * length, 0.5 * length, n)
+    r = np.asarray(flat.irregularity(s), dtype=float).ravel()
+    if r.shape != s.shape:
+        raise ValueError(
+            f"invalid flat.irregularity: returned shape {r.shape}, expected {s.shape}"
+        )
+    if not np.all(np.isfinite(r)):
+        raise ValueError("invalid flat.irregularity: returned NaN or infinity")
+    return s, r
+
+
+def _speed(speed: float | None, speed_kmh: float | None) -> float:
+    if (speed is None) == (speed_kmh is None):
+        raise ValueError("give exactly one of speed (m/s) and speed_kmh (km/h)")
+    v = float(speed) if speed is not None else float(speed_kmh) / 3.6
+    if not math.isfinite(v) or v <= 0:
+        raise ValueError(
+            f"invalid speed: got {speed if speed is not None else speed_kmh!r}"
+            f"{' m/s' if speed is not None else ' km/h'}, expected a finite speed > 0"
+        )
+    return v
+
+
+def simulate(
+    track: Track,
+    vehicle: Vehicle | None,
+    flat: Any,
+    speed: float | None = None,
+    *,
+    speed_kmh: float | None = None,
+    contact: str = "hertz",
+    table: Any = None,
+    table_method: str | None = None,
+    integrator: str = "rk45",
+    rtol: float = 1e-6,
+    atol: float = 1e-10,
+    max_step: float = 1e-4,
+    step: float | None = None,
+    flat_wheel: int | str = 0,
+    flat_position: float | None = None,
+    time_before: float = 0.002,
+    time_after: float = 0.025,
+    output_step: float = 1e-5,
+    irregularity_samples: int = 2001,
+    k_hertz: float | None = None,
+    wheel_radius: float | None = None,
+    rail_radius: float = 0.3,
+    E: float = 210e9,
+    nu: float = 0.3,
+) -> SimulationResult:
+    """One run of the coupled model from static equilibrium through the flat.
+
+    ``speed`` (m/s) or ``speed_kmh``; ``flat=None`` is a perfect wheel. ``contact``: "hertz"
+    (eq. 1; ``k_hertz`` or computed from ``wheel_radius`` (default: the flat's, else 0.5 m),
+    ``rail_radius``, ``E``, ``nu``) or "table" (see the module doc). ``integrator``: "rk45"
+    (``rtol``, ``atol`` in m of displacement, step ceiling ``max_step`` s) or "rk4" (fixed
+    ``step`` s, default ``0.5 / w_max``). The run covers ``time_before`` s before the flat
+    reaches the contact, its passage and ``time_after`` s after it; output every
+    ``output_step`` s. The flat meets the rail at ``flat_position`` (m along the rail; default
+    :meth:`Track.default_flat_position`).
+    """
+    v = _speed(speed, speed_kmh)
+    if vehicle is None:
+        vehicle = Vehicle.default()
+    if flat_wheel in ("left", 0):
+        fw = 0
+    elif flat_wheel in ("right", 1):
+        fw = 1
+    else:
+        raise ValueError(f"invalid flat_wheel: got {flat_wheel!r}, expected 0/'left' or 1/'right'")
+    if wheel_radius is None:
+        wr = _get(flat, "wheel_radius") if flat is not None else None
+        wheel_radius = float(wr) if wr is not None else 0.5
+    _check("wheel_radius", wheel_radius, positive=True)
+    spec = _contact_spec(contact, table, table_method, k_hertz, wheel_radius, rail_radius, E, nu)
+    model = track.model()
+    if integrator == "rk4" and step is None:
+        wmax = 2 * math.pi * max(
+            float(np.max(model.rail_frequencies())), float(np.max(model.sleeper_frequencies()))
+        )
+        step = 0.5 / wmax
+    for name, val in (
+        ("rtol", rtol),
+        ("atol", atol),
+        ("max_step", max_step),
+        ("output_step", output_step),
+    ):
+        _check(name, val, positive=True)
+    _check("time_before", time_before, nonneg=True)
+    _check("time_after", time_after, nonneg=True)
+    if flat_position is not None:
+        _check("flat_position", flat_position)
+    settings = {
+        "speed": v,
+        "speed_kmh": v * 3.6,
+        "flat_wheel": fw,
+        "flat_position": None if flat_position is None else float(flat_position),
+        "time_before": float(time_before),
+        "time_after": float(time_after),
+        "output_step": float(output_step),
+        "integrator": integrator,
+        "rtol": float(rtol),
+        "atol": float(atol),
+        "max_step": float(max_step),
+        "step": float(step) if step is not None else 0.0,
+    }
+    irr = None if flat is None else _sample_flat(flat, irregularity_samples, wheel_radius)
+    irr_arg = None if irr is None else (irr[0].tolist(), irr[1].tolist())
+    out = _core.dyn_simulate(model, vehicle.to_dict(), spec, irr_arg, wheel_radius, settings)
+    settings.update(
+        contact=contact,
+        k_hertz=spec.get("k_hertz"),
+        track=track.name,
+        n_rail_modes=out["n_rail_modes"],
+        n_sleeper_modes=out["n_sleeper_modes"],
+        start_position=out["start_position"],
+        flat_rail_position=out["flat_rail_position"],
+        flat_length=None if flat is None else float(_get(flat, "length")),
+    )
+    return SimulationResult(
+        time=np.asarray(out["time"]),
+        contact_force=np.vstack(out["contact_force"]),
+        approach=np.vstack(out["approach"]),
+        wheel_displacement=np.vstack(out["wheel_displacement"]),
+        rail_displacement=np.vstack(out["rail_displacement"]),
+        flat_position=np.asarray(out["flat_position"]),
+        irregularity=np.asarray(out["irregularity"]),
+        peak_force=float(out["peak_force"]),
+        peak_time=float(out["peak_time"]),
+        static_force=np.asarray(out["static_force"]),
+        static_rail_displacement=np.asarray(out["static_rail_displacement"]),
+        static_wheel_displacement=np.asarray(out["static_wheel_displacement"]),
+        lost_contact=[(int(w), float(a), float(b)) for (w, a, b) in out["lost_contact"]],
+        stats=dict(out["stats"]),
+        settings=settings,
+    )
+
+
+class SweepTable:
+    """Rows of a sweep (one per run: its parameters and outputs), with column access and CSV."""
+
+    def __init__(self, rows: list[dict[str, Any]]):
+        self.rows = rows
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def __iter__(self):
+        return iter(self.rows)
+
+    def __getitem__(self, i: int) -> dict[str, Any]:
+        return self.rows[i]
+
+    @property
+    def columns(self) -> list[str]:
+        """Column names, in order of first appearance."""
+        cols: list[str] = []
+        for r in self.rows:
+            for k in r:
+                if k not in cols:
+                    cols.append(k)
+        return cols
+
+    def column(self, name: str) -> np.ndarray:
+        """One column as an array (numbers as float, others as object)."""
+        if name not in self.columns:
+            raise KeyError(f"no column {name!r}; columns are {self.columns}")
+        vals = [r.get(name) for r in self.rows]
+        if all(isinstance(x, int | float) and not isinstance(x, bool) for x in vals):
+            return np.asarray(vals, dtype=float)
+        return np.asarray(vals, dtype=object)
+
+    def where(self, **conds: Any) -> SweepTable:
+        """Rows whose columns equal the given values."""
+        return SweepTable([r for r in self.rows if all(r.get(k) == v for k, v in conds.items())])
+
+    def to_csv(self, path: str | os.PathLike[str] | None = None) -> str:
+        """Writes (and returns) the table as CSV."""
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=self.columns, lineterminator="\n")
+        w.writeheader()
+        for r in self.rows:
+            w.writerow(r)
+        text = buf.getvalue()
+        if path is not None:
+            with open(path, "w", encoding="utf-8", newline="") as fh:
+                fh.write(text)
+        return text
+
+    def __repr__(self) -> str:
+        return f"SweepTable({len(self.rows)} rows, columns={self.columns})"
+
+
+def sweep(
+    track: Track,
+    vehicle: Vehicle | None,
+    flat: Any,
+    speeds_kmh: Sequence[float],
+    *,
+    contact: str | Sequence[str] = "hertz",
+    vary: dict[str, Sequence[Any]] | None = None,
+    workers: int | None = None,
+    progress: bool | None = None,
+    **kwargs: Any,
+) -> SweepTable:
+    """Runs :func:`simulate` over ``speeds_kmh`` (x every ``contact`` given, x every combination
+    of the keyword values in ``vary``) on a thread pool (each run releases the GIL), with a
+    progress bar on a terminal. Other keywords go to every run. Returns one row per run, in the
+    order of the arguments, whatever the number of workers."""
+    speeds = [float(s) for s in np.asarray(speeds_kmh, dtype=float).ravel()]
+    if not speeds:
+        raise ValueError("invalid speeds_kmh: empty")
+    for s in speeds:
+        _speed(None, s)
+    contacts = [contact] if isinstance(contact, str) else list(contact)
+    vary = dict(vary or {})
+    names = list(vary)
+    combos = list(itertools.product(*(list(vary[n]) for n in names))) or [()]
+    jobs = []
+    for c in contacts:
+        for combo in combos:
+            extra = dict(zip(names, combo, strict=True))
+            for s in speeds:
+                jobs.append((c, extra, s))
+    if workers is None:
+        workers = min(len(jobs), os.cpu_count() or 1)
+    if not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"invalid workers: got {workers!r}, expected an int >= 1")
+    track.model()  # build the shared modes once, before the threads start
+
+    def run(job):
+        c, extra, s = job
+        t0 = _time.perf_counter()
+        r = simulate(track, vehicle, flat, speed_kmh=s, contact=c, **{**kwargs, **extra})
+        dt = _time.perf_counter() - t0
+        fw = r.settings["flat_wheel"]
+        row = {"track": track.name, "contact": c, **extra, "speed_kmh": s}
+        row.update(
+            speed=r.settings["speed"],
+            peak_force=r.peak_force,
+            peak_time=r.peak_time,
+            static_force=float(r.static_force[fw]),
+            min_force=float(np.min(r.contact_force[fw])),
+            lost_contact=bool(any(w == fw for (w, _, _) in r.lost_contact)),
+            lost_contact_duration=r.lost_contact_duration,
+            rhs_evaluations=int(r.stats["rhs_evaluations"]),
+            wall_time=dt,
+        )
+        return row
+
+    rows: list[dict[str, Any]] = [None] * len(jobs)  # type: ignore[list-item]
+    with Progress(len(jobs), desc="sweep", enabled=progress) as bar:
+        if workers == 1:
+            for i, j in enumerate(jobs):
+                rows[i] = run(j)
+                bar.update()
+        else:
+            with ThreadPoolExecutor(max_workers=workers) as ex:
+                futs = {ex.submit(run, j): i for i, j in enumerate(jobs)}
+                from concurrent.futures import as_completed
+
+                for fut in as_completed(futs):
+                    rows[futs[fut]] = fut.result()
+                    bar.update()
+    return SweepTable(rows)

@@ -1,7 +1,401 @@
-//! Bindings of the core's dynamics functions.
+//! Bindings of the core's dynamics: the modal track, the vehicle, contact laws and runs.
+//!
+//! Parameters arrive as plain dicts built by `wheelflat_rs.dynamics` (which owns the names,
+//! defaults and TOML files); this module only converts them, releases the GIL for the heavy
+//! work and maps core errors.
 
+use crate::errors::{py_result, without_gil};
+use numpy::PyArray1;
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::sync::Arc;
+use wheelflat_core::integrate::IntegrationStats;
+use wheelflat_core::model::contact::{combined_modulus, hertz_constant};
+use wheelflat_core::model::{
+    simulate, ContactLaw, ForceTable, Hertz, Integrator, PowerLawTable, RunSettings,
+    SampledIrregularity,
+};
+use wheelflat_core::track::{
+    RailSection, SleeperModel, SleeperParams, Support, SupportLaw, TrackModel, TrackParams,
+};
+use wheelflat_core::vehicle::{Vehicle, VehicleParams};
 
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+fn item<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+    d.get_item(key)?
+        .ok_or_else(|| PyValueError::new_err(format!("missing parameter {key:?}")))
+}
+
+fn f(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
+    item(d, key)?
+        .extract::<f64>()
+        .map_err(|_| PyValueError::new_err(format!("parameter {key:?} must be a number")))
+}
+
+fn u(d: &Bound<'_, PyDict>, key: &str) -> PyResult<usize> {
+    item(d, key)?.extract::<usize>().map_err(|_| {
+        PyValueError::new_err(format!("parameter {key:?} must be a non-negative integer"))
+    })
+}
+
+fn s(d: &Bound<'_, PyDict>, key: &str) -> PyResult<String> {
+    item(d, key)?
+        .extract::<String>()
+        .map_err(|_| PyValueError::new_err(format!("parameter {key:?} must be a string")))
+}
+
+fn v(d: &Bound<'_, PyDict>, key: &str) -> PyResult<Vec<f64>> {
+    item(d, key)?.extract::<Vec<f64>>().map_err(|_| {
+        PyValueError::new_err(format!("parameter {key:?} must be a 1-D array of numbers"))
+    })
+}
+
+fn v2(d: &Bound<'_, PyDict>, key: &str) -> PyResult<Vec<Vec<f64>>> {
+    item(d, key)?.extract::<Vec<Vec<f64>>>().map_err(|_| {
+        PyValueError::new_err(format!("parameter {key:?} must be a 2-D array of numbers"))
+    })
+}
+
+fn dict<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyDict>> {
+    item(d, key)?
+        .cast_into::<PyDict>()
+        .map_err(|_| PyValueError::new_err(format!("parameter {key:?} must be a dict")))
+}
+
+fn support(d: &Bound<'_, PyDict>, name: &str) -> PyResult<Support> {
+    let law = match s(d, "law")?.as_str() {
+        "linear" => SupportLaw::Linear,
+        "tensionless" => SupportLaw::Tensionless,
+        "cubic" => SupportLaw::Cubic { k3: f(d, "k3")? },
+        other => return Err(PyValueError::new_err(format!(
+            "invalid {name}.law: got {other:?}, expected \"linear\", \"tensionless\" or \"cubic\""
+        ))),
+    };
+    Ok(Support {
+        stiffness: f(d, "stiffness")?,
+        damping: f(d, "damping")?,
+        law,
+    })
+}
+
+fn track_params(d: &Bound<'_, PyDict>) -> PyResult<TrackParams> {
+    let r = dict(d, "rail")?;
+    let sl = dict(d, "sleeper")?;
+    let model = match s(&sl, "model")?.as_str() {
+        "flexible" => SleeperModel::Flexible,
+        "rigid" => SleeperModel::Rigid,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "invalid sleeper.model: got {other:?}, expected \"flexible\" or \"rigid\""
+            )))
+        }
+    };
+    let ballast = dict(d, "ballast")?;
+    Ok(TrackParams {
+        rail: RailSection {
+            young: f(&r, "young")?,
+            shear_modulus: f(&r, "shear_modulus")?,
+            density: f(&r, "density")?,
+            area: f(&r, "area")?,
+            inertia: f(&r, "inertia")?,
+            shear_coefficient: f(&r, "shear_coefficient")?,
+            damping_ratio: f(&r, "damping_ratio")?,
+        },
+        sleeper: SleeperParams {
+            model,
+            length: f(&sl, "length")?,
+            young: f(&sl, "young")?,
+            shear_modulus: f(&sl, "shear_modulus")?,
+            density: f(&sl, "density")?,
+            area: f(&sl, "area")?,
+            inertia: f(&sl, "inertia")?,
+            shear_coefficient: f(&sl, "shear_coefficient")?,
+            damping_ratio: f(&sl, "damping_ratio")?,
+            max_frequency: f(&sl, "max_frequency")?,
+            n_elements: u(&sl, "n_elements")?,
+        },
+        railpad: support(&dict(d, "railpad")?, "railpad")?,
+        ballast: support(&ballast, "ballast")?,
+        ballast_points: u(&ballast, "n_points")?,
+        n_bays: u(d, "n_bays")?,
+        sleeper_spacing: f(d, "sleeper_spacing")?,
+        gauge: f(d, "gauge")?,
+        rail_max_frequency: f(d, "rail_max_frequency")?,
+    })
+}
+
+fn vehicle(d: &Bound<'_, PyDict>) -> PyResult<Vehicle> {
+    if let Some(m) = d.get_item("matrices")? {
+        if !m.is_none() {
+            let m = m
+                .cast_into::<PyDict>()
+                .map_err(|_| PyValueError::new_err("vehicle matrices must be a dict"))?;
+            let mat = |key: &str| -> PyResult<nalgebra::DMatrix<f64>> {
+                let rows = v2(&m, key)?;
+                let nr = rows.len();
+                let nc = rows.first().map(|r| r.len()).unwrap_or(0);
+                if rows.iter().any(|r| r.len() != nc) {
+                    return Err(PyValueError::new_err(format!(
+                        "vehicle matrix {key:?} must be rectangular"
+                    )));
+                }
+                Ok(nalgebra::DMatrix::from_fn(nr, nc, |i, j| rows[i][j]))
+            };
+            let force = nalgebra::DVector::from_vec(v(&m, "force")?);
+            return py_result(Vehicle::from_matrices(
+                mat("mass")?,
+                mat("damping")?,
+                mat("stiffness")?,
+                force,
+                mat("wheel_map")?,
+            ));
+        }
+    }
+    py_result(
+        VehicleParams {
+            wheelset_mass: f(d, "wheelset_mass")?,
+            roll_inertia: f(d, "roll_inertia")?,
+            sprung_mass: f(d, "sprung_mass")?,
+            primary_stiffness: f(d, "primary_stiffness")?,
+            primary_damping: f(d, "primary_damping")?,
+            static_load: f(d, "static_load")?,
+            contact_half_spacing: f(d, "contact_half_spacing")?,
+            suspension_half_spacing: f(d, "suspension_half_spacing")?,
+            gravity: f(d, "gravity")?,
+        }
+        .build(),
+    )
+}
+
+fn contact_law(d: &Bound<'_, PyDict>) -> PyResult<Arc<dyn ContactLaw>> {
+    Ok(match s(d, "kind")?.as_str() {
+        "hertz" => Arc::new(py_result(Hertz::new(f(d, "k_hertz")?))?),
+        "power_law" => Arc::new(py_result(PowerLawTable::new(
+            v(d, "positions")?,
+            v(d, "K")?,
+            v(d, "a")?,
+        ))?),
+        "force_table" => Arc::new(py_result(ForceTable::new(
+            v(d, "positions")?,
+            v(d, "forces")?,
+            v2(d, "approach")?,
+        ))?),
+        other => return Err(PyValueError::new_err(format!(
+            "invalid contact: got {other:?}, expected \"hertz\", \"power_law\" or \"force_table\""
+        ))),
+    })
+}
+
+fn run_settings(d: &Bound<'_, PyDict>) -> PyResult<RunSettings> {
+    let integrator = match s(d, "integrator")?.as_str() {
+        "rk4" => Integrator::Rk4 {
+            step: f(d, "step")?,
+        },
+        "rk45" => Integrator::Rk45 {
+            rtol: f(d, "rtol")?,
+            atol: f(d, "atol")?,
+            max_step: f(d, "max_step")?,
+        },
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "invalid integrator: got {other:?}, expected \"rk45\" or \"rk4\""
+            )))
+        }
+    };
+    let fp = item(d, "flat_position")?;
+    Ok(RunSettings {
+        speed: f(d, "speed")?,
+        flat_wheel: u(d, "flat_wheel")?,
+        flat_position: if fp.is_none() {
+            None
+        } else {
+            Some(f(d, "flat_position")?)
+        },
+        time_before: f(d, "time_before")?,
+        time_after: f(d, "time_after")?,
+        output_step: f(d, "output_step")?,
+        integrator,
+    })
+}
+
+/// The modal track (rail and sleeper modes, factorised statics), shared by many runs.
+#[pyclass(frozen, name = "DynTrackModel", module = "wheelflat_rs._core")]
+pub struct DynTrackModel {
+    inner: Arc<TrackModel>,
+}
+
+#[pymethods]
+impl DynTrackModel {
+    #[new]
+    fn new(py: Python<'_>, params: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let p = track_params(params)?;
+        let m = without_gil(py, move || TrackModel::new(&p));
+        Ok(DynTrackModel {
+            inner: Arc::new(py_result(m)?),
+        })
+    }
+
+    /// Rail mode frequencies (Hz).
+    fn rail_frequencies<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v: Vec<f64> = self
+            .inner
+            .rail
+            .omega
+            .iter()
+            .map(|w| w / (2.0 * std::f64::consts::PI))
+            .collect();
+        PyArray1::from_vec(py, v)
+    }
+
+    /// Sleeper mode frequencies (Hz), rigid modes first.
+    fn sleeper_frequencies<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v: Vec<f64> = self
+            .inner
+            .sleeper
+            .omega
+            .iter()
+            .map(|w| w / (2.0 * std::f64::consts::PI))
+            .collect();
+        PyArray1::from_vec(py, v)
+    }
+
+    /// Named rail position ("sleeper" or "midspan") in m.
+    fn named_position(&self, name: &str) -> PyResult<f64> {
+        py_result(self.inner.named_position(name))
+    }
+
+    /// Default meeting point of the flat (m).
+    fn default_flat_position(&self) -> f64 {
+        wheelflat_core::model::default_flat_position(&self.inner)
+    }
+
+    /// Receptance (m/N) at `x`: returns (real, imag) arrays.
+    fn receptance<'py>(
+        &self,
+        py: Python<'py>,
+        frequencies: Vec<f64>,
+        x: f64,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+        let inner = self.inner.clone();
+        let r = py_result(without_gil(py, move || inner.receptance(&frequencies, x)))?;
+        Ok((
+            PyArray1::from_vec(py, r.iter().map(|c| c.re).collect()),
+            PyArray1::from_vec(py, r.iter().map(|c| c.im).collect()),
+        ))
+    }
+}
+
+/// Matrices of eq. 4 of a vehicle dict: (M, D, K, f, B) as nested lists.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn dyn_vehicle_matrices(
+    params: &Bound<'_, PyDict>,
+) -> PyResult<(
+    Vec<Vec<f64>>,
+    Vec<Vec<f64>>,
+    Vec<Vec<f64>>,
+    Vec<f64>,
+    Vec<Vec<f64>>,
+)> {
+    let veh = vehicle(params)?;
+    let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
+        (0..m.nrows())
+            .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+            .collect()
+    };
+    Ok((
+        rows(&veh.mass),
+        rows(&veh.damping),
+        rows(&veh.stiffness),
+        veh.force.as_slice().to_vec(),
+        rows(&veh.wheel_map),
+    ))
+}
+
+/// Hertz constant K_H (N/m^1.5) from the radii and the two materials.
+#[pyfunction]
+#[pyo3(signature = (wheel_radius, rail_radius, young, poisson, young_rail, poisson_rail))]
+fn dyn_hertz_constant(
+    wheel_radius: f64,
+    rail_radius: f64,
+    young: f64,
+    poisson: f64,
+    young_rail: f64,
+    poisson_rail: f64,
+) -> PyResult<f64> {
+    let es = py_result(combined_modulus(young, poisson, young_rail, poisson_rail))?;
+    py_result(hertz_constant(wheel_radius, rail_radius, es))
+}
+
+fn stats_dict<'py>(py: Python<'py>, s: &IntegrationStats) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("rhs_evaluations", s.rhs_evaluations)?;
+    d.set_item("accepted_steps", s.accepted_steps)?;
+    d.set_item("rejected_steps", s.rejected_steps)?;
+    d.set_item("min_step", s.min_step)?;
+    d.set_item("max_step", s.max_step)?;
+    Ok(d)
+}
+
+/// One run. `irregularity` is None or (s, r) arrays; returns a dict of outputs.
+#[pyfunction]
+#[pyo3(signature = (track, vehicle_params, contact, irregularity, wheel_radius, settings))]
+fn dyn_simulate<'py>(
+    py: Python<'py>,
+    track: &DynTrackModel,
+    vehicle_params: &Bound<'py, PyDict>,
+    contact: &Bound<'py, PyDict>,
+    irregularity: Option<(Vec<f64>, Vec<f64>)>,
+    wheel_radius: f64,
+    settings: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let veh = vehicle(vehicle_params)?;
+    let law = contact_law(contact)?;
+    let st = run_settings(settings)?;
+    let irr = match irregularity {
+        None => None,
+        Some((sv, rv)) => Some(py_result(SampledIrregularity::new(sv, rv, wheel_radius))?),
+    };
+    let tm = track.inner.clone();
+    let r = py_result(without_gil(py, move || simulate(tm, veh, law, irr, &st)))?;
+    let d = PyDict::new(py);
+    let pair = |a: &[Vec<f64>; 2]| {
+        (
+            PyArray1::from_vec(py, a[0].clone()),
+            PyArray1::from_vec(py, a[1].clone()),
+        )
+    };
+    d.set_item("time", PyArray1::from_vec(py, r.time))?;
+    d.set_item("contact_force", pair(&r.contact_force))?;
+    d.set_item("approach", pair(&r.approach))?;
+    d.set_item("wheel_displacement", pair(&r.wheel_displacement))?;
+    d.set_item("rail_displacement", pair(&r.rail_displacement))?;
+    d.set_item("flat_position", PyArray1::from_vec(py, r.flat_position))?;
+    d.set_item("irregularity", PyArray1::from_vec(py, r.irregularity))?;
+    d.set_item("peak_force", r.peak_force)?;
+    d.set_item("peak_time", r.peak_time)?;
+    d.set_item("static_force", r.static_force.to_vec())?;
+    d.set_item(
+        "static_rail_displacement",
+        r.static_rail_displacement.to_vec(),
+    )?;
+    d.set_item(
+        "static_wheel_displacement",
+        r.static_wheel_displacement.to_vec(),
+    )?;
+    d.set_item("lost_contact", r.lost_contact)?;
+    d.set_item("stats", stats_dict(py, &r.stats)?)?;
+    d.set_item("n_rail_modes", r.n_modes.0)?;
+    d.set_item("n_sleeper_modes", r.n_modes.1)?;
+    d.set_item("start_position", r.positions.0)?;
+    d.set_item("flat_rail_position", r.positions.1)?;
+    Ok(d)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<DynTrackModel>()?;
+    m.add_function(wrap_pyfunction!(dyn_vehicle_matrices, m)?)?;
+    m.add_function(wrap_pyfunction!(dyn_hertz_constant, m)?)?;
+    m.add_function(wrap_pyfunction!(dyn_simulate, m)?)?;
     Ok(())
 }

@@ -57,13 +57,11 @@ impl From<CoreError> for PyErr {
 }
 
 /// Converts a core result into a Python result.
-#[allow(dead_code)]
 pub fn py_result<T>(r: wheelflat_core::Result<T>) -> PyResult<T> {
     r.map_err(|e| PyErr::from(CoreError(e)))
 }
 
 /// Runs `f` with the GIL released. `f` must only capture `Send` data.
-#[allow(dead_code)]
 pub fn without_gil<T, F>(py: Python<'_>, f: F) -> T
 where
     F: Send + FnOnce() -> T,

@@ -163,9 +163,10 @@ pub fn simulate(
         .as_ref()
         .map(|i| i.support())
         .unwrap_or((0.0, 0.0));
-    let s_start = s_lo - st.speed * st.time_before;
+    // s = x_f - x_c decreases as the wheel rolls on: the run starts with the flat ahead.
+    let s_start = s_hi + st.speed * st.time_before;
     let duration = st.time_before + (s_hi - s_lo) / st.speed + st.time_after;
-    let x0 = x_flat + s_start;
+    let x0 = x_flat - s_start;
     let x_end = x0 + st.speed * duration;
     let p = &track.params;
     let (lo, hi) = (

@@ -13,7 +13,8 @@
 //! point `B = ballast(u_point, rate)`, on the sleeper `-B`; contact on wheel `i`
 //! `F_i = law(w_wheel,i - w_rail,i(x_c) - r_i(s), s)` (0 when negative), on the rail `+F_i`, on the
 //! vehicle `-B^T F`. The contact point moves at constant speed, `x_c = x_0 + v t`, and the flat
-//! centre meets the rail at `x_f`: `s = x_c - x_f`.
+//! centre meets the rail at `x_f`: `s = x_f - x_c` is the position of the flat centre relative to
+//! the contact point (positive while the flat is still ahead of it).
 //!
 //! The right-hand side allocates nothing: all work vectors live in the struct.
 
@@ -189,7 +190,7 @@ impl CoupledModel {
 
     /// Flat position `s` at time `t`.
     pub fn flat_position(&self, t: f64) -> f64 {
-        self.contact_position(t) - self.x_flat
+        self.x_flat - self.contact_position(t)
     }
 
     /// Contact quantities of both wheels for state `y` at time `t` (updates the shape buffer).
@@ -197,7 +198,7 @@ impl CoupledModel {
         let (_, _, _, _, vw, _) = self.offsets();
         let xc = self.contact_position(t);
         self.track.rail.shapes_at(xc, &mut self.phi_c);
-        let s = xc - self.x_flat;
+        let s = self.x_flat - xc;
         let mut out = [ContactPoint::default(); 2];
         for (r, o) in out.iter_mut().enumerate() {
             let wr = dot(&self.phi_c, &y[r * self.nr..(r + 1) * self.nr]);
@@ -347,7 +348,7 @@ impl CoupledModel {
         let (_, f_rigid) = self.vehicle.static_on_rigid_rails()?;
         let f_guess = 0.5 * (f_rigid[0] + f_rigid[1]).max(1.0);
         let xc = self.contact_position(t);
-        let s_flat = xc - self.x_flat;
+        let s_flat = self.x_flat - xc;
         let mut s_r = [f64::INFINITY; 2];
         let mut irr = [0.0; 2];
         if let Some(ir) = &self.irregularity {
