@@ -51,3 +51,15 @@ def failing_run(params, shared):
 
 def build_table(scale):
     return {"scale": scale}
+
+
+class CosineDip:
+    """A picklable flat for the dynamics: a cosine dip of ``depth`` over ``length``."""
+
+    def __init__(self, depth, length, wheel_radius=0.5):
+        self.depth, self.length, self.wheel_radius = depth, length, wheel_radius
+
+    def irregularity(self, s):
+        s = np.asarray(s, dtype=float)
+        inside = np.abs(s) < self.length / 2
+        return np.where(inside, 0.5 * self.depth * (1 + np.cos(2 * np.pi * s / self.length)), 0.0)

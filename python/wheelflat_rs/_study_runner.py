@@ -1,23 +1,211 @@
-"""One study run as a simulation: build the track, vehicle and flat from a run's parameters."""
+"""One study run as a simulation: the track, vehicle, flat and contact table built from its
+parameters (see :mod:`wheelflat_rs.study` for the names), then :func:`wheelflat_rs.simulate`.
+
+Everything is built where the run runs, from plain parameters, so nothing unpicklable travels.
+Contact tables (``contact = "table"``) are shared: one per distinct flat and table settings,
+named by a content hash and built once per worker (:class:`wheelflat_rs.distributed.Deferred`).
+"""
 
 from __future__ import annotations
 
+import dataclasses
+import importlib
+import inspect
 from collections.abc import Mapping
+from functools import lru_cache
 from typing import Any
 
-from .study import Run
+from .study import Run, Study
+
+#: ``flat.type`` values and the classes of ``wheelflat_rs`` they name.
+FLAT_TYPES = {
+    "fresh": "FreshFlat",
+    "rounded": "RoundedFlat",
+    "intermediate": "IntermediateFlat",
+    "cosine": "CosineFlat",
+}
+_NO_FLAT = ("none", "perfect")
+
+
+def _group(params: Mapping[str, Any], group: str) -> dict[str, Any]:
+    head = group + "."
+    return {k[len(head) :]: v for k, v in params.items() if k.startswith(head)}
+
+
+@lru_cache(maxsize=16)
+def _preset_track(preset: str):
+    from .dynamics import Track
+
+    if preset == "case_a":
+        return Track.case_a()
+    if preset == "case_b":
+        return Track.case_b()
+    if preset.endswith(".toml"):
+        return Track.from_toml(preset)
+    raise ValueError(
+        f"invalid track.preset: got {preset!r}, expected 'case_a', 'case_b' or a .toml path"
+    )
+
+
+def _replace(obj: Any, overrides: Mapping[str, Any], where: str) -> Any:
+    """``obj`` with dotted overrides applied (``railpad.stiffness`` into the nested dataclass)."""
+    nested: dict[str, dict[str, Any]] = {}
+    flat: dict[str, Any] = {}
+    names = {f.name: f for f in dataclasses.fields(obj)}
+    for key, value in overrides.items():
+        head, _, rest = key.partition(".")
+        if head not in names:
+            raise ValueError(
+                f"unknown parameter '{where}.{key}' (expected one of {', '.join(sorted(names))})"
+            )
+        if rest:
+            nested.setdefault(head, {})[rest] = value
+        else:
+            flat[head] = value
+    for head, sub in nested.items():
+        inner = getattr(obj, head)
+        if not dataclasses.is_dataclass(inner):
+            raise ValueError(f"unknown parameter '{where}.{head}.{next(iter(sub))}'")
+        flat[head] = _replace(inner, sub, f"{where}.{head}")
+    return dataclasses.replace(obj, **flat)
+
+
+def build_track(params: Mapping[str, Any]):
+    g = _group(params, "track")
+    preset = g.pop("preset", "case_a")
+    return _replace(_preset_track(preset), g, "track")
+
+
+def build_vehicle(params: Mapping[str, Any]):
+    from .dynamics import Vehicle
+
+    g = _group(params, "vehicle")
+    preset = g.pop("preset", "default")
+    if preset != "default":
+        raise ValueError(f"invalid vehicle.preset: got {preset!r}, expected 'default'")
+    return _replace(Vehicle.default(), g, "vehicle")
+
+
+def _flat_class(kind: str):
+    if ":" in kind:  # "package.module:Class", a flat class of the user's
+        module, _, name = kind.partition(":")
+        return getattr(importlib.import_module(module), name)
+    if kind not in FLAT_TYPES:
+        raise ValueError(
+            f"invalid flat.type: got {kind!r}, expected one of {', '.join(FLAT_TYPES)}, "
+            f"'none', or 'module:Class'"
+        )
+    import wheelflat_rs
+
+    cls = getattr(wheelflat_rs, FLAT_TYPES[kind], None)
+    if cls is None:
+        raise ValueError(f"flat.type = {kind!r} needs wheelflat_rs.{FLAT_TYPES[kind]}")
+    return cls
+
+
+def build_flat(params: Mapping[str, Any]):
+    g = _group(params, "flat")
+    kind = g.pop("type", "fresh")
+    if kind in _NO_FLAT:
+        if g:
+            raise ValueError(f"flat.type = {kind!r} takes no arguments, got {sorted(g)}")
+        return None
+    return _flat_class(kind)(**g)
+
+
+def _build_table(flat_params: dict[str, Any], table_params: dict[str, Any]):
+    import wheelflat_rs
+
+    flat = build_flat(flat_params)
+    if flat is None:
+        raise ValueError("contact = 'table' needs a flat (flat.type is 'none')")
+    contact_table = getattr(wheelflat_rs, "contact_table", None)
+    if contact_table is None:
+        raise ValueError("contact = 'table' needs wheelflat_rs.contact_table")
+    t = dict(table_params)
+    try:
+        positions, forces = t.pop("positions"), t.pop("forces")
+    except KeyError as exc:
+        raise ValueError(f"contact = 'table' needs table.{exc.args[0]}") from None
+    if "grid" in t:
+        t["grid"] = tuple(t["grid"])
+    t.setdefault("progress", False)
+    return contact_table(flat, positions, forces, **t)
+
+
+def _table_key(params: Mapping[str, Any]) -> tuple[dict, dict] | None:
+    if params.get("contact") != "table":
+        return None
+    flat_params = {k: v for k, v in params.items() if k.startswith("flat.")}
+    return flat_params, _group(params, "table")
 
 
 def attach_tables(runs: list[Run]) -> tuple[list[Run], dict[str, Any]]:
-    """Runs with the shared objects they need (none yet), and those objects."""
-    return runs, {}
+    """The runs, each naming the contact table it needs, and those tables (built on workers)."""
+    from .distributed import Deferred, content_key
+
+    shared: dict[str, Any] = {}
+    out = []
+    for r in runs:
+        spec = _table_key(r.params)
+        if spec is None:
+            out.append(r)
+            continue
+        key = "table-" + content_key(sorted(spec[0].items()), sorted(spec[1].items()))
+        shared.setdefault(key, Deferred(key, _build_table, spec))
+        out.append(Run(r.run_id, r.index, r.params, (*r.needs, key)))
+    return out, shared
+
+
+def check_study(study: Study) -> None:
+    """Build the track, vehicle and flat of the first run of every distinct group of settings,
+    so that a bad parameter name or value fails before anything is sent anywhere."""
+    from . import dynamics
+
+    simulate_args = set(inspect.signature(dynamics.simulate).parameters) - {
+        "track",
+        "vehicle",
+        "flat",
+        "speed",
+        "speed_kmh",
+        "contact",
+        "table",
+        "integrator",
+    }
+    seen: set[str] = set()
+    for p in study.points():
+        if "speed_kmh" not in p:
+            raise ValueError("the study gives no speed_kmh (in [fixed], [grid] or [monte_carlo])")
+        for k in _group(p, "simulate"):
+            if k not in simulate_args:
+                raise ValueError(
+                    f"unknown parameter 'simulate.{k}' (expected one of "
+                    f"{', '.join(sorted(simulate_args))})"
+                )
+        key = repr(sorted((k, v) for k, v in p.items() if k.split(".")[0] in ("track", "vehicle")))
+        if key not in seen:
+            seen.add(key)
+            build_track(p)
+            build_vehicle(p)
+        build_flat(p)
 
 
 def simulate_run(params: dict[str, Any], shared: Mapping[str, Any]) -> dict[str, Any]:
-    """Run one simulation described by ``params``; its scalar outputs."""
+    """Run one simulation described by ``params``; its scalar outputs (those of a sweep row)."""
     from . import dynamics
 
-    simulate = getattr(dynamics, "simulate", None)
-    if simulate is None:
-        raise NotImplementedError("wheelflat_rs.simulate is not available in this build")
-    raise NotImplementedError
+    track = build_track(params)
+    vehicle = build_vehicle(params)
+    flat = build_flat(params)
+    kwargs = _group(params, "simulate")
+    kwargs["integrator"] = params.get("integrator", "rk45")
+    spec = _table_key(params)
+    if spec is not None:
+        from .distributed import content_key
+
+        key = "table-" + content_key(sorted(spec[0].items()), sorted(spec[1].items()))
+        kwargs["table"] = shared[key]
+    row = dynamics._sweep_row(
+        track, vehicle, flat, params.get("contact", "hertz"), {}, params["speed_kmh"], kwargs
+    )
+    return {k: v for k, v in row.items() if k not in params and k != "contact"}

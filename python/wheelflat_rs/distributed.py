@@ -43,6 +43,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ._progress import Progress
 from .study import Run, Study, grid_runs, load_study
 
@@ -51,6 +53,8 @@ __all__ = [
     "ResultStore",
     "execute",
     "run_grid",
+    "sweep",
+    "SampledFlat",
     "run_study",
     "run_study_file",
 ]
@@ -559,6 +563,183 @@ def run_grid(
 
 
 # ---------------------------------------------------------------------------------------------
+# Sweeps of wheelflat_rs.sweep
+
+
+def _is_plain(value: Any) -> bool:
+    return value is None or isinstance(value, bool | int | float | str | np.generic)
+
+
+class SampledFlat:
+    """A flat given by its irregularity sampled on the grid that ``simulate`` evaluates.
+
+    Stands in, on other processes, for a flat object that cannot be pickled: at the sampled
+    positions it returns the very values the original flat gave (so results are identical);
+    elsewhere it interpolates linearly.
+    """
+
+    def __init__(self, s: np.ndarray, r: np.ndarray, length: float, wheel_radius: Any) -> None:
+        self.s, self.r = np.asarray(s, dtype=float), np.asarray(r, dtype=float)
+        self.length = length
+        if wheel_radius is not None:
+            self.wheel_radius = wheel_radius
+
+    def irregularity(self, s: Any) -> np.ndarray:
+        s = np.asarray(s, dtype=float)
+        if s.shape == self.s.shape and np.array_equal(s, self.s):
+            return self.r.copy()
+        return np.interp(s, self.s, self.r, left=0.0, right=0.0)
+
+
+def _portable_flat(flat: Any, kwargs: Mapping[str, Any]) -> Any:
+    if flat is None:
+        return None
+    try:
+        pickle.dumps(flat, protocol=5)
+        return flat
+    except Exception:
+        pass
+    import inspect
+
+    from . import dynamics
+
+    n = kwargs.get(
+        "irregularity_samples",
+        inspect.signature(dynamics.simulate).parameters["irregularity_samples"].default,
+    )
+    wr = kwargs.get("wheel_radius")
+    flat_wr = getattr(flat, "wheel_radius", None)
+    if wr is None:
+        wr = float(flat_wr) if flat_wr is not None else 0.5
+    s, r = dynamics._sample_flat(flat, n, float(wr))
+    return SampledFlat(s, r, float(flat.length), flat_wr)
+
+
+@dataclass(frozen=True)
+class _SweepSpec:
+    """What every run of a sweep shares: sent once to each worker."""
+
+    track: Any
+    vehicle: Any
+    flat: Any
+    kwargs: dict[str, Any]
+    objects: dict[str, Any]  # non-scalar values of ``vary``, by a content-hash name
+
+
+def _sweep_run(params: dict[str, Any], shared: Mapping[str, Any]) -> dict[str, Any]:
+    from . import dynamics
+
+    spec: _SweepSpec = shared["sweep"]
+    extra = {
+        k: (spec.objects[v] if isinstance(v, str) and v in spec.objects else v)
+        for k, v in params.items()
+        if k not in ("contact", "speed_kmh")
+    }
+    row = dynamics._sweep_row(
+        spec.track,
+        spec.vehicle,
+        spec.flat,
+        params["contact"],
+        extra,
+        params["speed_kmh"],
+        spec.kwargs,
+    )
+    return {k: v for k, v in row.items() if k not in params}
+
+
+def sweep(
+    track: Any,
+    vehicle: Any,
+    flat: Any,
+    speeds_kmh: Sequence[float],
+    *,
+    contact: str | Sequence[str] = "hertz",
+    vary: Mapping[str, Sequence[Any]] | None = None,
+    scheduler: Any = "threads",
+    store: str | os.PathLike | None = None,
+    workers: int | None = None,
+    progress: bool | None = None,
+    chunk_size: int | None = None,
+    on_error: str = "raise",
+    on_chunk: Callable[[int, list[dict[str, Any]]], None] | None = None,
+    **kwargs: Any,
+):
+    """:func:`wheelflat_rs.sweep` on the engine: the same runs and rows, as a DataFrame.
+
+    The rows are in the order of the local sweep (contact slowest, then ``vary``, speed
+    fastest), with the local sweep's columns plus ``run_id`` and ``run_index``. The track,
+    vehicle, flat and keywords (a contact ``table=`` among them) are sent to each worker once.
+    A flat that cannot be pickled is sent as its irregularity sampled where ``simulate`` samples
+    it (:class:`SampledFlat`). See :func:`execute` for the other arguments (``workers`` is its
+    ``max_workers``).
+    """
+    contacts = [contact] if isinstance(contact, str) else list(contact)
+    vary = dict(vary or {})
+    objects: dict[str, Any] = {}
+    grid: dict[str, list[Any]] = {"contact": contacts}
+    for name, values in vary.items():
+        if name in ("contact", "speed_kmh"):
+            raise ValueError(f"invalid vary: {name!r} has its own argument")
+        col = []
+        for v in values:
+            if _is_plain(v):
+                col.append(v)
+            else:
+                key = f"{name}:{_identify(v, f'vary[{name!r}]', store)}"
+                objects[key] = v
+                col.append(key)
+        grid[name] = col
+    grid["speed_kmh"] = [float(v) for v in speeds_kmh]
+    local = scheduler in (None, "threads")
+    spec = _SweepSpec(
+        track,
+        vehicle,
+        flat if local else _portable_flat(flat, kwargs),
+        dict(kwargs),
+        objects,
+    )
+    fp = _SweepSpec(track, vehicle, _portable_flat(flat, kwargs), dict(kwargs), {})
+    context = _identify(fp, "the track, vehicle, flat and keywords", store)
+    runs = [
+        Run(r.run_id, r.index, r.params, ("sweep",)) for r in grid_runs({}, grid, context=context)
+    ]
+    if hasattr(track, "model"):
+        track.model()  # build the modes once here (threads share them; checks the track early)
+    return execute(
+        runs,
+        _sweep_run,
+        scheduler=scheduler,
+        store=store,
+        shared={"sweep": spec},
+        chunk_size=chunk_size,
+        max_workers=workers,
+        on_error=on_error,
+        on_chunk=on_chunk,
+        progress=progress,
+    )
+
+
+def _identify(obj: Any, what: str, store: Any) -> str:
+    """A content hash of ``obj``; without a store (nothing to resume) any unique name will do."""
+    try:
+        return content_key(_fingerprint(obj))
+    except Exception as exc:
+        if store is not None:
+            raise TypeError(
+                f"{what} cannot be pickled, so runs cannot be identified for a store: {exc}"
+            ) from exc
+        return uuid.uuid4().hex
+
+
+def _fingerprint(obj: Any) -> Any:
+    """A picklable stand-in of ``obj`` whose pickle identifies its content."""
+    params = getattr(obj, "params", None)
+    if callable(params):
+        return (type(obj).__qualname__, params())
+    return obj
+
+
+# ---------------------------------------------------------------------------------------------
 # Studies
 
 
@@ -576,6 +757,7 @@ def run_study(
     runs = study.runs()
     shared: dict[str, Any] = {}
     if run_fn is None:
+        _study_runner.check_study(study)
         run_fn = _study_runner.simulate_run
         runs, shared = _study_runner.attach_tables(runs)
     kwargs.setdefault("chunk_size", study.chunk_size)

@@ -809,12 +809,20 @@ def sweep(
     vary: dict[str, Sequence[Any]] | None = None,
     workers: int | None = None,
     progress: bool | None = None,
+    scheduler: Any = None,
+    store: str | os.PathLike[str] | None = None,
     **kwargs: Any,
 ) -> SweepTable:
     """Runs :func:`simulate` over ``speeds_kmh`` (x every ``contact`` given, x every combination
     of the keyword values in ``vary``) on a thread pool (each run releases the GIL), with a
     progress bar on a terminal. Other keywords go to every run. Returns one row per run, in the
-    order of the arguments, whatever the number of workers."""
+    order of the arguments, whatever the number of workers.
+
+    With ``scheduler`` (``"threads"``, ``"processes"``, a ``dask.distributed.Client`` or a
+    scheduler address ``"tcp://host:8786"``) or ``store`` (a directory: results written as they
+    finish, an interrupted sweep resumed), the runs go through :mod:`wheelflat_rs.distributed`
+    instead and the result is a pandas DataFrame with the same rows (plus ``run_id`` and
+    ``run_index``); ``pip install wheelflat_rs[distributed]``."""
     speeds = [float(s) for s in np.asarray(speeds_kmh, dtype=float).ravel()]
     if not speeds:
         raise ValueError("invalid speeds_kmh: empty")
@@ -834,27 +842,27 @@ def sweep(
         workers = min(len(jobs), os.cpu_count() or 1)
     if not isinstance(workers, int) or workers < 1:
         raise ValueError(f"invalid workers: got {workers!r}, expected an int >= 1")
+    if scheduler is not None or store is not None:
+        from . import distributed
+
+        return distributed.sweep(
+            track,
+            vehicle,
+            flat,
+            speeds,
+            contact=contacts,
+            vary=vary,
+            workers=workers,
+            progress=progress,
+            scheduler=scheduler,
+            store=store,
+            **kwargs,
+        )
     track.model()  # build the shared modes once, before the threads start
 
     def run(job):
         c, extra, s = job
-        t0 = _time.perf_counter()
-        r = simulate(track, vehicle, flat, speed_kmh=s, contact=c, **{**kwargs, **extra})
-        dt = _time.perf_counter() - t0
-        fw = r.settings["flat_wheel"]
-        row = {"track": track.name, "contact": c, **extra, "speed_kmh": s}
-        row.update(
-            speed=r.settings["speed"],
-            peak_force=r.peak_force,
-            peak_time=r.peak_time,
-            static_force=float(r.static_force[fw]),
-            min_force=float(np.min(r.contact_force[fw])),
-            lost_contact=bool(any(w == fw for (w, _, _) in r.lost_contact)),
-            lost_contact_duration=r.lost_contact_duration,
-            rhs_evaluations=int(r.stats["rhs_evaluations"]),
-            wall_time=dt,
-        )
-        return row
+        return _sweep_row(track, vehicle, flat, c, extra, s, kwargs)
 
     rows: list[dict[str, Any]] = [None] * len(jobs)  # type: ignore[list-item]
     with Progress(len(jobs), desc="sweep", enabled=progress) as bar:
@@ -871,3 +879,32 @@ def sweep(
                     rows[futs[fut]] = fut.result()
                     bar.update()
     return SweepTable(rows)
+
+
+def _sweep_row(
+    track: Track,
+    vehicle: Vehicle | None,
+    flat: Any,
+    contact: str,
+    extra: dict[str, Any],
+    speed_kmh: float,
+    kwargs: dict[str, Any],
+) -> dict[str, Any]:
+    """One sweep run: its parameters and outputs (shared by the local and distributed sweeps)."""
+    t0 = _time.perf_counter()
+    r = simulate(track, vehicle, flat, speed_kmh=speed_kmh, contact=contact, **{**kwargs, **extra})
+    dt = _time.perf_counter() - t0
+    fw = r.settings["flat_wheel"]
+    row = {"track": track.name, "contact": contact, **extra, "speed_kmh": speed_kmh}
+    row.update(
+        speed=r.settings["speed"],
+        peak_force=r.peak_force,
+        peak_time=r.peak_time,
+        static_force=float(r.static_force[fw]),
+        min_force=float(np.min(r.contact_force[fw])),
+        lost_contact=bool(any(w == fw for (w, _, _) in r.lost_contact)),
+        lost_contact_duration=r.lost_contact_duration,
+        rhs_evaluations=int(r.stats["rhs_evaluations"]),
+        wall_time=dt,
+    )
+    return row
