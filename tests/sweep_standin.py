@@ -63,3 +63,15 @@ class CosineDip:
         s = np.asarray(s, dtype=float)
         inside = np.abs(s) < self.length / 2
         return np.where(inside, 0.5 * self.depth * (1 + np.cos(2 * np.pi * s / self.length)), 0.0)
+
+
+class PowerLawTable:
+    """A contact table in the form the dynamics reads: positions and an eq. 10 fit per position
+    (here K grows a little away from the flat centre, so the table is not Hertz)."""
+
+    def __init__(self, k_hertz, n=41, half_width=0.04):
+        self.positions = np.linspace(0.0, half_width, n)
+        self.k = k_hertz * (0.8 + 0.2 * self.positions / half_width)
+
+    def fit(self):
+        return self.k, np.full_like(self.k, 1.5)

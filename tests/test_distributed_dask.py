@@ -5,7 +5,9 @@ import signal
 import time
 
 import pytest
-from sweep_standin import build_table, oscillator_run
+import wheelflat_rs as wf
+from sweep_standin import CosineDip, PowerLawTable, build_table, oscillator_run
+from wheelflat_rs import distributed as wd
 from wheelflat_rs import study as st
 from wheelflat_rs.distributed import Deferred, ResultStore, execute
 
@@ -32,6 +34,26 @@ def cluster():
         memory_limit=None,
     ) as c:
         yield c
+
+
+FAST = {"time_before": 0.001, "time_after": 0.004}
+SLOW = {"time_before": 0.002, "time_after": 0.02}  # ~0.1 s a run: long enough to be caught inside
+SPEEDS = [40.0, 80.0, 120.0]
+
+
+def deterministic(df):
+    """Every column but the wall-clock time of each run."""
+    return df.drop(columns=["wall_time", "run_id", "run_index"], errors="ignore")
+
+
+@pytest.fixture(scope="module")
+def track():
+    return wf.Track.case_a()
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return wf.Vehicle.default()
 
 
 @pytest.fixture
@@ -89,10 +111,21 @@ def test_shared_tables_scattered_once_or_cached_on_workers(client):
     assert all(n <= 1 for n in built.values()) and sum(built.values()) >= 1
 
 
-def test_a_worker_killed_mid_sweep_loses_and_duplicates_nothing(client):
-    # slow runs: each chunk of two takes ~0.3 s, so the killed worker is inside one
-    runs = standin_runs({"sleep": 0.15}, speeds=[float(v) for v in range(10, 130, 10)])
-    local = execute(runs, oscillator_run, chunk_size=2)
+def test_real_sweep_on_the_cluster_equals_the_local_sweep_bit_for_bit(client, track, vehicle):
+    flat = CosineDip(3e-4, 0.05)
+    table = PowerLawTable(wf.hertz_constant())
+    kw = dict(contact=["hertz", "table"], table=table, **FAST)
+    local = pd.DataFrame(wf.sweep(track, vehicle, flat, SPEEDS, **kw).rows)
+    remote = wf.sweep(track, vehicle, flat, SPEEDS, scheduler=client, **kw)
+    assert list(remote["contact"]) == ["hertz"] * 3 + ["table"] * 3
+    pd.testing.assert_frame_equal(deterministic(remote), deterministic(local), check_exact=True)
+    assert list(remote["peak_force"][:3]) != list(remote["peak_force"][3:])  # the table was used
+
+
+def test_a_worker_killed_mid_sweep_loses_and_duplicates_nothing(client, track, vehicle):
+    flat = CosineDip(3e-4, 0.05)
+    speeds = [float(v) for v in range(30, 150, 10)]
+    local = pd.DataFrame(wf.sweep(track, vehicle, flat, speeds, **SLOW).rows)
     workers_before = set(client.scheduler_info()["workers"])
     killed = []
 
@@ -107,15 +140,17 @@ def test_a_worker_killed_mid_sweep_loses_and_duplicates_nothing(client):
         pid = client.run(os.getpid, workers=[victim])[victim]
         os.kill(pid, signal.SIGKILL)
 
-    remote = execute(runs, oscillator_run, scheduler=client, chunk_size=2, on_chunk=kill_one)
+    remote = wd.sweep(
+        track, vehicle, flat, speeds, scheduler=client, chunk_size=1, on_chunk=kill_one, **SLOW
+    )
     assert killed and killed[0] in workers_before
     deadline = time.monotonic() + 30
     while killed[0] in client.scheduler_info()["workers"] and time.monotonic() < deadline:
         time.sleep(0.1)
     assert killed[0] not in client.scheduler_info()["workers"]  # it did die
-    assert len(remote) == len(runs)
+    assert len(remote) == len(speeds)
     assert remote["run_id"].is_unique
-    pd.testing.assert_frame_equal(remote, local, check_exact=True)
+    pd.testing.assert_frame_equal(deterministic(remote), deterministic(local), check_exact=True)
 
 
 def test_interrupted_cluster_sweep_resumes(client, tmp_path):

@@ -705,7 +705,7 @@ def sweep(
     ]
     if hasattr(track, "model"):
         track.model()  # build the modes once here (threads share them; checks the track early)
-    return execute(
+    df = execute(
         runs,
         _sweep_run,
         scheduler=scheduler,
@@ -717,6 +717,9 @@ def sweep(
         on_chunk=on_chunk,
         progress=progress,
     )
+    # The local sweep's column order: the track's name first, then the parameters, the outputs.
+    first = ["run_id", "run_index", "track", *grid]
+    return df[[c for c in first if c in df.columns] + [c for c in df.columns if c not in first]]
 
 
 def _identify(obj: Any, what: str, store: Any) -> str:

@@ -1,0 +1,179 @@
+"""wheelflat_rs.sweep and study files on the sweep engine, with the real simulation."""
+
+import textwrap
+import threading
+
+import numpy as np
+import pytest
+import wheelflat_rs as wf
+from sweep_standin import CosineDip
+from wheelflat_rs import distributed as wd
+from wheelflat_rs.distributed import ResultStore, run_study_file
+
+pd = pytest.importorskip("pandas")
+pytest.importorskip("pyarrow")
+
+# Short runs: the impact and a little of its decay.
+FAST = {"time_before": 0.001, "time_after": 0.004}
+SPEEDS = [40.0, 80.0, 120.0]
+
+
+class UnpicklableDip(CosineDip):
+    """A flat that cannot be pickled (it holds a lock), like flats backed by compiled objects."""
+
+    def __init__(self, *a, **kw):
+        super().__init__(*a, **kw)
+        self.lock = threading.Lock()
+
+
+@pytest.fixture(scope="module")
+def track():
+    return wf.Track.case_a()
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return wf.Vehicle.default()
+
+
+@pytest.fixture(scope="module")
+def local(track, vehicle):
+    """The local sweep, as its rows."""
+    table = wf.sweep(track, vehicle, CosineDip(3e-4, 0.05), SPEEDS, **FAST)
+    return pd.DataFrame(table.rows)
+
+
+def deterministic(df):
+    """Every column but the wall-clock time of each run."""
+    return df.drop(columns=["wall_time", "run_id", "run_index"], errors="ignore")
+
+
+def test_threads_sweep_equals_the_local_sweep(track, vehicle, local):
+    df = wf.sweep(track, vehicle, CosineDip(3e-4, 0.05), SPEEDS, scheduler="threads", **FAST)
+    assert list(df["speed_kmh"]) == SPEEDS
+    assert df["run_id"].is_unique
+    pd.testing.assert_frame_equal(deterministic(df), deterministic(local), check_exact=True)
+    # the runs are real: the impact grows with speed in this range, above the static load
+    assert np.all(df["peak_force"] > df["static_force"])
+
+
+@pytest.mark.slow
+def test_processes_sweep_of_an_unpicklable_flat_equals_the_local_sweep(track, vehicle, local):
+    flat = UnpicklableDip(3e-4, 0.05)
+    df = wf.sweep(track, vehicle, flat, SPEEDS, scheduler="processes", workers=2, **FAST)
+    pd.testing.assert_frame_equal(deterministic(df), deterministic(local), check_exact=True)
+
+
+def test_sampled_flat_gives_the_flats_values():
+    flat = CosineDip(3e-4, 0.05)
+    sampled = wd._portable_flat(UnpicklableDip(3e-4, 0.05), {})
+    assert isinstance(sampled, wd.SampledFlat)
+    assert sampled.length == flat.length and sampled.wheel_radius == flat.wheel_radius
+    s = sampled.s
+    assert np.array_equal(sampled.irregularity(s), flat.irregularity(s))
+    x = np.linspace(-0.03, 0.03, 7)
+    np.testing.assert_allclose(sampled.irregularity(x), flat.irregularity(x), atol=1e-9)
+    assert sampled.irregularity(np.array([0.1]))[0] == 0.0
+
+
+def test_sweep_vary_and_contacts_keep_the_local_order(track, vehicle):
+    kw = dict(vary={"rail_radius": [0.3, 0.25]}, **FAST)
+    ref = pd.DataFrame(wf.sweep(track, vehicle, CosineDip(3e-4, 0.05), [50.0, 90.0], **kw).rows)
+    df = wf.sweep(track, vehicle, CosineDip(3e-4, 0.05), [50.0, 90.0], scheduler="threads", **kw)
+    assert list(df["rail_radius"]) == [0.3, 0.3, 0.25, 0.25]
+    pd.testing.assert_frame_equal(deterministic(df), deterministic(ref), check_exact=True)
+    assert df["peak_force"][0] != df["peak_force"][2]  # the varied parameter reached the runs
+
+
+def test_stored_sweep_is_resumed(track, vehicle, local, tmp_path):
+    flat = CosineDip(3e-4, 0.05)
+
+    class Stop(Exception):
+        pass
+
+    def stop(n, rows):
+        raise Stop
+
+    with pytest.raises(Stop):
+        wd.sweep(track, vehicle, flat, SPEEDS, store=tmp_path, chunk_size=1, on_chunk=stop, **FAST)
+    first = ResultStore(tmp_path).load()
+    assert len(first) == 1
+    df = wf.sweep(track, vehicle, flat, SPEEDS, store=tmp_path, **FAST)
+    pd.testing.assert_frame_equal(deterministic(df), deterministic(local), check_exact=True)
+    # the run stored before the stop was not run again: its wall time is the stored one
+    again = df[df["run_id"] == first["run_id"][0]]
+    assert list(again["wall_time"]) == list(first["wall_time"])
+    stored = ResultStore(tmp_path).load()
+    assert len(stored) == 3 and set(stored["run_id"]) == set(df["run_id"])
+    # another track is another sweep: nothing reused
+    other = wf.sweep(wf.Track.case_b(), vehicle, flat, SPEEDS[:1], store=tmp_path, **FAST)
+    assert other["run_id"][0] not in set(df["run_id"])
+    assert other["track"][0] == "Case B"
+
+
+STUDY = """
+    [study]
+    name = "cosine dips on case A"
+    chunk_size = 2
+
+    [fixed]
+    flat.type = "sweep_standin:CosineDip"
+    flat.length = 0.05
+    simulate.time_before = 0.001
+    simulate.time_after = 0.004
+
+    [grid]
+    flat.depth = [1e-4, 3e-4]
+    speed_kmh = [40.0, 80.0]
+
+    [grid.track.railpad]
+    stiffness = [1.0e8, 3.0e8]
+"""
+
+
+def test_study_file_runs_the_real_model(tmp_path, track, vehicle):
+    path = tmp_path / "study.toml"
+    path.write_text(textwrap.dedent(STUDY))
+    df = run_study_file(path, out=tmp_path / "out")
+    assert len(df) == 8 and df["run_id"].is_unique
+    # each row equals a direct simulate call with the same parameters
+    for i in (0, 5):
+        row = df.iloc[i]
+        tr = wf.Track.case_a()
+        tr.railpad.stiffness = row["track.railpad.stiffness"]
+        r = wf.simulate(
+            tr,
+            vehicle,
+            CosineDip(row["flat.depth"], 0.05),
+            speed_kmh=row["speed_kmh"],
+            **FAST,
+        )
+        assert row["peak_force"] == r.peak_force
+    # the railpad stiffness reached the model
+    assert df["peak_force"][0] != df["peak_force"][1]
+    again = run_study_file(path, out=tmp_path / "out")
+    pd.testing.assert_frame_equal(again, df, check_exact=True)  # all read back from the store
+
+
+@pytest.mark.parametrize(
+    ("text", "key"),
+    [
+        ("[fixed]\nspeed_kmh = 50.0\ntrack.railpad.stifness = 1e8", "track.railpad.stifness"),
+        ("[fixed]\nspeed_kmh = 50.0\ntrack.nbays = 40", "track.nbays"),
+        ("[fixed]\nspeed_kmh = 50.0\nvehicle.mass = 1.0", "vehicle.mass"),
+        ("[fixed]\nspeed_kmh = 50.0\nsimulate.tend = 1.0", "simulate.tend"),
+        ("[fixed]\nspeed_kmh = 50.0\nflat.type = 'square'", "flat.type"),
+        ("[fixed]\nspeed_kmh = 50.0\ntrack.preset = 'case_c'", "track.preset"),
+        ("[fixed]\nflat.type = 'none'", "speed_kmh"),
+    ],
+)
+def test_bad_study_parameters_fail_before_running(tmp_path, text, key):
+    path = tmp_path / "study.toml"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=key.replace(".", r"\.")):
+        run_study_file(path)
+
+
+def test_bad_scheduler_is_a_value_error(track, vehicle):
+    with pytest.raises(ValueError, match="scheduler"):
+        wf.sweep(track, vehicle, None, [50.0], scheduler="gpu", **FAST)
