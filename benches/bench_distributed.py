@@ -6,8 +6,9 @@ that does nothing (so all that is left is chunking, pickling, scheduling and col
 
     python benches/bench_distributed.py [--runs 16] [--repeats 3] [--workers 2]
 
-The workload is ``wheelflat_rs.simulate`` (Case A, fresh flat, Hertz contact, RK45) when the
-package has it, otherwise a numpy stand-in of similar shape; the script says which it used.
+The study: Case A, a 50 mm flat (``FreshFlat`` where the package has it, else a cosine dip of
+the same depth), Hertz contact, RK45, speeds 20-120 km/h. The local baseline is
+``wheelflat_rs.sweep`` on threads; the cluster runs the same rows (checked equal in the tests).
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ import time
 import warnings
 
 import numpy as np
+import wheelflat_rs as wf
+from wheelflat_rs import distributed as wd
 from wheelflat_rs import study as st
 from wheelflat_rs.distributed import execute
 
@@ -26,47 +29,22 @@ def noop_run(params, shared):
     return {"peak_force": float(params["speed_kmh"])}
 
 
-def numpy_run(params, shared):
-    """A stand-in: an oscillator through a cosine dip, RK4 in numpy (a few ms per run)."""
-    v = float(params["speed_kmh"]) / 3.6
-    m, c, k, depth, length = 600.0, 2e4, 1e8, 2e-4, 0.05
-    dt, y, peak = 2e-5, np.zeros(2), 0.0
+class CosineDip:
+    """A cosine dip of ``depth`` over ``length``: the flat when the package has no flat classes."""
 
-    def rhs(t, y):
-        s = v * t - 0.002
-        r = 0.5 * depth * (1 + np.cos(2 * np.pi * s / length)) if abs(s) < length / 2 else 0.0
-        return np.array([y[1], (-k * (y[0] + r) - c * y[1]) / m])
+    def __init__(self, depth, length, wheel_radius=0.5):
+        self.depth, self.length, self.wheel_radius = depth, length, wheel_radius
 
-    for i in range(2000):
-        t = i * dt
-        k1 = rhs(t, y)
-        k2 = rhs(t + dt / 2, y + dt / 2 * k1)
-        k3 = rhs(t + dt / 2, y + dt / 2 * k2)
-        k4 = rhs(t + dt, y + dt * k3)
-        y = y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        peak = max(peak, abs(k * y[0]))
-    return {"peak_force": peak}
+    def irregularity(self, s):
+        s = np.asarray(s, dtype=float)
+        inside = np.abs(s) < self.length / 2
+        return np.where(inside, 0.5 * self.depth * (1 + np.cos(2 * np.pi * s / self.length)), 0.0)
 
 
-def workload():
-    """The run function and a description of it."""
-    try:
-        from wheelflat_rs import _study_runner
-
-        _study_runner.simulate_run(
-            {"speed_kmh": 50.0, "flat.type": "fresh", "flat.length": 0.05, **_BASE}, {}
-        )
-    except Exception as exc:  # noqa: BLE001 - any failure means: use the stand-in
-        return numpy_run, f"numpy stand-in (simulate unavailable: {type(exc).__name__}: {exc})"
-    return _study_runner.simulate_run, "wheelflat_rs.simulate, Case A, fresh flat, Hertz, RK45"
-
-
-_BASE = {
-    "track.preset": "case_a",
-    "vehicle.preset": "default",
-    "contact": "hertz",
-    "integrator": "rk45",
-}
+def the_flat():
+    if hasattr(wf, "FreshFlat"):
+        return wf.FreshFlat(length=0.05), "fresh flat Lo = 50 mm"
+    return CosineDip(0.625e-3, 0.05), "cosine dip 0.625 mm x 50 mm"
 
 
 def median_time(fn, repeats):
@@ -80,25 +58,33 @@ def median_time(fn, repeats):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=16, help="runs in the study")
+    ap.add_argument("--runs", type=int, default=16, help="runs in the study (speeds)")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--noop-runs", type=int, default=2000)
+    ap.add_argument("--time-after", type=float, default=0.025, help="s simulated after the flat")
     args = ap.parse_args()
 
     import distributed
 
-    run_fn, what = workload()
-    speeds = list(np.linspace(20.0, 120.0, args.runs))
-    fixed = {"flat.type": "fresh", "flat.length": 0.05, **_BASE}
-    runs = st.grid_runs(fixed, {"speed_kmh": speeds})
+    track, vehicle = wf.Track.case_a(), wf.Vehicle.default()
+    flat, what = the_flat()
+    speeds = [float(v) for v in np.linspace(20.0, 120.0, args.runs)]
+    kw = {"time_after": args.time_after}
     noop = st.grid_runs({}, {"speed_kmh": [float(i) for i in range(args.noop_runs)]})
-    print(f"workload: {what}")
-    print(f"study: {len(runs)} runs; {args.workers} workers; median of {args.repeats} repeats")
+    print(f"study: Case A, {what}, Hertz, RK45, {len(speeds)} speeds 20-120 km/h")
+    print(f"{args.workers} workers; median of {args.repeats} repeats")
 
-    t_local = median_time(
-        lambda: execute(runs, run_fn, max_workers=args.workers, chunk_size=1), args.repeats
-    )
+    def local():
+        wf.sweep(track, vehicle, flat, speeds, workers=args.workers, **kw)
+
+    def engine_threads():
+        wf.sweep(track, vehicle, flat, speeds, scheduler="threads", workers=args.workers, **kw)
+
+    local()  # build the track modes once, outside the timing
+    t_local = median_time(local, args.repeats)
+    t_threads = median_time(engine_threads, args.repeats)
+    t0_local = median_time(lambda: execute(noop, noop_run), args.repeats)
     warnings.simplefilter("ignore", ResourceWarning)
     with (
         distributed.LocalCluster(
@@ -111,27 +97,30 @@ def main() -> None:
         distributed.Client(cluster) as client,
     ):
         client.wait_for_workers(args.workers)
-        execute(runs[:2], run_fn, scheduler=client)  # warm the workers (imports)
-        t_dask = median_time(
-            lambda: execute(runs, run_fn, scheduler=client, chunk_size=1), args.repeats
-        )
-        t_dask_auto = median_time(lambda: execute(runs, run_fn, scheduler=client), args.repeats)
-        t0_local = median_time(lambda: execute(noop, noop_run), args.repeats)
+
+        def on_cluster(chunk_size=None):
+            wd.sweep(track, vehicle, flat, speeds, scheduler=client, chunk_size=chunk_size, **kw)
+
+        on_cluster()  # warm the workers: imports and the track modes
+        t_dask = median_time(on_cluster, args.repeats)
+        t_dask_1 = median_time(lambda: on_cluster(1), args.repeats)
         t0_dask = median_time(lambda: execute(noop, noop_run, scheduler=client), args.repeats)
         t0_dask_1 = median_time(
             lambda: execute(noop[:200], noop_run, scheduler=client, chunk_size=1), args.repeats
         )
 
-    n = len(runs)
-    print(f"local threads         : {n / t_local:8.2f} runs/s  ({t_local:.3f} s)")
-    print(f"LocalCluster, chunk 1 : {n / t_dask:8.2f} runs/s  ({t_dask:.3f} s)")
-    print(f"LocalCluster, auto    : {n / t_dask_auto:8.2f} runs/s  ({t_dask_auto:.3f} s)")
-    print(f"cluster / local time  : {t_dask_auto / t_local:8.2f}")
+    n = len(speeds)
+    print(f"local sweep (threads)         : {n / t_local:8.2f} runs/s  ({t_local:.3f} s)")
+    print(f"engine, scheduler='threads'   : {n / t_threads:8.2f} runs/s  ({t_threads:.3f} s)")
+    print(f"LocalCluster, default chunks  : {n / t_dask:8.2f} runs/s  ({t_dask:.3f} s)")
+    print(f"LocalCluster, one run a chunk : {n / t_dask_1:8.2f} runs/s  ({t_dask_1:.3f} s)")
+    print(f"time ratio LocalCluster/local : {t_dask / t_local:8.2f}")
+    print(f"distributed overhead per run  : {1e3 * (t_dask - t_local) / n:8.2f} ms (study above)")
     m = len(noop)
     print(
-        f"per-run overhead (no-op run): local {1e6 * t0_local / m:8.1f} us, "
-        f"LocalCluster auto chunks {1e6 * t0_dask / m:8.1f} us, "
-        f"LocalCluster one run a task {1e6 * t0_dask_1 / 200:8.1f} us"
+        f"no-op runs, per run           : local {1e6 * t0_local / m:.1f} us, "
+        f"LocalCluster default chunks {1e6 * t0_dask / m:.1f} us, "
+        f"LocalCluster one run a chunk {1e6 * t0_dask_1 / 200:.1f} us"
     )
 
 

@@ -419,8 +419,8 @@ def execute(
     ``run_fn(params, shared)`` must be picklable (a module-level function) for ``"processes"`` and
     Dask; it returns a mapping of outputs (scalars, or arrays stored as lists). ``shared`` maps
     names (those a run lists in ``Run.needs``) to objects passed once per worker (see the module
-    docs). ``chunk_size`` runs make one task (default: enough for about four tasks per worker,
-    at most 64 runs). ``window`` bounds the chunks in flight (default ``max(32, 4 * workers)``).
+    docs). ``chunk_size`` runs make one task (default: about sixteen tasks per worker, at most
+    64 runs a task). ``window`` bounds the chunks in flight (default ``max(32, 4 * workers)``).
     ``on_error="raise"`` stops at the first failing run; ``"record"`` stores the error message in
     an ``error`` column and goes on. ``on_chunk(n_done_chunks, rows)`` is called on this process
     after every chunk is collected (and stored): an exception there stops the sweep, keeping
@@ -488,7 +488,10 @@ def execute(
     else:
         n_workers = getattr(executor, "_max_workers", None) or os.cpu_count() or 1
     if chunk_size is None:
-        chunk_size = max(1, min(64, -(-len(todo) // (4 * n_workers)) if todo else 1))
+        # Sixteen chunks a worker keep the load balanced when run times differ (slow speeds
+        # take longer); 64 runs a chunk bound the loss when a worker dies, and the task count
+        # of huge studies. With the window, a chunk of one costs a few ms (see the benchmark).
+        chunk_size = max(1, min(64, -(-len(todo) // (16 * n_workers))))
     chunks = list(_chunks(todo, int(chunk_size)))
 
     tables = st.tables() if st is not None else []
