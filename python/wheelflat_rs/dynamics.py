@@ -629,7 +629,7 @@ def _speed(speed: float | None, speed_kmh: float | None) -> float:
     return v
 
 
-def simulate(
+def _prepare(
     track: Track,
     vehicle: Vehicle | None,
     flat: Any,
@@ -655,18 +655,9 @@ def simulate(
     rail_radius: float = 0.3,
     E: float = 210e9,
     nu: float = 0.3,
-) -> SimulationResult:
-    """One run of the coupled model from static equilibrium through the flat.
-
-    ``speed`` (m/s) or ``speed_kmh``; ``flat=None`` is a perfect wheel. ``contact``: "hertz"
-    (eq. 1; ``k_hertz`` or computed from ``wheel_radius`` (default: the flat's, else 0.5 m),
-    ``rail_radius``, ``E``, ``nu``) or "table" (see the module doc). ``integrator``: "rk45"
-    (``rtol``, ``atol`` in m of displacement, step ceiling ``max_step`` s) or "rk4" (fixed
-    ``step`` s, default ``0.5 / w_max``). The run covers ``time_before`` s before the flat
-    reaches the contact, its passage and ``time_after`` s after it; output every
-    ``output_step`` s. The flat meets the rail at ``flat_position`` (m along the rail; default
-    :meth:`Track.default_flat_position`).
-    """
+) -> tuple:
+    """Validated inputs of a run: (model, vehicle, contact spec, irregularity, wheel radius,
+    settings). Shared by :func:`simulate` and the benchmark's independent baseline."""
     v = _speed(speed, speed_kmh)
     if vehicle is None:
         vehicle = Vehicle.default()
@@ -714,6 +705,73 @@ def simulate(
     }
     irr = None if flat is None else _sample_flat(flat, irregularity_samples, wheel_radius)
     irr_arg = None if irr is None else (irr[0].tolist(), irr[1].tolist())
+    return model, vehicle, spec, irr_arg, wheel_radius, settings, irr, flat
+
+
+def simulate(
+    track: Track,
+    vehicle: Vehicle | None,
+    flat: Any,
+    speed: float | None = None,
+    *,
+    speed_kmh: float | None = None,
+    contact: str = "hertz",
+    table: Any = None,
+    table_method: str | None = None,
+    integrator: str = "rk45",
+    rtol: float = 1e-6,
+    atol: float = 1e-10,
+    max_step: float = 1e-4,
+    step: float | None = None,
+    flat_wheel: int | str = 0,
+    flat_position: float | None = None,
+    time_before: float = 0.002,
+    time_after: float = 0.025,
+    output_step: float = 1e-5,
+    irregularity_samples: int = 2001,
+    k_hertz: float | None = None,
+    wheel_radius: float | None = None,
+    rail_radius: float = 0.3,
+    E: float = 210e9,
+    nu: float = 0.3,
+) -> SimulationResult:
+    """One run of the coupled model from static equilibrium through the flat.
+
+    ``speed`` (m/s) or ``speed_kmh``; ``flat=None`` is a perfect wheel. ``contact``: "hertz"
+    (eq. 1; ``k_hertz`` or computed from ``wheel_radius`` (default: the flat's, else 0.5 m),
+    ``rail_radius``, ``E``, ``nu``) or "table" (see the module doc). ``integrator``: "rk45"
+    (``rtol``, ``atol`` in m of displacement, step ceiling ``max_step`` s) or "rk4" (fixed
+    ``step`` s, default ``0.5 / w_max``). The run covers ``time_before`` s before the flat
+    reaches the contact, its passage and ``time_after`` s after it; output every
+    ``output_step`` s. The flat meets the rail at ``flat_position`` (m along the rail; default
+    :meth:`Track.default_flat_position`).
+    """
+    model, vehicle, spec, irr_arg, wheel_radius, settings, irr, flat = _prepare(
+        track,
+        vehicle,
+        flat,
+        speed,
+        speed_kmh=speed_kmh,
+        contact=contact,
+        table=table,
+        table_method=table_method,
+        integrator=integrator,
+        rtol=rtol,
+        atol=atol,
+        max_step=max_step,
+        step=step,
+        flat_wheel=flat_wheel,
+        flat_position=flat_position,
+        time_before=time_before,
+        time_after=time_after,
+        output_step=output_step,
+        irregularity_samples=irregularity_samples,
+        k_hertz=k_hertz,
+        wheel_radius=wheel_radius,
+        rail_radius=rail_radius,
+        E=E,
+        nu=nu,
+    )
     out = _core.dyn_simulate(model, vehicle.to_dict(), spec, irr_arg, wheel_radius, settings)
     settings.update(
         contact=contact,

@@ -67,9 +67,11 @@ fn support(d: &Bound<'_, PyDict>, name: &str) -> PyResult<Support> {
         "linear" => SupportLaw::Linear,
         "tensionless" => SupportLaw::Tensionless,
         "cubic" => SupportLaw::Cubic { k3: f(d, "k3")? },
-        other => return Err(PyValueError::new_err(format!(
+        other => {
+            return Err(PyValueError::new_err(format!(
             "invalid {name}.law: got {other:?}, expected \"linear\", \"tensionless\" or \"cubic\""
-        ))),
+        )))
+        }
     };
     Ok(Support {
         stiffness: f(d, "stiffness")?,
@@ -180,9 +182,11 @@ fn contact_law(d: &Bound<'_, PyDict>) -> PyResult<Arc<dyn ContactLaw>> {
             v(d, "forces")?,
             v2(d, "approach")?,
         ))?),
-        other => return Err(PyValueError::new_err(format!(
+        other => {
+            return Err(PyValueError::new_err(format!(
             "invalid contact: got {other:?}, expected \"hertz\", \"power_law\" or \"force_table\""
-        ))),
+        )))
+        }
     })
 }
 
@@ -267,6 +271,38 @@ impl DynTrackModel {
     /// Default meeting point of the flat (m).
     fn default_flat_position(&self) -> f64 {
         wheelflat_core::model::default_flat_position(&self.inner)
+    }
+
+    /// The modal data the time model uses, as plain arrays (for inspection and for
+    /// independent re-implementations such as the benchmark's numpy baseline).
+    fn arrays<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let t = &self.inner;
+        let d = PyDict::new(py);
+        d.set_item("rail_omega", t.rail.omega.clone())?;
+        d.set_item("rail_amplitude", t.rail.amplitude.clone())?;
+        d.set_item("rail_wavenumber", t.rail.wavenumber.clone())?;
+        d.set_item("rail_damping_ratio", t.rail.damping_ratio)?;
+        d.set_item("rail_length", t.rail.length)?;
+        d.set_item("rail_at_sleepers", t.rail_at_sleepers.clone())?;
+        d.set_item(
+            "sleeper_positions",
+            (0..t.n_sleepers())
+                .map(|j| t.params.sleeper_position(j))
+                .collect::<Vec<f64>>(),
+        )?;
+        d.set_item("sleeper_omega", t.sleeper.omega.clone())?;
+        d.set_item("sleeper_damping_ratio", t.sleeper.damping_ratio.clone())?;
+        d.set_item("sleeper_seat", t.sleeper.seat.to_vec())?;
+        d.set_item("sleeper_ballast", t.sleeper.ballast.clone())?;
+        d.set_item(
+            "railpad",
+            (t.params.railpad.stiffness, t.params.railpad.damping),
+        )?;
+        d.set_item(
+            "ballast_point",
+            (t.ballast_point.stiffness, t.ballast_point.damping),
+        )?;
+        Ok(d)
     }
 
     /// Receptance (m/N) at `x`: returns (real, imag) arrays.
@@ -392,7 +428,43 @@ fn dyn_simulate<'py>(
     Ok(d)
 }
 
+/// The static initial state, the output times and the absolute-tolerance vector of a run
+/// (what `dyn_simulate` integrates), plus the contact start position and the flat's meeting
+/// point: `(y0, times, atol, x0, x_flat)`.
+#[pyfunction]
+#[pyo3(signature = (track, vehicle_params, contact, irregularity, wheel_radius, settings))]
+#[allow(clippy::type_complexity)]
+fn dyn_initial_state(
+    py: Python<'_>,
+    track: &DynTrackModel,
+    vehicle_params: &Bound<'_, PyDict>,
+    contact: &Bound<'_, PyDict>,
+    irregularity: Option<(Vec<f64>, Vec<f64>)>,
+    wheel_radius: f64,
+    settings: &Bound<'_, PyDict>,
+) -> PyResult<(Vec<f64>, Vec<f64>, Vec<f64>, f64, f64)> {
+    let veh = vehicle(vehicle_params)?;
+    let law = contact_law(contact)?;
+    let st = run_settings(settings)?;
+    let atol = f(settings, "atol")?;
+    let irr = match irregularity {
+        None => None,
+        Some((sv, rv)) => Some(py_result(SampledIrregularity::new(sv, rv, wheel_radius))?),
+    };
+    let tm = track.inner.clone();
+    let (model, y0, times) = py_result(without_gil(py, move || {
+        wheelflat_core::model::setup(tm, veh, law, irr, &st)
+    }))?;
+    let a = model.atol_vector(atol);
+    let (x0, xf) = (
+        model.contact_position(0.0),
+        model.contact_position(0.0) + model.flat_position(0.0),
+    );
+    Ok((y0, times, a, x0, xf))
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(dyn_initial_state, m)?)?;
     m.add_class::<DynTrackModel>()?;
     m.add_function(wrap_pyfunction!(dyn_vehicle_matrices, m)?)?;
     m.add_function(wrap_pyfunction!(dyn_hertz_constant, m)?)?;

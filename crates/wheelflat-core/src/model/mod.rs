@@ -133,14 +133,15 @@ pub fn default_flat_position(track: &TrackModel) -> f64 {
     p.sleeper_position(j) + p.sleeper_spacing * std::f64::consts::FRAC_1_SQRT_2
 }
 
-/// One run from static equilibrium.
-pub fn simulate(
+/// The model of a run, its static initial state and its output times (what [`simulate`]
+/// integrates; exposed for comparisons with other integrators).
+pub fn setup(
     track: Arc<TrackModel>,
     vehicle: Vehicle,
     law: Arc<dyn ContactLaw>,
     irregularity: Option<SampledIrregularity>,
     settings: &RunSettings,
-) -> Result<SimulationResult> {
+) -> Result<(CoupledModel, Vec<f64>, Vec<f64>)> {
     let st = settings;
     check_positive("speed", st.speed)?;
     if st.speed > 200.0 {
@@ -203,6 +204,21 @@ pub fn simulate(
         x_flat,
     )?;
     let y0 = model.static_state(0.0)?;
+    Ok((model, y0, times))
+}
+
+/// One run from static equilibrium.
+pub fn simulate(
+    track: Arc<TrackModel>,
+    vehicle: Vehicle,
+    law: Arc<dyn ContactLaw>,
+    irregularity: Option<SampledIrregularity>,
+    settings: &RunSettings,
+) -> Result<SimulationResult> {
+    let st = settings;
+    let (mut model, y0, times) = setup(track.clone(), vehicle, law, irregularity, settings)?;
+    let n_out = times.len();
+    let (x0, x_flat) = (model.x0, model.x_flat);
     let c0 = model.contact(0.0, &y0);
     let empty = || [Vec::with_capacity(n_out), Vec::with_capacity(n_out)];
     let mut res = SimulationResult {

@@ -45,21 +45,41 @@ pub struct ContactPoint {
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     // Four accumulators so the reduction vectorises; fixed order keeps results deterministic.
-    let n = a.len().min(b.len());
-    let (mut s0, mut s1, mut s2, mut s3) = (0.0, 0.0, 0.0, 0.0);
-    let chunks = n / 4;
-    for c in 0..chunks {
-        let i = 4 * c;
-        s0 += a[i] * b[i];
-        s1 += a[i + 1] * b[i + 1];
-        s2 += a[i + 2] * b[i + 2];
-        s3 += a[i + 3] * b[i + 3];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    let mut acc = [0.0f64; 4];
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
     }
-    let mut s = (s0 + s1) + (s2 + s3);
-    for i in 4 * chunks..n {
-        s += a[i] * b[i];
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
     }
     s
+}
+
+/// `(a . b, a . c)` in one pass over `a`.
+#[inline]
+fn dot2(a: &[f64], b: &[f64], c: &[f64]) -> (f64, f64) {
+    let (ca, cb, cc) = (a.chunks_exact(4), b.chunks_exact(4), c.chunks_exact(4));
+    let (ra, rb, rc) = (ca.remainder(), cb.remainder(), cc.remainder());
+    let mut s1 = [0.0f64; 4];
+    let mut s2 = [0.0f64; 4];
+    for ((x, y), z) in ca.zip(cb).zip(cc) {
+        for k in 0..4 {
+            s1[k] += x[k] * y[k];
+            s2[k] += x[k] * z[k];
+        }
+    }
+    let mut u = (s1[0] + s1[1]) + (s1[2] + s1[3]);
+    let mut v = (s2[0] + s2[1]) + (s2[2] + s2[3]);
+    for ((x, y), z) in ra.iter().zip(rb).zip(rc) {
+        u += x * y;
+        v += x * z;
+    }
+    (u, v)
 }
 
 #[inline]
@@ -566,18 +586,21 @@ impl OdeSystem for CoupledModel {
             let qs = &y[sq + j * nm..sq + (j + 1) * nm];
             let qds = &self.qd_sl[j * nm..(j + 1) * nm];
             for r in 0..2 {
-                let ur = dot(phi, &y[r * nr..(r + 1) * nr]);
-                let vr = dot(phi, &self.qd_rail[r * nr..(r + 1) * nr]);
+                let (ur, vr) = dot2(
+                    phi,
+                    &y[r * nr..(r + 1) * nr],
+                    &self.qd_rail[r * nr..(r + 1) * nr],
+                );
                 let seat = &self.seat[r * nm..(r + 1) * nm];
-                let us = dot(seat, qs);
-                let vs = dot(seat, qds);
+                let (us, vs) = dot2(seat, qs, qds);
                 let p = pad.force(ur - us, vr - vs);
                 axpy(-p, phi, &mut dy[rp + r * nr..rp + (r + 1) * nr]);
                 axpy(p, seat, &mut dy[sp + j * nm..sp + (j + 1) * nm]);
             }
             for b in 0..self.n_ballast {
                 let psi = &self.ballast[b * nm..(b + 1) * nm];
-                let f = bp.force(dot(psi, qs), dot(psi, qds));
+                let (ub, vb) = dot2(psi, qs, qds);
+                let f = bp.force(ub, vb);
                 axpy(-f, psi, &mut dy[sp + j * nm..sp + (j + 1) * nm]);
             }
         }

@@ -1,0 +1,152 @@
+"""Side-by-side benchmark of one coupled vehicle-track run.
+
+Case A, fresh flat (Lo = 50 mm on R = 0.5 m), Hertz contact, 50 km/h, rail modes up to 5 kHz,
+sleeper modes up to 3 kHz, Dormand-Prince RK45 (rtol 1e-6, displacement atol 1e-10 m, step
+ceiling 1e-4 s), from static equilibrium through the impact and 25 ms of its decay.
+
+1. wheelflat_rs.simulate (Rust core, GIL released);
+2. the same model (same modes, same initial state, same tolerances) integrated by
+   scipy.integrate.solve_ivp(method="RK45") with a vectorised numpy right-hand side written here.
+
+Prints the medians, the ratio and the peak forces of both (they must agree).
+Run: python benches/bench_dynamics.py [--repeat N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+import wheelflat_rs as wf
+from wheelflat_rs import _core
+from wheelflat_rs.dynamics import _prepare
+
+
+class FreshFlat:
+    length = 0.05
+    wheel_radius = 0.5
+
+    def irregularity(self, s):
+        s = np.asarray(s, dtype=float)
+        h = 0.5 * self.length
+        return np.where(np.abs(s) < h, (h - np.abs(s)) ** 2 / (2 * self.wheel_radius), 0.0)
+
+
+RUN = dict(speed_kmh=50.0, contact="hertz", integrator="rk45", rtol=1e-6, atol=1e-10,
+           max_step=1e-4)
+
+
+def numpy_model(track, vehicle, flat):
+    """The coupled model's right-hand side in numpy, from the core's modal data."""
+    model, veh, spec, irr_arg, radius, settings, _, _ = _prepare(track, vehicle, flat, **RUN)
+    y0, times, atol, x0, xf = _core.dyn_initial_state(
+        model, veh.to_dict(), spec, irr_arg, radius, settings
+    )
+    a = model.arrays()
+    w_r, amp, kr = (np.asarray(a[k]) for k in ("rail_omega", "rail_amplitude", "rail_wavenumber"))
+    nr = w_r.size
+    phi = np.asarray(a["rail_at_sleepers"]).reshape(-1, nr)
+    ns = phi.shape[0]
+    w_s = np.asarray(a["sleeper_omega"])
+    z_s = np.asarray(a["sleeper_damping_ratio"])
+    nm = w_s.size
+    seat = np.asarray(a["sleeper_seat"])  # (2, nm)
+    bal = np.asarray(a["sleeper_ballast"])  # (nb, nm)
+    kp, cp = a["railpad"]
+    kb, cb = a["ballast_point"]
+    r2zw = 2 * a["rail_damping_ratio"] * w_r
+    s2zw = 2 * z_s * w_s
+    m = veh.system_matrices()
+    minv = np.linalg.inv(m["mass"])
+    mk, mc, mf = minv @ m["stiffness"], minv @ m["damping"], minv @ m["force"]
+    bmap = m["wheel_map"]
+    mbt = minv @ bmap.T
+    nv = mf.size
+    kh = spec["k_hertz"]
+    s_grid, r_grid = (np.asarray(v) for v in irr_arg)
+    v = settings["speed"]
+    o_rp, o_sq = 2 * nr, 4 * nr
+    o_sp = o_sq + ns * nm
+    o_vw = o_sp + ns * nm
+    o_vv = o_vw + nv
+
+    def contact(t, y):
+        xc = x0 + v * t
+        phic = amp * np.sin(kr * xc)
+        qr = y[:o_rp].reshape(2, nr)
+        wr = qr @ phic
+        ww = bmap @ y[o_vw:o_vv]
+        s = xf - xc
+        rr = np.array([np.interp(s, s_grid, r_grid, left=0.0, right=0.0), 0.0])
+        delta = ww - wr - rr
+        return kh * np.maximum(delta, 0.0) ** 1.5, phic
+
+    def rhs(t, y):
+        qr = y[:o_rp].reshape(2, nr)
+        pr = y[o_rp:o_sq].reshape(2, nr)
+        qs = y[o_sq:o_sp].reshape(ns, nm)
+        ps = y[o_sp:o_vw].reshape(ns, nm)
+        w, wd = y[o_vw:o_vv], y[o_vv:]
+        qdr = -r2zw * qr + pr
+        qds = -s2zw * qs + ps
+        ur, vr = qr @ phi.T, qdr @ phi.T  # (2, ns)
+        us, vs = qs @ seat.T, qds @ seat.T  # (ns, 2)
+        pad = kp * (ur.T - us) + cp * (vr.T - vs)  # (ns, 2)
+        ar = -(w_r**2) * qr - (phi.T @ pad).T
+        bf = kb * (qs @ bal.T) + cb * (qds @ bal.T)  # (ns, nb)
+        a_s = -(w_s**2) * qs + pad @ seat - bf @ bal
+        f, phic = contact(t, y)
+        ar += np.outer(f, phic)
+        acc = mf - mc @ wd - mk @ w - mbt @ f
+        return np.concatenate([qdr.ravel(), ar.ravel(), qds.ravel(), a_s.ravel(), wd, acc])
+
+    return rhs, contact, np.asarray(y0), np.asarray(times), np.asarray(atol)
+
+
+def median_time(fn, repeat):
+    ts, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts), out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--baseline-repeat", type=int, default=1)
+    args = ap.parse_args()
+    track, vehicle, flat = wf.Track.case_a(), wf.Vehicle.default(), FreshFlat()
+    t0 = time.perf_counter()
+    track.model()
+    build = time.perf_counter() - t0
+    t_rs, res = median_time(lambda: wf.simulate(track, vehicle, flat, **RUN), args.repeat)
+    rhs, contact, y0, times, atol = numpy_model(track, vehicle, flat)
+
+    def baseline():
+        return solve_ivp(rhs, (times[0], times[-1]), y0, method="RK45", t_eval=times,
+                         rtol=RUN["rtol"], atol=atol, max_step=RUN["max_step"],
+                         first_step=1e-6)
+
+    t_np, sol = median_time(baseline, args.baseline_repeat)
+    f_np = np.array([contact(t, sol.y[:, i])[0][0] for i, t in enumerate(sol.t)])
+    print(f"state size {y0.size}, rail modes {res.settings['n_rail_modes']}, sleeper modes "
+          f"{res.settings['n_sleeper_modes']}, simulated {times[-1] * 1e3:.1f} ms")
+    print(f"track modes built once: {build * 1e3:.1f} ms (cached, not in the run times)")
+    print(f"wheelflat_rs.simulate : median {t_rs * 1e3:8.1f} ms over {args.repeat} runs "
+          f"({res.stats['rhs_evaluations']} RHS evaluations, {res.stats['accepted_steps']} steps)")
+    print(f"scipy solve_ivp RK45  : median {t_np * 1e3:8.1f} ms over {args.baseline_repeat} runs "
+          f"({sol.nfev} RHS evaluations)")
+    print(f"ratio                 : {t_np / t_rs:8.1f}x")
+    print(f"peak force            : {res.peak_force / 1e3:.2f} kN (wheelflat_rs), "
+          f"{f_np.max() / 1e3:.2f} kN (scipy, at output samples), "
+          f"{res.force.max() / 1e3:.2f} kN (wheelflat_rs, at output samples)")
+
+
+if __name__ == "__main__":
+    main()
