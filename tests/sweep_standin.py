@@ -75,3 +75,45 @@ class PowerLawTable:
 
     def fit(self):
         return self.k, np.full_like(self.k, 1.5)
+
+
+BUILT_TABLES = []  # (pid, args) of every table built by make_table in this process
+
+
+def make_table(flat, positions, forces, scale=1.0):
+    """A table builder with the signature of wheelflat_rs.contact_table (for study files)."""
+    import os
+
+    BUILT_TABLES.append((os.getpid(), flat.depth, scale))
+    from wheelflat_rs import hertz_constant
+
+    return PowerLawTable(scale * hertz_constant(), n=len(positions), half_width=max(positions))
+
+
+def built_tables():
+    return list(BUILT_TABLES)
+
+
+def oscillator_run_with_pid(params, shared):
+    import os
+
+    return {**oscillator_run(params, shared), "pid": os.getpid()}
+
+
+# A study of contact-table runs: 4 distinct (flat, table) pairs x 3 speeds.
+TABLE_STUDY = """
+    [fixed]
+    flat.type = "sweep_standin:CosineDip"
+    flat.length = 0.05
+    contact = "table"
+    table.builder = "sweep_standin:make_table"
+    table.positions = [0.0, 0.01, 0.02, 0.03]
+    table.forces = [5e4, 1e5, 2e5]
+    simulate.time_before = 0.001
+    simulate.time_after = 0.004
+
+    [grid]
+    flat.depth = [1e-4, 3e-4]
+    table.scale = [1.0, 1.2]
+    speed_kmh = [40.0, 80.0, 120.0]
+"""

@@ -6,7 +6,13 @@ import time
 
 import pytest
 import wheelflat_rs as wf
-from sweep_standin import CosineDip, PowerLawTable, build_table, oscillator_run
+from sweep_standin import (
+    CosineDip,
+    PowerLawTable,
+    build_table,
+    oscillator_run,
+    oscillator_run_with_pid,
+)
 from wheelflat_rs import distributed as wd
 from wheelflat_rs import study as st
 from wheelflat_rs.distributed import Deferred, ResultStore, execute
@@ -74,9 +80,9 @@ def test_cluster_equals_local_bit_for_bit(client):
     remote = execute(runs, oscillator_run, scheduler=client, chunk_size=2)
     pd.testing.assert_frame_equal(remote, local, check_exact=True)
     assert list(remote["run_id"]) == [r.run_id for r in runs]
-    # the work was spread: both workers ran chunks
-    who = client.run(lambda: __import__("sweep_standin").__name__)
-    assert len(who) == 2
+    # the work was spread: both worker processes ran chunks, and this process none
+    with_pid = execute(runs, oscillator_run_with_pid, scheduler=client, chunk_size=1)
+    assert len(set(with_pid["pid"])) == 2 and os.getpid() not in set(with_pid["pid"])
 
 
 def test_scheduler_address(cluster):
@@ -170,3 +176,21 @@ def test_interrupted_cluster_sweep_resumes(client, tmp_path):
     assert len(store.parts()) == 2 and len(store.done_ids()) == 4 < len(runs)
     resumed = execute(runs, oscillator_run, scheduler=client, chunk_size=2, store=tmp_path)
     pd.testing.assert_frame_equal(resumed, full, check_exact=True)
+
+
+def test_study_on_the_cluster_builds_each_table_once_per_worker(client, tmp_path):
+    import textwrap
+
+    import sweep_standin
+
+    path = tmp_path / "study.toml"
+    path.write_text(textwrap.dedent(sweep_standin.TABLE_STUDY))
+    local = wd.run_study_file(path, scheduler="threads")
+    before = client.run(sweep_standin.built_tables)
+    remote = wd.run_study_file(path, scheduler=client, chunk_size=1)
+    pd.testing.assert_frame_equal(deterministic(remote), deterministic(local), check_exact=True)
+    after = client.run(sweep_standin.built_tables)
+    for w, built in after.items():
+        new = [(d, s) for _, d, s in built[len(before.get(w, [])) :]]
+        assert len(new) == len(set(new))  # no table built twice on one worker
+    assert sum(len(b) - len(before.get(w, [])) for w, b in after.items()) >= 4

@@ -6,7 +6,7 @@ import threading
 import numpy as np
 import pytest
 import wheelflat_rs as wf
-from sweep_standin import CosineDip
+from sweep_standin import TABLE_STUDY, CosineDip
 from wheelflat_rs import distributed as wd
 from wheelflat_rs.distributed import ResultStore, run_study_file
 
@@ -165,6 +165,12 @@ def test_study_file_runs_the_real_model(tmp_path, track, vehicle):
         ("[fixed]\nspeed_kmh = 50.0\nflat.type = 'square'", "flat.type"),
         ("[fixed]\nspeed_kmh = 50.0\ntrack.preset = 'case_c'", "track.preset"),
         ("[fixed]\nflat.type = 'none'", "speed_kmh"),
+        (
+            "[fixed]\nspeed_kmh = 50.0\ncontact = 'table'\ntable.forces = [1.0]\n"
+            "flat.type = 'sweep_standin:CosineDip'\nflat.depth = 1e-4\nflat.length = 0.05",
+            "table.positions",
+        ),
+        ("[fixed]\nspeed_kmh = 50.0\nflat.type = 'nomodule:Flat'", "flat.type"),
     ],
 )
 def test_bad_study_parameters_fail_before_running(tmp_path, text, key):
@@ -177,3 +183,65 @@ def test_bad_study_parameters_fail_before_running(tmp_path, text, key):
 def test_bad_scheduler_is_a_value_error(track, vehicle):
     with pytest.raises(ValueError, match="scheduler"):
         wf.sweep(track, vehicle, None, [50.0], scheduler="gpu", **FAST)
+
+
+def test_study_contact_tables_built_once_each_and_shared(tmp_path, vehicle):
+    import sweep_standin
+
+    path = tmp_path / "study.toml"
+    path.write_text(textwrap.dedent(TABLE_STUDY))
+    before = len(sweep_standin.built_tables())
+    df = run_study_file(path, scheduler="threads")
+    built = sweep_standin.built_tables()[before:]
+    # 12 runs, 4 distinct (flat, table) pairs: each table built once, in this process
+    assert sorted((d, s) for _, d, s in built) == [
+        (1e-4, 1.0),
+        (1e-4, 1.2),
+        (3e-4, 1.0),
+        (3e-4, 1.2),
+    ]
+    assert len(df) == 12
+    # each row equals a direct simulate call with its table
+    row = df.iloc[7]
+    flat = CosineDip(row["flat.depth"], 0.05)
+    table = sweep_standin.make_table(
+        flat, [0.0, 0.01, 0.02, 0.03], [5e4, 1e5, 2e5], row["table.scale"]
+    )
+    r = wf.simulate(
+        wf.Track.case_a(),
+        vehicle,
+        flat,
+        speed_kmh=row["speed_kmh"],
+        contact="table",
+        table=table,
+        **FAST,
+    )
+    assert row["peak_force"] == r.peak_force
+
+
+def test_study_track_file_relative_to_the_study(tmp_path, vehicle):
+    tr = wf.Track.case_a()
+    tr.railpad.stiffness = 3.0e8
+    (tmp_path / "tracks").mkdir()
+    (tmp_path / "tracks" / "stiff.toml").write_text(tr.to_toml())
+    study = tmp_path / "study.toml"
+    study.write_text(
+        textwrap.dedent(
+            """
+            [fixed]
+            track.preset = "tracks/stiff.toml"
+            flat.type = "sweep_standin:CosineDip"
+            flat.length = 0.05
+            flat.depth = 3e-4
+            speed_kmh = 60.0
+            simulate.time_before = 0.001
+            simulate.time_after = 0.004
+            """
+        )
+    )
+    df = run_study_file(study)
+    assert df["track.preset"][0] == str((tmp_path / "tracks" / "stiff.toml").resolve())
+    r = wf.simulate(tr, vehicle, CosineDip(3e-4, 0.05), speed_kmh=60.0, **FAST)
+    assert df["peak_force"][0] == r.peak_force
+    r_a = wf.simulate(wf.Track.case_a(), vehicle, CosineDip(3e-4, 0.05), speed_kmh=60.0, **FAST)
+    assert df["peak_force"][0] != r_a.peak_force

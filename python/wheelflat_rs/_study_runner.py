@@ -3,7 +3,9 @@ parameters (see :mod:`wheelflat_rs.study` for the names), then :func:`wheelflat_
 
 Everything is built where the run runs, from plain parameters, so nothing unpicklable travels.
 Contact tables (``contact = "table"``) are shared: one per distinct flat and table settings,
-named by a content hash and built once per worker (:class:`wheelflat_rs.distributed.Deferred`).
+named by a content hash and built once per worker (:class:`wheelflat_rs.distributed.Deferred`),
+by ``wheelflat_rs.contact_table(flat, table.positions, table.forces, **other table.* settings)``
+or by the function ``table.builder = "module:function"`` names, with the same arguments.
 """
 
 from __future__ import annotations
@@ -88,8 +90,7 @@ def build_vehicle(params: Mapping[str, Any]):
 
 def _flat_class(kind: str):
     if ":" in kind:  # "package.module:Class", a flat class of the user's
-        module, _, name = kind.partition(":")
-        return getattr(importlib.import_module(module), name)
+        return _import(kind, "flat.type")
     if kind not in FLAT_TYPES:
         raise ValueError(
             f"invalid flat.type: got {kind!r}, expected one of {', '.join(FLAT_TYPES)}, "
@@ -113,23 +114,30 @@ def build_flat(params: Mapping[str, Any]):
     return _flat_class(kind)(**g)
 
 
-def _build_table(flat_params: dict[str, Any], table_params: dict[str, Any]):
-    import wheelflat_rs
+def _import(spec: str, what: str):
+    module, _, name = spec.partition(":")
+    try:
+        obj = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as exc:
+        raise ValueError(f"invalid {what}: {spec!r} cannot be imported ({exc})") from None
+    return obj
 
+
+def _build_table(flat_params: dict[str, Any], table_params: dict[str, Any]):
     flat = build_flat(flat_params)
     if flat is None:
         raise ValueError("contact = 'table' needs a flat (flat.type is 'none')")
-    contact_table = getattr(wheelflat_rs, "contact_table", None)
-    if contact_table is None:
-        raise ValueError("contact = 'table' needs wheelflat_rs.contact_table")
     t = dict(table_params)
+    builder = t.pop("builder", "wheelflat_rs:contact_table")
+    contact_table = _import(builder, "table.builder")
     try:
         positions, forces = t.pop("positions"), t.pop("forces")
     except KeyError as exc:
         raise ValueError(f"contact = 'table' needs table.{exc.args[0]}") from None
     if "grid" in t:
         t["grid"] = tuple(t["grid"])
-    t.setdefault("progress", False)
+    if builder == "wheelflat_rs:contact_table":
+        t.setdefault("progress", False)
     return contact_table(flat, positions, forces, **t)
 
 
@@ -188,6 +196,12 @@ def check_study(study: Study) -> None:
             build_track(p)
             build_vehicle(p)
         build_flat(p)
+        if p.get("contact") == "table":
+            t = _group(p, "table")
+            for k in ("positions", "forces"):
+                if k not in t:
+                    raise ValueError(f"contact = 'table' needs table.{k}")
+            _import(t.get("builder", "wheelflat_rs:contact_table"), "table.builder")
 
 
 def simulate_run(params: dict[str, Any], shared: Mapping[str, Any]) -> dict[str, Any]:

@@ -213,14 +213,14 @@ class Study:
                     p["sample"] = s
                     for name, values in draws.items():
                         p[name] = values[s]
+                if self.base_dir is not None and _is_path(p.get("track.preset")):
+                    p["track.preset"] = str((self.base_dir / p["track.preset"]).resolve())
                 yield p
 
     def runs(self, context: str = "") -> list[Run]:
         """The study expanded into runs with stable ids (``context`` is hashed into every id)."""
         out = []
         for i, p in enumerate(self.points()):
-            if self.base_dir is not None and _is_path(p.get("track.preset")):
-                p["track.preset"] = str((self.base_dir / p["track.preset"]).resolve())
             out.append(Run(run_id(p, context), i, p))
         ids = [r.run_id for r in out]
         if len(set(ids)) != len(ids):
