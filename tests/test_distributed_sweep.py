@@ -190,6 +190,7 @@ def test_study_contact_tables_built_once_each_and_shared(tmp_path, vehicle):
 
     path = tmp_path / "study.toml"
     path.write_text(textwrap.dedent(TABLE_STUDY))
+    wd._CACHE.clear()  # tables an earlier test left in this process's cache
     before = len(sweep_standin.built_tables())
     df = run_study_file(path, scheduler="threads")
     built = sweep_standin.built_tables()[before:]
@@ -201,6 +202,13 @@ def test_study_contact_tables_built_once_each_and_shared(tmp_path, vehicle):
         (3e-4, 1.2),
     ]
     assert len(df) == 12
+    # a second run finds them in the cache
+    pd.testing.assert_frame_equal(
+        run_study_file(path, scheduler="threads").drop(columns="wall_time"),
+        df.drop(columns="wall_time"),
+        check_exact=True,
+    )
+    assert len(sweep_standin.built_tables()) == before + 4
     # each row equals a direct simulate call with its table
     row = df.iloc[7]
     flat = CosineDip(row["flat.depth"], 0.05)

@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+
 import wheelflat_rs as wf
 
 
