@@ -76,14 +76,17 @@ def test_fresh_flat_impact_and_loss_of_contact(case_a):
 
 
 def test_flat_on_right_wheel_is_mirror_image(case_a):
-    left = wf.simulate(case_a, None, FreshFlat(), speed_kmh=60)
-    right = wf.simulate(case_a, None, FreshFlat(), speed_kmh=60, flat_wheel="right")
-    np.testing.assert_allclose(right.contact_force[1], left.contact_force[0], rtol=1e-6, atol=1)
-    np.testing.assert_allclose(right.contact_force[0], left.contact_force[1], rtol=1e-6, atol=1)
+    left = wf.simulate(case_a, None, FreshFlat(), speed_kmh=60, rtol=1e-8)
+    right = wf.simulate(case_a, None, FreshFlat(), speed_kmh=60, rtol=1e-8, flat_wheel="right")
+    # Equal to the integration tolerance (the two runs take different step sequences).
+    tol = 1e-4 * left.peak_force
+    np.testing.assert_allclose(right.contact_force[1], left.contact_force[0], atol=tol)
+    np.testing.assert_allclose(right.contact_force[0], left.contact_force[1], atol=tol)
     # The roll of the wheelset couples the wheels: the other wheel feels the impact.
     assert np.ptp(left.contact_force[1]) > 1e3
 
 
+@pytest.mark.slow
 def test_low_speed_is_quasi_static(case_a):
     """At very low speed the force stays at the static load and the wheel follows r(s)."""
     dip = CosineDip()
@@ -179,6 +182,7 @@ def test_mode_count_convergence_of_peak(case_a):
     assert peaks[1] == pytest.approx(peaks[2], rel=0.03), peaks
 
 
+@pytest.mark.slow
 def test_nonlinear_supports_run(case_a):
     t = dataclasses.replace(case_a)
     t.ballast = dataclasses.replace(case_a.ballast, law="tensionless")

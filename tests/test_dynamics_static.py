@@ -130,12 +130,25 @@ def test_static_truncation_error_decreases_with_modes():
     base = wf.Track.case_a()
     errs = []
     for hz in (3000.0, 5000.0, 10000.0, 20000.0):
-        t = fine(base, rail_hz=hz)
+        t = fine(base, rail_hz=hz, sleeper_hz=3000.0)
         res, xc = static_run(t)
         w = fe_static(t, [(0, xc, 100e3), (1, xc, 100e3)])
         errs.append(abs(res.static_rail_displacement[0] / w(0, xc) - 1.0))
     assert all(a > b for a, b in zip(errs, errs[1:], strict=False)), errs
-    assert errs[-1] < 0.01 and errs[1] < 0.04, errs
+    # At the default limits (rail 5 kHz, sleepers 3 kHz) the error is below 2 %.
+    assert errs[-1] < 0.01 and errs[1] < 0.02, errs
+
+
+def test_sleeper_static_correction_restores_seat_flexibility():
+    base = wf.Track.case_a()
+    errs = {}
+    for corr in (False, True):
+        t = dataclasses.replace(base)
+        t.sleeper = dataclasses.replace(base.sleeper, static_correction=corr)
+        res, xc = static_run(t)
+        w = fe_static(t, [(0, xc, 100e3), (1, xc, 100e3)])
+        errs[corr] = abs(res.static_rail_displacement[0] / w(0, xc) - 1.0)
+    assert errs[True] < 0.5 * errs[False], errs
 
 
 def test_receptance_at_zero_frequency_is_the_fe_static_flexibility():

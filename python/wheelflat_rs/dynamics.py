@@ -107,7 +107,8 @@ class Rail:
 
 @dataclass
 class Sleeper:
-    """Sleeper: ``model="flexible"`` (free-free Timoshenko modes up to ``max_frequency`` Hz) or
+    """Sleeper: ``model="flexible"`` (free-free Timoshenko modes up to ``max_frequency`` Hz, plus
+    two static-correction modes for the rail-seat loads unless ``static_correction=False``) or
     ``"rigid"`` (heave and pitch only)."""
 
     model: str = "flexible"
@@ -121,6 +122,7 @@ class Sleeper:
     damping_ratio: float = 0.03
     max_frequency: float = 3000.0
     n_elements: int = 160
+    static_correction: bool = True
 
     def __post_init__(self) -> None:
         if self.model not in ("flexible", "rigid"):
@@ -142,6 +144,11 @@ class Sleeper:
             ),
             ("damping_ratio",),
         )
+        if not isinstance(self.static_correction, bool):
+            raise ValueError(
+                f"invalid sleeper.static_correction: got {self.static_correction!r}, "
+                "expected true or false"
+            )
         if not isinstance(self.n_elements, int) or not 8 <= self.n_elements <= 2000:
             raise ValueError(
                 f"invalid sleeper.n_elements: got {self.n_elements!r}, expected an int in [8, 2000]"

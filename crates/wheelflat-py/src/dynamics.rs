@@ -115,6 +115,11 @@ fn track_params(d: &Bound<'_, PyDict>) -> PyResult<TrackParams> {
             damping_ratio: f(&sl, "damping_ratio")?,
             max_frequency: f(&sl, "max_frequency")?,
             n_elements: u(&sl, "n_elements")?,
+            static_correction: item(&sl, "static_correction")?
+                .extract::<bool>()
+                .map_err(|_| {
+                    PyValueError::new_err("parameter \"static_correction\" must be a bool")
+                })?,
         },
         railpad: support(&dict(d, "railpad")?, "railpad")?,
         ballast: support(&ballast, "ballast")?,

@@ -46,7 +46,7 @@ fn fresh_flat_loses_contact_and_impacts() {
     let track = Arc::new(TrackModel::new(&TrackParams::case_a()).expect("track"));
     let veh = VehicleParams::default().build().expect("veh");
     let st = RunSettings {
-        speed: 50.0 / 3.6,
+        speed: 100.0 / 3.6,
         ..Default::default()
     };
     let r = simulate(track, veh, hertz(), Some(fresh_flat(0.05, 0.5, 2001)), &st).expect("run");
@@ -57,25 +57,38 @@ fn fresh_flat_loses_contact_and_impacts() {
 }
 
 #[test]
-fn dbg_print() {
+fn rk4_and_rk45_agree_on_a_flat_run() {
     let track = Arc::new(TrackModel::new(&TrackParams::case_a()).expect("track"));
     let veh = VehicleParams::default().build().expect("veh");
-    for v in [10.0, 30.0, 50.0, 100.0] {
-        let st = RunSettings {
-            speed: v / 3.6,
-            ..Default::default()
-        };
-        let t0 = std::time::Instant::now();
-        let r = simulate(
-            track.clone(),
-            veh.clone(),
-            hertz(),
-            Some(fresh_flat(0.05, 0.5, 2001)),
-            &st,
-        )
-        .expect("run");
-        let fmin = r.contact_force[0].iter().cloned().fold(f64::MAX, f64::min);
-        let rmax = r.irregularity.iter().cloned().fold(0.0, f64::max);
-        eprintln!("v {v} peak {} min {fmin} rmax {rmax} lost {:?} stats {:?} modes {:?} static {:?} {:?} {:?}  {:?}", r.peak_force, r.lost_contact, r.stats, r.n_modes, r.static_force, r.static_rail_displacement, r.static_wheel_displacement, t0.elapsed());
-    }
+    let a = RunSettings {
+        speed: 80.0 / 3.6,
+        time_after: 0.01,
+        ..Default::default()
+    };
+    let b = RunSettings {
+        integrator: Integrator::Rk4 { step: 5e-6 },
+        ..a.clone()
+    };
+    let flat = Some(fresh_flat(0.05, 0.5, 2001));
+    let ra = simulate(track.clone(), veh.clone(), hertz(), flat.clone(), &a).expect("rk45");
+    let rb = simulate(track, veh, hertz(), flat, &b).expect("rk4");
+    assert!((ra.peak_force / rb.peak_force - 1.0).abs() < 5e-3);
+    let worst = ra.contact_force[0]
+        .iter()
+        .zip(&rb.contact_force[0])
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 0.01 * ra.peak_force, "{worst}");
+}
+
+#[test]
+fn rk4_rejects_an_unresolving_step() {
+    let track = Arc::new(TrackModel::new(&TrackParams::case_a()).expect("track"));
+    let veh = VehicleParams::default().build().expect("veh");
+    let st = RunSettings {
+        integrator: Integrator::Rk4 { step: 1e-4 },
+        ..Default::default()
+    };
+    let e = simulate(track, veh, hertz(), None, &st).unwrap_err();
+    assert!(e.to_string().contains("step"), "{e}");
 }

@@ -232,13 +232,18 @@ impl TrackModel {
     pub fn new(params: &TrackParams) -> Result<Self> {
         params.validate()?;
         let rail = RailModes::new(&params.rail, params.length(), params.rail_max_frequency)?;
-        let sleeper = SleeperModes::new(&params.sleeper, params.gauge, params.ballast_points)?;
+        let ballast_point = params.ballast.scaled(2.0 / params.ballast_points as f64);
+        let sleeper = SleeperModes::new(
+            &params.sleeper,
+            params.gauge,
+            params.ballast_points,
+            ballast_point.stiffness,
+        )?;
         let nr = rail.len();
         let mut phi = vec![0.0; params.n_bays * nr];
         for j in 0..params.n_bays {
             rail.shapes_at(params.sleeper_position(j), &mut phi[j * nr..(j + 1) * nr]);
         }
-        let ballast_point = params.ballast.scaled(2.0 / params.ballast_points as f64);
         let statics = StaticTrack::new(
             &rail,
             &sleeper,

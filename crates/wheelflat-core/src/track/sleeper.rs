@@ -58,6 +58,8 @@ pub struct SleeperParams {
     pub max_frequency: f64,
     /// Number of finite elements of the modal computation.
     pub n_elements: usize,
+    /// Add the two static-correction (residual attachment) modes for the rail-seat loads.
+    pub static_correction: bool,
 }
 
 impl SleeperParams {
@@ -75,6 +77,7 @@ impl SleeperParams {
             damping_ratio: 0.03,
             max_frequency: 3000.0,
             n_elements: 160,
+            static_correction: true,
         }
     }
 
@@ -92,6 +95,7 @@ impl SleeperParams {
             damping_ratio: 0.02,
             max_frequency: 3000.0,
             n_elements: 160,
+            static_correction: true,
         }
     }
 
@@ -207,6 +211,75 @@ pub(crate) fn beam_modes(fe: &BeamFe, dofs: &[usize]) -> Result<(Vec<f64>, Vec<V
     Ok((omegas, shapes))
 }
 
+/// Static-correction modes: the static shapes of the sleeper on its ballast under unit loads
+/// at the two rail seats, made mass-orthogonal to the kept modes and diagonalised between
+/// themselves (Rayleigh-Ritz). Kept modes are exact eigenvectors, so the new vectors are also
+/// stiffness-orthogonal to them and the modal equations stay uncoupled; with them in the basis
+/// the static response of the sleeper to any rail-seat loads is exact, which restores the local
+/// flexibility under the seats that the truncated modes leave out.
+fn static_correction_modes(
+    fe: &BeamFe,
+    kept: &[Vec<f64>],
+    seats: &[f64; 2],
+    ballast: &[f64],
+    kb: f64,
+    locate: &dyn Fn(f64) -> (usize, f64),
+) -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
+    use nalgebra::{DMatrix, SymmetricEigen};
+    let n = fe.mass.len();
+    let k_fe = DMatrix::<f64>::from_fn(n, n, |i, j| fe.stiffness[(i, j)]);
+    let mut kt = k_fe.clone();
+    for &x in ballast {
+        let (i, f) = locate(x);
+        let (a, b) = (2 * i, 2 * i + 2);
+        let wts = [(a, 1.0 - f), (b, f)];
+        for &(p, wp) in &wts {
+            for &(q, wq) in &wts {
+                kt[(p, q)] += kb * wp * wq;
+            }
+        }
+    }
+    let mut f = DMatrix::<f64>::zeros(n, 2);
+    for (c, &x) in seats.iter().enumerate() {
+        let (i, w) = locate(x);
+        f[(2 * i, c)] += 1.0 - w;
+        f[(2 * i + 2, c)] += w;
+    }
+    let fail = || Error::Integration {
+        time: 0.0,
+        detail: "sleeper static correction: singular sleeper-on-ballast stiffness".into(),
+    };
+    let mut x = kt.lu().solve(&f).ok_or_else(fail)?;
+    for c in 0..2 {
+        for phi in kept {
+            let proj: f64 = (0..n).map(|i| phi[i] * fe.mass[i] * x[(i, c)]).sum();
+            for i in 0..n {
+                x[(i, c)] -= proj * phi[i];
+            }
+        }
+    }
+    let mut mr = DMatrix::<f64>::zeros(2, 2);
+    for a in 0..2 {
+        for b in 0..2 {
+            mr[(a, b)] = (0..n).map(|i| x[(i, a)] * fe.mass[i] * x[(i, b)]).sum();
+        }
+    }
+    let kr = x.transpose() * &k_fe * &x;
+    let chol = mr.cholesky().ok_or_else(fail)?;
+    let linv = chol.l().try_inverse().ok_or_else(fail)?;
+    let a = &linv * kr * linv.transpose();
+    let a = (&a + a.transpose()) * 0.5;
+    let evd = SymmetricEigen::new(a);
+    let basis = &x * linv.transpose() * &evd.eigenvectors;
+    let mut omegas = vec![];
+    let mut shapes = vec![];
+    for c in 0..2 {
+        omegas.push(evd.eigenvalues[c].max(0.0).sqrt());
+        shapes.push((0..n).map(|i| basis[(i, c)]).collect());
+    }
+    Ok((omegas, shapes))
+}
+
 /// The kept modes of one sleeper, evaluated where forces act.
 #[derive(Clone, Debug)]
 pub struct SleeperModes {
@@ -227,7 +300,13 @@ pub struct SleeperModes {
 impl SleeperModes {
     /// Modes of a sleeper carrying rail seats `gauge` apart (centred) and resting on
     /// `n_ballast` equally spaced ballast points (at the centres of equal cells).
-    pub fn new(p: &SleeperParams, gauge: f64, n_ballast: usize) -> Result<Self> {
+    /// `ballast_point_stiffness` (N/m, each point) is only used by the static correction.
+    pub fn new(
+        p: &SleeperParams,
+        gauge: f64,
+        n_ballast: usize,
+        ballast_point_stiffness: f64,
+    ) -> Result<Self> {
         p.validate()?;
         check_positive("gauge", gauge)?;
         if gauge >= p.length {
@@ -289,9 +368,26 @@ impl SleeperModes {
                         keep_s.push(s);
                     }
                 }
-                // Linear interpolation of the nodal deflections, consistent with the elements.
                 let h = fe.h;
                 let nn = fe.n_nodes;
+                let locate = move |x: f64| {
+                    let pos = (x / h).clamp(0.0, (nn - 1) as f64);
+                    let i = (pos.floor() as usize).min(nn - 2);
+                    (i, pos - i as f64)
+                };
+                if p.static_correction {
+                    let (w, s) = static_correction_modes(
+                        &fe,
+                        &keep_s,
+                        &seat_positions,
+                        &ballast_positions,
+                        ballast_point_stiffness,
+                        &locate,
+                    )?;
+                    keep_w.extend(w);
+                    keep_s.extend(s);
+                }
+                // Linear interpolation of the nodal deflections, consistent with the elements.
                 let eval = move |x: f64| {
                     let pos = (x / h).clamp(0.0, (nn - 1) as f64);
                     let i = (pos.floor() as usize).min(nn - 2);
@@ -389,7 +485,7 @@ mod tests {
         p.inertia = 1e-7;
         p.n_elements = 400;
         p.max_frequency = 1e6;
-        let modes = SleeperModes::new(&p, 1.5, 4).expect("modes");
+        let modes = SleeperModes::new(&p, 1.5, 4, 1e7).expect("modes");
         let c = (p.young * p.inertia / (p.density * p.area)).sqrt();
         for (i, bl) in [4.730_040_7, 7.853_204_6].iter().enumerate() {
             let exact = bl * bl / (p.length * p.length) * c;
@@ -413,11 +509,12 @@ mod tests {
             },
             1.5,
             1,
+            1e7,
         )
         .expect("rigid");
         let centre: f64 = r.ballast[0].iter().map(|v| v * v).sum();
         assert!((centre * m - 1.0).abs() < 1e-12);
-        let f = SleeperModes::new(&p, 1.5, 1).expect("flex");
+        let f = SleeperModes::new(&p, 1.5, 1, 1e7).expect("flex");
         let centre_rigid: f64 = f.ballast[0][..2].iter().map(|v| v * v).sum();
         assert!(
             (centre_rigid * m - 1.0).abs() < 1e-5,
