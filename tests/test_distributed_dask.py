@@ -194,3 +194,15 @@ def test_study_on_the_cluster_builds_each_table_once_per_worker(client, tmp_path
         new = [(d, s) for _, d, s in built[len(before.get(w, [])) :]]
         assert len(new) == len(set(new))  # no table built twice on one worker
     assert sum(len(b) - len(before.get(w, [])) for w, b in after.items()) >= 4
+
+
+def test_a_failing_run_stops_the_cluster_sweep_and_a_rerun_recovers(client, tmp_path):
+    from sweep_standin import failing_run
+
+    runs = st.grid_runs({}, {"speed_kmh": [20.0, 40.0, 60.0]})
+    with pytest.raises(ValueError, match="speed 40"):
+        execute(runs, failing_run, scheduler=client, chunk_size=1)
+    # the same chunks again, at once: recorded this time, not the failure held by the scheduler
+    df = execute(runs, failing_run, scheduler=client, chunk_size=1, on_error="record")
+    assert list(df["error"].isna()) == [True, False, True]
+    assert list(df["peak_force"][[0, 2]]) == [40.0, 120.0]

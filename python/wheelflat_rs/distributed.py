@@ -335,17 +335,20 @@ def _iter_dask(
     if window is None:
         window = _default_window(sum(client.nthreads().values()) or 1)
 
+    nonce = uuid.uuid4().hex[:8]
+
     def submit(chunk: list[Run]):
         payload = [(r.run_id, r.index, r.params) for r in chunk]
         needs = {k: resolved[k] for r in chunk for k in r.needs}
-        # The key is the chunk's content: resubmitting the same chunk is the same task.
+        # The key names the chunk by content and this sweep by a nonce: a sweep started again
+        # right after a failure must not be handed the failed task the scheduler still holds.
         return client.submit(
             _run_chunk,
             run_fn,
             payload,
             needs,
             on_error,
-            key=f"wheelflat-chunk-{_chunk_key(chunk)}",
+            key=f"wheelflat-chunk-{_chunk_key(chunk)}-{nonce}",
             pure=False,
         )
 
