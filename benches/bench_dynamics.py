@@ -19,9 +19,8 @@ import statistics
 import time
 
 import numpy as np
-from scipy.integrate import solve_ivp
-
 import wheelflat_rs as wf
+from scipy.integrate import solve_ivp
 from wheelflat_rs import _core
 from wheelflat_rs.dynamics import _prepare
 
@@ -36,8 +35,7 @@ class FreshFlat:
         return np.where(np.abs(s) < h, (h - np.abs(s)) ** 2 / (2 * self.wheel_radius), 0.0)
 
 
-RUN = dict(speed_kmh=50.0, contact="hertz", integrator="rk45", rtol=1e-6, atol=1e-10,
-           max_step=1e-4)
+RUN = dict(speed_kmh=50.0, contact="hertz", integrator="rk45", rtol=1e-6, atol=1e-10, max_step=1e-4)
 
 
 def numpy_model(track, vehicle, flat):
@@ -129,23 +127,39 @@ def main() -> None:
     rhs, contact, y0, times, atol = numpy_model(track, vehicle, flat)
 
     def baseline():
-        return solve_ivp(rhs, (times[0], times[-1]), y0, method="RK45", t_eval=times,
-                         rtol=RUN["rtol"], atol=atol, max_step=RUN["max_step"],
-                         first_step=1e-6)
+        return solve_ivp(
+            rhs,
+            (times[0], times[-1]),
+            y0,
+            method="RK45",
+            t_eval=times,
+            rtol=RUN["rtol"],
+            atol=atol,
+            max_step=RUN["max_step"],
+            first_step=1e-6,
+        )
 
     t_np, sol = median_time(baseline, args.baseline_repeat)
     f_np = np.array([contact(t, sol.y[:, i])[0][0] for i, t in enumerate(sol.t)])
-    print(f"state size {y0.size}, rail modes {res.settings['n_rail_modes']}, sleeper modes "
-          f"{res.settings['n_sleeper_modes']}, simulated {times[-1] * 1e3:.1f} ms")
+    print(
+        f"state size {y0.size}, rail modes {res.settings['n_rail_modes']}, sleeper modes "
+        f"{res.settings['n_sleeper_modes']}, simulated {times[-1] * 1e3:.1f} ms"
+    )
     print(f"track modes built once: {build * 1e3:.1f} ms (cached, not in the run times)")
-    print(f"wheelflat_rs.simulate : median {t_rs * 1e3:8.1f} ms over {args.repeat} runs "
-          f"({res.stats['rhs_evaluations']} RHS evaluations, {res.stats['accepted_steps']} steps)")
-    print(f"scipy solve_ivp RK45  : median {t_np * 1e3:8.1f} ms over {args.baseline_repeat} runs "
-          f"({sol.nfev} RHS evaluations)")
+    print(
+        f"wheelflat_rs.simulate : median {t_rs * 1e3:8.1f} ms over {args.repeat} runs "
+        f"({res.stats['rhs_evaluations']} RHS evaluations, {res.stats['accepted_steps']} steps)"
+    )
+    print(
+        f"scipy solve_ivp RK45  : median {t_np * 1e3:8.1f} ms over {args.baseline_repeat} runs "
+        f"({sol.nfev} RHS evaluations)"
+    )
     print(f"ratio                 : {t_np / t_rs:8.1f}x")
-    print(f"peak force            : {res.peak_force / 1e3:.2f} kN (wheelflat_rs), "
-          f"{f_np.max() / 1e3:.2f} kN (scipy, at output samples), "
-          f"{res.force.max() / 1e3:.2f} kN (wheelflat_rs, at output samples)")
+    print(
+        f"peak force            : {res.peak_force / 1e3:.2f} kN (wheelflat_rs), "
+        f"{f_np.max() / 1e3:.2f} kN (scipy, at output samples), "
+        f"{res.force.max() / 1e3:.2f} kN (wheelflat_rs, at output samples)"
+    )
 
 
 if __name__ == "__main__":

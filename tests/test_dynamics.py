@@ -5,7 +5,6 @@ import math
 
 import numpy as np
 import pytest
-
 import wheelflat_rs as wf
 
 
@@ -92,8 +91,9 @@ def test_low_speed_is_quasi_static(case_a):
     dip = CosineDip()
     devs = []
     for v in (2.0, 1.0):
-        r = wf.simulate(case_a, None, dip, speed_kmh=v, time_before=0.0, time_after=0.0,
-                        output_step=1e-3)
+        r = wf.simulate(
+            case_a, None, dip, speed_kmh=v, time_before=0.0, time_after=0.0, output_step=1e-3
+        )
         f = r.contact_force[0]
         devs.append(np.max(np.abs(f - r.static_force[0])))
         rel_wheel = (r.wheel_displacement[0] - r.static_wheel_displacement[0]) - (
@@ -115,8 +115,7 @@ def test_rk4_and_rk45_agree_on_flat_run(case_a):
 
 
 def test_rk45_tolerance_convergence(case_a):
-    ref = wf.simulate(case_a, None, FreshFlat(), speed_kmh=70, rtol=1e-9, atol=1e-13,
-                      max_step=2e-5)
+    ref = wf.simulate(case_a, None, FreshFlat(), speed_kmh=70, rtol=1e-9, atol=1e-13, max_step=2e-5)
     errs = []
     for rtol in (1e-4, 1e-6):
         r = wf.simulate(case_a, None, FreshFlat(), speed_kmh=70, rtol=rtol, atol=rtol * 1e-4)
@@ -154,11 +153,16 @@ def test_table_contact_matches_hertz_away_from_flat(case_a):
     np.testing.assert_allclose(t.contact_force, h.contact_force, rtol=1e-6, atol=1e-3)
     # A table softer on the flat changes the impact but not the approach to it.
     k = np.where(np.abs(s) < 0.025, 0.5 * kh, kh)
-    soft = wf.simulate(case_a, None, FreshFlat(), speed_kmh=60, contact="table",
-                       table=PowerTable(s, k, np.full_like(s, 1.5)))
+    soft = wf.simulate(
+        case_a,
+        None,
+        FreshFlat(),
+        speed_kmh=60,
+        contact="table",
+        table=PowerTable(s, k, np.full_like(s, 1.5)),
+    )
     before = h.flat_position > 0.03
-    np.testing.assert_allclose(soft.contact_force[:, before], h.contact_force[:, before],
-                               rtol=1e-6)
+    np.testing.assert_allclose(soft.contact_force[:, before], h.contact_force[:, before], rtol=1e-6)
     assert soft.peak_force != pytest.approx(h.peak_force, rel=1e-3)
 
 
@@ -228,9 +232,15 @@ def test_sweep_table_and_determinism(case_a, tmp_path):
     assert (tmp_path / "sweep.csv").read_text() == csv
     single = wf.simulate(case_a, None, FreshFlat(), speed_kmh=60)
     assert t1.where(speed_kmh=60.0)[0]["peak_force"] == single.peak_force
-    both = wf.sweep(case_a, None, FreshFlat(), [40], contact=["hertz", "table"],
-                    table=PowerTable([-0.1, 0.1], [wf.hertz_constant()] * 2, [1.5, 1.5]),
-                    progress=False)
+    both = wf.sweep(
+        case_a,
+        None,
+        FreshFlat(),
+        [40],
+        contact=["hertz", "table"],
+        table=PowerTable([-0.1, 0.1], [wf.hertz_constant()] * 2, [1.5, 1.5]),
+        progress=False,
+    )
     assert list(both.column("contact")) == ["hertz", "table"]
     with pytest.raises(KeyError):
         t1.column("nope")
@@ -288,8 +298,14 @@ def test_bad_run_inputs(case_a):
     with pytest.raises(ValueError, match="flat_wheel"):
         wf.simulate(case_a, None, FreshFlat(), speed_kmh=50, flat_wheel=2)
     with pytest.raises(ValueError, match=r"table\.a"):
-        wf.simulate(case_a, None, FreshFlat(), speed_kmh=50, contact="table",
-                    table=PowerTable([0.0, 0.1], [1e10, 1e10], [1.5, -1.0]))
+        wf.simulate(
+            case_a,
+            None,
+            FreshFlat(),
+            speed_kmh=50,
+            contact="table",
+            table=PowerTable([0.0, 0.1], [1e10, 1e10], [1.5, -1.0]),
+        )
 
 
 def test_toml_cases_roundtrip_and_unknown_keys(tmp_path):

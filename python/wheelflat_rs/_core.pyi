@@ -14,9 +14,9 @@ class IntegrationError(WheelflatError): ...
 
 # --- dynamics (crates/wheelflat-py/src/dynamics.rs) ---
 
-from typing import Any
+from typing import Any  # noqa: E402
 
-import numpy as np
+import numpy as np  # noqa: E402
 
 class DynTrackModel:
     """The modal track built from a parameter dict (see wheelflat_rs.dynamics.Track.to_dict)."""

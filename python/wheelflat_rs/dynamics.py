@@ -248,8 +248,9 @@ class Track:
             raise ValueError(f"{source}: not valid TOML: {e}") from None
         for key in data:
             if key not in _SECTIONS | _TOP:
-                raise ValueError(f"{source}: unknown key {key!r} (expected one of "
-                                 f"{sorted(_SECTIONS | _TOP)})")
+                raise ValueError(
+                    f"{source}: unknown key {key!r} (expected one of {sorted(_SECTIONS | _TOP)})"
+                )
 
         def section(name: str, allowed: Iterable[str]) -> dict[str, Any]:
             sec = data.get(name, {})
@@ -533,8 +534,14 @@ def _mirror(pos: np.ndarray, *cols: np.ndarray) -> tuple[np.ndarray, ...]:
 
 
 def _contact_spec(
-    contact: str, table: Any, table_method: str | None, k_hertz: float | None, wheel_radius: float,
-    rail_radius: float, E: float, nu: float,
+    contact: str,
+    table: Any,
+    table_method: str | None,
+    k_hertz: float | None,
+    wheel_radius: float,
+    rail_radius: float,
+    E: float,
+    nu: float,
 ) -> dict[str, Any]:
     if contact == "hertz":
         if k_hertz is None:
@@ -616,9 +623,7 @@ def _sample_flat(flat: Any, n: int, wheel_radius: float) -> tuple[np.ndarray, np
     s = np.linspace(-0.5 * length, 0.5 * length, n)
     r = np.asarray(flat.irregularity(s), dtype=float).ravel()
     if r.shape != s.shape:
-        raise ValueError(
-            f"invalid flat.irregularity: returned shape {r.shape}, expected {s.shape}"
-        )
+        raise ValueError(f"invalid flat.irregularity: returned shape {r.shape}, expected {s.shape}")
     if not np.all(np.isfinite(r)):
         raise ValueError("invalid flat.irregularity: returned NaN or infinity")
     return s, r
@@ -681,8 +686,12 @@ def _prepare(
     spec = _contact_spec(contact, table, table_method, k_hertz, wheel_radius, rail_radius, E, nu)
     model = track.model()
     if integrator == "rk4" and step is None:
-        wmax = 2 * math.pi * max(
-            float(np.max(model.rail_frequencies())), float(np.max(model.sleeper_frequencies()))
+        wmax = (
+            2
+            * math.pi
+            * max(
+                float(np.max(model.rail_frequencies())), float(np.max(model.sleeper_frequencies()))
+            )
         )
         step = 0.5 / wmax
     for name, val in (

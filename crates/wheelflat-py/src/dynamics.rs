@@ -227,6 +227,9 @@ fn run_settings(d: &Bound<'_, PyDict>) -> PyResult<RunSettings> {
     })
 }
 
+/// Real and imaginary parts of a complex array.
+type ComplexParts<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// The modal track (rail and sleeper modes, factorised statics), shared by many runs.
 #[pyclass(frozen, name = "DynTrackModel", module = "wheelflat_rs._core")]
 pub struct DynTrackModel {
@@ -316,7 +319,7 @@ impl DynTrackModel {
         py: Python<'py>,
         frequencies: Vec<f64>,
         x: f64,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    ) -> PyResult<ComplexParts<'py>> {
         let inner = self.inner.clone();
         let r = py_result(without_gil(py, move || inner.receptance(&frequencies, x)))?;
         Ok((
@@ -326,18 +329,18 @@ impl DynTrackModel {
     }
 }
 
-/// Matrices of eq. 4 of a vehicle dict: (M, D, K, f, B) as nested lists.
-#[pyfunction]
-#[allow(clippy::type_complexity)]
-fn dyn_vehicle_matrices(
-    params: &Bound<'_, PyDict>,
-) -> PyResult<(
+/// `(M, D, K, f, B)` of [`dyn_vehicle_matrices`].
+type Matrices = (
     Vec<Vec<f64>>,
     Vec<Vec<f64>>,
     Vec<Vec<f64>>,
     Vec<f64>,
     Vec<Vec<f64>>,
-)> {
+);
+
+/// Matrices of eq. 4 of a vehicle dict: (M, D, K, f, B) as nested lists.
+#[pyfunction]
+fn dyn_vehicle_matrices(params: &Bound<'_, PyDict>) -> PyResult<Matrices> {
     let veh = vehicle(params)?;
     let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
         (0..m.nrows())
@@ -433,6 +436,9 @@ fn dyn_simulate<'py>(
     Ok(d)
 }
 
+/// `(y0, times, atol, x0, x_flat)` of [`dyn_initial_state`].
+type InitialState = (Vec<f64>, Vec<f64>, Vec<f64>, f64, f64);
+
 /// The static initial state, the output times and the absolute-tolerance vector of a run
 /// (what `dyn_simulate` integrates), plus the contact start position and the flat's meeting
 /// point: `(y0, times, atol, x0, x_flat)`.
@@ -447,7 +453,7 @@ fn dyn_initial_state(
     irregularity: Option<(Vec<f64>, Vec<f64>)>,
     wheel_radius: f64,
     settings: &Bound<'_, PyDict>,
-) -> PyResult<(Vec<f64>, Vec<f64>, Vec<f64>, f64, f64)> {
+) -> PyResult<InitialState> {
     let veh = vehicle(vehicle_params)?;
     let law = contact_law(contact)?;
     let st = run_settings(settings)?;

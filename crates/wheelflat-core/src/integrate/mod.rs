@@ -15,6 +15,9 @@
 //!
 //! A state that becomes non-finite stops the integration with [`Error::Integration`].
 
+// Index loops mirror the equations (several arrays per index); iterator chains would hide them.
+#![allow(clippy::needless_range_loop)]
+
 use crate::error::{check_positive, Error, Result};
 
 /// A first-order system `y' = f(t, y)`.
@@ -229,7 +232,7 @@ pub fn rk45<S: OdeSystem>(
         ));
     }
     check_positive("rtol", opts.rtol)?;
-    if !(opts.max_step > 0.0) {
+    if opts.max_step.is_nan() || opts.max_step <= 0.0 {
         return Err(Error::invalid(
             "max_step",
             opts.max_step,

@@ -143,7 +143,7 @@ impl ContactLaw for Hertz {
 #[inline]
 fn locate(g: &[f64], x: f64) -> (usize, f64) {
     let n = g.len();
-    if n == 1 || !(x > g[0]) {
+    if n == 1 || x.is_nan() || x <= g[0] {
         return (0, 0.0);
     }
     if x >= g[n - 1] {

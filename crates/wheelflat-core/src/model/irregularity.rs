@@ -73,7 +73,7 @@ impl SampledIrregularity {
     #[inline]
     pub fn eval(&self, x: f64) -> f64 {
         let n = self.s.len();
-        if !(x >= self.s[0] && x <= self.s[n - 1]) {
+        if x.is_nan() || x < self.s[0] || x > self.s[n - 1] {
             return 0.0;
         }
         let i = (self.s.partition_point(|v| *v <= x)).clamp(1, n - 1) - 1;

@@ -12,6 +12,9 @@
 //! contact, from the static equilibrium at that position, and ends `time_after` after its last
 //! sample has passed.
 
+// Index loops mirror the equations (several arrays per index); iterator chains would hide them.
+#![allow(clippy::needless_range_loop)]
+
 pub mod contact;
 pub mod irregularity;
 pub mod system;

@@ -13,6 +13,9 @@
 //! - [`support`]: spring-damper laws;
 //! - [`receptance`]: the point receptance of the linear(ised) track from the same modes.
 
+// Index loops mirror the equations (several arrays per index); iterator chains would hide them.
+#![allow(clippy::needless_range_loop)]
+
 pub mod rail;
 pub mod receptance;
 pub mod sleeper;

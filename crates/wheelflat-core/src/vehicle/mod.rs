@@ -12,6 +12,9 @@
 //! A user vehicle is any `(M, D, K, f, B)` with `M` symmetric positive definite; the static
 //! contact forces follow from its own equilibrium.
 
+// Index loops mirror the equations (several arrays per index); iterator chains would hide them.
+#![allow(clippy::needless_range_loop)]
+
 use crate::error::{check_finite_slice, check_positive, Error, Result};
 use nalgebra::{DMatrix, DVector};
 
