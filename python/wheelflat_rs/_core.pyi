@@ -10,13 +10,114 @@ class IntegrationError(WheelflatError): ...
 
 # --- contact (crates/wheelflat-py/src/contact.rs) ---
 
+import numpy as np  # noqa: E402
+import numpy.typing as npt  # noqa: E402
+
+def combined_modulus(e1: float, nu1: float, e2: float, nu2: float) -> float: ...
+def hertz(
+    force: float, curvature_x: float, curvature_y: float, e_star: float
+) -> tuple[float, float, float, float, float, float]:
+    """(a, b, approach, p0, stiffness_constant, eccentricity)."""
+
+def influence_matrix(
+    nx: int, ny: int, dx: float, dy: float, e_star: float
+) -> npt.NDArray[np.float64]: ...
+def solve_normal(
+    gap: npt.NDArray[np.float64],
+    dx: float,
+    dy: float,
+    e_star: float,
+    force: float | None = None,
+    approach: float | None = None,
+    method: str = "auto",
+    tol: float = 1e-10,
+    max_iter: int = 2000,
+    initial_pressure: npt.NDArray[np.float64] | None = None,
+) -> dict[str, object]: ...
+def solve_normal_batch(
+    gaps: list[npt.NDArray[np.float64]],
+    dxs: npt.NDArray[np.float64],
+    dys: npt.NDArray[np.float64],
+    e_star: float,
+    forces: npt.NDArray[np.float64] | None = None,
+    approaches: npt.NDArray[np.float64] | None = None,
+    method: str = "auto",
+    tol: float = 1e-10,
+    max_iter: int = 2000,
+    initial_pressures: list[npt.NDArray[np.float64] | None] | None = None,
+) -> list[dict[str, object] | BaseException]: ...
+
 # --- geometry (crates/wheelflat-py/src/geometry.rs) ---
+
+from typing import Any  # noqa: E402
+
+class FlatGeometry:
+    """A wheel flat on a crowned rail; kind: fresh, rounded, intermediate, cosine, sampled."""
+
+    def __init__(
+        self,
+        kind: str,
+        depth: float | None = None,
+        length: float | None = None,
+        wheel_radius: float = 0.5,
+        rail_radius: float = 0.3,
+        lateral: bool = True,
+        xi: npt.NDArray[np.float64] | None = None,
+        z: npt.NDArray[np.float64] | None = None,
+    ) -> None: ...
+    @property
+    def depth(self) -> float: ...
+    @property
+    def length(self) -> float: ...
+    @property
+    def wheel_radius(self) -> float: ...
+    @property
+    def rail_radius(self) -> float: ...
+    @property
+    def lateral(self) -> bool: ...
+    @property
+    def lateral_half_width(self) -> float: ...
+    def irregularity(self, s: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
+    def first_contact(self, s: float) -> tuple[float, float, float]: ...
+    def profile(self, xi: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
+    def removed(self, u: npt.NDArray[np.float64], eta: float) -> npt.NDArray[np.float64]: ...
+    def depth_at(self, eta: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
+    def contact_window(self, s: float, approach: float) -> tuple[float, float, float, float]: ...
+    def gap(
+        self, s: float, nx: int, ny: int, x_min: float, x_max: float, y_min: float, y_max: float
+    ) -> tuple[npt.NDArray[np.float64], float, float, float, float]: ...
+
+def flat_contact_table(
+    flat: FlatGeometry,
+    positions: npt.NDArray[np.float64],
+    forces: npt.NDArray[np.float64],
+    nx: int,
+    ny: int,
+    e_star: float,
+    tol: float,
+    method: str,
+    max_iter: int,
+    margin: float,
+) -> dict[str, npt.NDArray[np.float64]]: ...
+def flat_contact(
+    flat: FlatGeometry,
+    s: float,
+    force: float | None,
+    approach: float | None,
+    nx: int,
+    ny: int,
+    e_star: float,
+    tol: float,
+    method: str,
+    max_iter: int,
+    margin: float,
+) -> dict[str, Any]: ...
 
 # --- dynamics (crates/wheelflat-py/src/dynamics.rs) ---
 
-from typing import Any
+from typing import Any  # noqa: E402
 
-import numpy as np
+import numpy as np  # noqa: E402
 
 class DynTrackModel:
     """The modal track built from a parameter dict (see wheelflat_rs.dynamics.Track.to_dict)."""
