@@ -4,6 +4,7 @@ import os
 import signal
 import time
 
+import numpy as np
 import pytest
 import wheelflat_rs as wf
 from sweep_standin import (
@@ -206,3 +207,55 @@ def test_a_failing_run_stops_the_cluster_sweep_and_a_rerun_recovers(client, tmp_
     df = execute(runs, failing_run, scheduler=client, chunk_size=1, on_error="record")
     assert list(df["error"].isna()) == [True, False, True]
     assert list(df["peak_force"][[0, 2]]) == [40.0, 120.0]
+
+
+def test_fresh_flat_sweep_on_the_cluster_equals_the_local_sweep(client, track, vehicle):
+    # the geometry's flats are compiled objects that cannot be pickled: they travel sampled
+    flat = wf.FreshFlat(length=0.05)
+    local = pd.DataFrame(wf.sweep(track, vehicle, flat, SPEEDS, **FAST).rows)
+    remote = wf.sweep(track, vehicle, flat, SPEEDS, scheduler=client, **FAST)
+    pd.testing.assert_frame_equal(deterministic(remote), deterministic(local), check_exact=True)
+    assert np.all(remote["peak_force"] > remote["static_force"])
+
+
+FRESH_TABLE_STUDY = """
+    [fixed]
+    flat.type = "fresh"
+    contact = "table"
+    table.positions = [0.0, 0.005, 0.01, 0.015, 0.02, 0.025, 0.03]
+    table.forces = [2e4, 5e4, 1e5, 2e5, 4e5, 8e5]
+    table.grid = [12, 12]
+    simulate.time_before = 0.001
+    simulate.time_after = 0.004
+
+    [grid]
+    flat.length = [0.04, 0.05]
+    speed_kmh = [40.0, 60.0, 80.0, 100.0]
+"""
+
+
+def test_study_with_real_contact_tables_on_the_cluster(client, tmp_path):
+    import textwrap
+
+    path = tmp_path / "study.toml"
+    path.write_text(textwrap.dedent(FRESH_TABLE_STUDY))
+    local = wd.run_study_file(path, scheduler="threads")
+    before = client.run(wd.worker_build_count)
+    remote = wd.run_study_file(path, scheduler=client, chunk_size=1)
+    after = client.run(wd.worker_build_count)
+    pd.testing.assert_frame_equal(deterministic(remote), deterministic(local), check_exact=True)
+    # two flats, so two tables; 8 runs as 8 tasks, yet no worker built more than the two
+    assert all(after[w] - before.get(w, 0) <= 2 for w in after)
+    # the table was used: the same runs with Hertz contact differ
+    hertz = wd.run_study_file(
+        _write(tmp_path, FRESH_TABLE_STUDY.replace('contact = "table"', 'contact = "hertz"'))
+    )
+    assert not np.array_equal(hertz["peak_force"], remote["peak_force"])
+
+
+def _write(tmp_path, text):
+    import textwrap
+
+    p = tmp_path / "hertz.toml"
+    p.write_text(textwrap.dedent(text))
+    return p
