@@ -259,3 +259,23 @@ def _write(tmp_path, text):
     p = tmp_path / "hertz.toml"
     p.write_text(textwrap.dedent(text))
     return p
+
+
+def test_study_tables_built_here_and_sent(client, tmp_path):
+    import textwrap
+
+    import sweep_standin
+
+    path = tmp_path / "study.toml"
+    path.write_text(textwrap.dedent(sweep_standin.TABLE_STUDY))
+    wd._CACHE.clear()
+    here = len(sweep_standin.built_tables())
+    before = client.run(sweep_standin.built_tables)
+    remote = wd.run_study_file(path, scheduler=client, chunk_size=1, tables="local")
+    after = client.run(sweep_standin.built_tables)
+    assert len(sweep_standin.built_tables()) - here == 4  # all four built in this process
+    assert all(len(after[w]) == len(before.get(w, [])) for w in after)  # none on the workers
+    local = wd.run_study_file(path, scheduler="threads")
+    pd.testing.assert_frame_equal(deterministic(remote), deterministic(local), check_exact=True)
+    with pytest.raises(ValueError, match="tables"):
+        wd.run_study_file(path, tables="cluster")

@@ -758,17 +758,29 @@ def run_study(
     scheduler: Any = None,
     store: str | os.PathLike | None = None,
     run_fn: RunFn | None = None,
+    tables: str = "workers",
     **kwargs: Any,
 ):
-    """Run every run of ``study`` (see :func:`execute` for the keywords); a DataFrame."""
+    """Run every run of ``study`` (see :func:`execute` for the keywords); a DataFrame.
+
+    ``tables``: where the contact tables of ``contact = "table"`` runs are built: ``"workers"``
+    (each worker builds those it needs, once, and keeps them) or ``"local"`` (all built here,
+    once each, then sent to the workers: better when a table costs more than sending it).
+    """
     from . import _study_runner
 
+    if tables not in ("workers", "local"):
+        raise ValueError(f"tables must be 'workers' or 'local', got {tables!r}")
     runs = study.runs()
     shared: dict[str, Any] = {}
     if run_fn is None:
         _study_runner.check_study(study)
         run_fn = _study_runner.simulate_run
         runs, shared = _study_runner.attach_tables(runs)
+        if tables == "local" and shared:
+            done = ResultStore(store).done_ids() if store is not None else set()
+            needed = {k for r in runs if r.run_id not in done for k in r.needs}
+            shared = {k: (_resolve(v) if k in needed else v) for k, v in shared.items()}
     kwargs.setdefault("chunk_size", study.chunk_size)
     kwargs.setdefault("desc", study.name or "study")
     return execute(runs, run_fn, scheduler=scheduler, store=store, shared=shared, **kwargs)
