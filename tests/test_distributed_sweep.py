@@ -253,3 +253,32 @@ def test_study_track_file_relative_to_the_study(tmp_path, vehicle):
     assert df["peak_force"][0] == r.peak_force
     r_a = wf.simulate(wf.Track.case_a(), vehicle, CosineDip(3e-4, 0.05), speed_kmh=60.0, **FAST)
     assert df["peak_force"][0] != r_a.peak_force
+
+
+def _toml_blocks(text):
+    import re
+
+    return re.findall(r"```toml\n(.*?)```", text, flags=re.S)
+
+
+@pytest.mark.parametrize("source", ["docs", "module"])
+def test_documented_example_studies_are_valid(tmp_path, source):
+    """The example studies of the docs and of the module docstring name real parameters."""
+    from pathlib import Path
+
+    from wheelflat_rs import _study_runner
+    from wheelflat_rs import study as st
+
+    if source == "docs":
+        text = (Path(__file__).parent.parent / "docs" / "distributed.md").read_text()
+        blocks = _toml_blocks(text)
+    else:
+        doc = st.__doc__
+        blocks = [textwrap.dedent(doc[doc.index("    [study]") : doc.index("Every run gets")])]
+    assert blocks
+    for block in blocks:
+        path = tmp_path / "example.toml"
+        path.write_text(block)
+        study = st.load_study(path)
+        assert len(study) > 1
+        _study_runner.check_study(study)

@@ -11,8 +11,8 @@ A study is a set of *parameters*, each with a dotted name, combined three ways:
 Parameter names: ``speed_kmh``, ``contact``, ``integrator``, ``track.preset`` (``"case_a"``,
 ``"case_b"`` or a track TOML path, relative to the study file), ``vehicle.preset``
 (``"default"``), ``flat.type`` (``"fresh"``, ``"rounded"``, ``"cosine"``, ...), ``flat.<argument>``
-(e.g. ``flat.length``, ``flat.depth``), ``track.<parameter>`` and ``vehicle.<parameter>``
-(overrides of the chosen track and vehicle), ``simulate.<argument>`` (extra
+(e.g. ``flat.length``, ``flat.depth``), ``track.<field>``, ``track.<section>.<field>`` and
+``vehicle.<field>`` (overrides of the chosen track's and vehicle's fields), ``simulate.<argument>`` (extra
 keyword arguments of :func:`wheelflat_rs.simulate`), and ``table.<argument>`` (settings of the
 contact table used by ``contact = "table"``). In TOML the groups are sub-tables::
 
@@ -29,13 +29,13 @@ contact table used by ``contact = "table"``). In TOML the groups are sub-tables:
     speed_kmh = [30.0, 50.0, 80.0]
     flat.length = [0.04, 0.06]
 
-    [grid.track]
-    railpad_stiffness = [1.0e8, 5.0e8]
+    [grid.track.railpad]
+    stiffness = [1.0e8, 5.0e8]
 
     [monte_carlo]
     samples = 20
     seed = 7
-    vehicle.wheel_load = { dist = "normal", mean = 1.0e5, std = 2.0e3 }
+    vehicle.static_load = { dist = "normal", mean = 1.0e5, std = 2.0e3 }
 
 Every run gets a stable id: the first 16 hex digits of the SHA-256 of its parameters in a
 canonical JSON form (sorted names, numbers as exact float reprs), so the same run has the same id
