@@ -287,8 +287,6 @@ def test_bad_run_inputs(case_a):
         wf.simulate(case_a, None, NanFlat(), speed_kmh=50)
     with pytest.raises(ValueError, match="contact"):
         wf.simulate(case_a, None, FreshFlat(), speed_kmh=50, contact="magic")
-    with pytest.raises(ValueError, match="kalker"):
-        wf.simulate(case_a, None, FreshFlat(), speed_kmh=50, contact="kalker")
     with pytest.raises(ValueError, match="table"):
         wf.simulate(case_a, None, FreshFlat(), speed_kmh=50, contact="table")
     with pytest.raises(ValueError, match="run window"):
@@ -325,3 +323,19 @@ def test_toml_cases_roundtrip_and_unknown_keys(tmp_path):
     p.write_text("[ballast]\nstiffness = -1.0\n")
     with pytest.raises(ValueError, match="stiffness"):
         wf.Track.from_toml(p)
+
+
+def test_kalker_contact_in_the_loop(case_a):
+    """The in-loop Kalker solve: Hertz away from the flat, a softer contact near it."""
+    flat = wf.FreshFlat(length=0.05)
+    kw = dict(speed_kmh=50, time_after=0.004)
+    h = wf.simulate(case_a, None, flat, **kw)
+    k = wf.simulate(case_a, None, flat, contact="kalker", kalker_grid=(16, 16), **kw)
+    assert k.stats["contact_solves"] > 0
+    before = h.flat_position > 0.5 * flat.length + 0.02
+    # (to the tolerance: the step that crosses into the Kalker zone is shared by the samples)
+    np.testing.assert_allclose(k.contact_force[:, before], h.contact_force[:, before], rtol=1e-6)
+    # Near the flat's edges the contact is softer than Hertz: the impact is lower.
+    assert k.peak_force < 0.95 * h.peak_force
+    with pytest.raises(ValueError, match="geometry"):
+        wf.simulate(case_a, None, FreshFlat(), contact="kalker", **kw)

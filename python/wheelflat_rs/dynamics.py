@@ -601,11 +601,9 @@ def _contact_spec(
             f"invalid table_method: got {table_method!r}, expected 'fit' or 'interpolate'"
         )
     if contact == "kalker":
-        raise ValueError(
-            "invalid contact: 'kalker' (in-loop Kalker solve) is not available in this version; "
-            "use 'hertz' or 'table'"
-        )
-    raise ValueError(f"invalid contact: got {contact!r}, expected 'hertz' or 'table'")
+        e_star = 1.0 / (2.0 * (1.0 - nu * nu) / E)
+        return {"kind": "kalker", "nx": 50, "ny": 50, "e_star": e_star, "margin": 0.02}
+    raise ValueError(f"invalid contact: got {contact!r}, expected 'hertz', 'table' or 'kalker'")
 
 
 def _sample_flat(flat: Any, n: int, wheel_radius: float) -> tuple[np.ndarray, np.ndarray]:
@@ -750,12 +748,17 @@ def simulate(
     rail_radius: float = 0.3,
     E: float = 210e9,
     nu: float = 0.3,
+    kalker_grid: tuple[int, int] = (24, 24),
+    kalker_margin: float = 0.02,
 ) -> SimulationResult:
     """One run of the coupled model from static equilibrium through the flat.
 
     ``speed`` (m/s) or ``speed_kmh``; ``flat=None`` is a perfect wheel. ``contact``: "hertz"
     (eq. 1; ``k_hertz`` or computed from ``wheel_radius`` (default: the flat's, else 0.5 m),
-    ``rail_radius``, ``E``, ``nu``) or "table" (see the module doc). ``integrator``: "rk45"
+    ``rail_radius``, ``E``, ``nu``), "table" (see the module doc) or "kalker" (Kalker's normal
+    problem solved in the loop on a ``kalker_grid`` PCA fitted to the contact wherever
+    ``|s| <= flat.length/2 + kalker_margin``, Hertz elsewhere; needs a flat from
+    :mod:`wheelflat_rs.geometry`). ``integrator``: "rk45"
     (``rtol``, ``atol`` in m of displacement, step ceiling ``max_step`` s) or "rk4" (fixed
     ``step`` s, default ``0.5 / w_max``). The run covers ``time_before`` s before the flat
     reaches the contact, its passage and ``time_after`` s after it; output every
@@ -788,7 +791,20 @@ def simulate(
         E=E,
         nu=nu,
     )
-    out = _core.dyn_simulate(model, vehicle.to_dict(), spec, irr_arg, wheel_radius, settings)
+    geom = None
+    if spec["kind"] == "kalker":
+        spec["nx"], spec["ny"] = kalker_grid
+        _check("kalker_margin", kalker_margin, nonneg=True)
+        spec["margin"] = float(kalker_margin)
+        geom = getattr(flat, "_core", None)
+        if flat is None or not isinstance(geom, _core.FlatGeometry):
+            raise ValueError(
+                "contact='kalker' needs a flat from wheelflat_rs.geometry (FreshFlat, "
+                "RoundedFlat, ...): the in-loop solve uses its 3-D gap"
+            )
+    out = _core.dyn_simulate(
+        model, vehicle.to_dict(), spec, irr_arg, wheel_radius, settings, geom
+    )
     settings.update(
         contact=contact,
         k_hertz=spec.get("k_hertz"),

@@ -5,6 +5,7 @@
 //! work and maps core errors.
 
 use crate::errors::{py_result, without_gil};
+use crate::geometry::FlatGeometry;
 use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -12,9 +13,10 @@ use pyo3::types::PyDict;
 use std::sync::Arc;
 use wheelflat_core::integrate::IntegrationStats;
 use wheelflat_core::model::contact::{combined_modulus, hertz_constant};
+use wheelflat_core::geometry::FlatContactOptions;
 use wheelflat_core::model::{
-    simulate, ContactLaw, ForceTable, Hertz, Integrator, PowerLawTable, RunSettings,
-    SampledIrregularity,
+    simulate, ContactLaw, ForceTable, Hertz, Integrator, KalkerContact, PowerLawTable,
+    RunSettings, SampledIrregularity,
 };
 use wheelflat_core::track::{
     RailSection, SleeperModel, SleeperParams, Support, SupportLaw, TrackModel, TrackParams,
@@ -381,9 +383,31 @@ fn stats_dict<'py>(py: Python<'py>, s: &IntegrationStats) -> PyResult<Bound<'py,
     Ok(d)
 }
 
+/// The in-loop Kalker law of a run on the flat's geometry.
+fn kalker_law(d: &Bound<'_, PyDict>, flat: Option<&FlatGeometry>) -> PyResult<Arc<dyn ContactLaw>> {
+    let flat = flat.ok_or_else(|| {
+        PyValueError::new_err(
+            "contact='kalker' needs a flat from wheelflat_rs.geometry (FreshFlat, RoundedFlat, ...): \
+             the in-loop solve uses its 3-D gap",
+        )
+    })?;
+    let opts = FlatContactOptions {
+        nx: u(d, "nx")?,
+        ny: u(d, "ny")?,
+        e_star: f(d, "e_star")?,
+        ..FlatContactOptions::default()
+    };
+    Ok(Arc::new(py_result(KalkerContact::new(
+        flat.inner.clone(),
+        opts,
+        f(d, "margin")?,
+    ))?))
+}
+
 /// One run. `irregularity` is None or (s, r) arrays; returns a dict of outputs.
 #[pyfunction]
-#[pyo3(signature = (track, vehicle_params, contact, irregularity, wheel_radius, settings))]
+#[pyo3(signature = (track, vehicle_params, contact, irregularity, wheel_radius, settings, flat_geometry=None))]
+#[allow(clippy::too_many_arguments)]
 fn dyn_simulate<'py>(
     py: Python<'py>,
     track: &DynTrackModel,
@@ -392,9 +416,14 @@ fn dyn_simulate<'py>(
     irregularity: Option<(Vec<f64>, Vec<f64>)>,
     wheel_radius: f64,
     settings: &Bound<'py, PyDict>,
+    flat_geometry: Option<PyRef<'py, FlatGeometry>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let veh = vehicle(vehicle_params)?;
-    let law = contact_law(contact)?;
+    let law = if s(contact, "kind")? == "kalker" {
+        kalker_law(contact, flat_geometry.as_deref())?
+    } else {
+        contact_law(contact)?
+    };
     let st = run_settings(settings)?;
     let irr = match irregularity {
         None => None,
@@ -428,7 +457,9 @@ fn dyn_simulate<'py>(
         r.static_wheel_displacement.to_vec(),
     )?;
     d.set_item("lost_contact", r.lost_contact)?;
-    d.set_item("stats", stats_dict(py, &r.stats)?)?;
+    let stats = stats_dict(py, &r.stats)?;
+    stats.set_item("contact_solves", r.contact_solves)?;
+    d.set_item("stats", stats)?;
     d.set_item("n_rail_modes", r.n_modes.0)?;
     d.set_item("n_sleeper_modes", r.n_modes.1)?;
     d.set_item("start_position", r.positions.0)?;

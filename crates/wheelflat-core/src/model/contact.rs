@@ -20,6 +20,14 @@ use crate::error::{check_finite_slice, check_positive, Error, Result};
 pub trait ContactLaw: Send + Sync {
     /// Contact force (N) for compression `delta` (m) at flat position `s` (m).
     fn force(&self, delta: f64, s: f64) -> f64;
+    /// A failure recorded during the run (laws that can fail return NaN and report here).
+    fn failure(&self) -> Option<crate::error::Error> {
+        None
+    }
+    /// Number of expensive evaluations made (in-loop solves), for the run's statistics.
+    fn evaluations(&self) -> usize {
+        0
+    }
     /// Compression for a force `f > 0` at `s` (used for initial guesses).
     fn approach(&self, f: f64, s: f64) -> f64 {
         // Bisection on the monotone law: robust for every implementation.

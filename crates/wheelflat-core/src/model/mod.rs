@@ -17,6 +17,7 @@
 
 pub mod contact;
 pub mod irregularity;
+pub mod kalker;
 pub mod system;
 
 use crate::error::{check_positive, Error, Result};
@@ -25,6 +26,7 @@ use crate::track::TrackModel;
 use crate::vehicle::Vehicle;
 pub use contact::{ContactLaw, ForceTable, Hertz, PowerLawTable};
 pub use irregularity::SampledIrregularity;
+pub use kalker::KalkerContact;
 use std::sync::Arc;
 pub use system::{ContactPoint, CoupledModel};
 
@@ -122,6 +124,8 @@ pub struct SimulationResult {
     pub lost_contact: Vec<(usize, f64, f64)>,
     /// Integrator counters.
     pub stats: IntegrationStats,
+    /// In-loop contact solves (Kalker contact only).
+    pub contact_solves: usize,
     /// Rail modes per rail, sleeper modes per sleeper.
     pub n_modes: (usize, usize),
     /// Contact position at `t = 0` and the flat's meeting point (m).
@@ -219,6 +223,7 @@ pub fn simulate(
     settings: &RunSettings,
 ) -> Result<SimulationResult> {
     let st = settings;
+    let law_ref = law.clone();
     let (mut model, y0, times) = setup(track.clone(), vehicle, law, irregularity, settings)?;
     let n_out = times.len();
     let (x0, x_flat) = (model.x0, model.x_flat);
@@ -239,6 +244,7 @@ pub fn simulate(
         static_wheel_displacement: [c0[0].wheel, c0[1].wheel],
         lost_contact: vec![],
         stats: IntegrationStats::default(),
+        contact_solves: 0,
         n_modes: (track.rail.len(), track.sleeper.len()),
         positions: (x0, x_flat),
     };
@@ -286,7 +292,7 @@ pub fn simulate(
                 &times,
                 |m, i, t, y| record(m, i, t, y, &mut res),
                 &mut on_step,
-            )?
+            )
         }
         Integrator::Rk45 {
             rtol,
@@ -311,10 +317,15 @@ pub fn simulate(
                 &opts,
                 |m, i, t, y| record(m, i, t, y, &mut res),
                 &mut on_step,
-            )?
+            )
         }
     };
+    let stats = match (stats, law_ref.failure()) {
+        (_, Some(e)) => return Err(e),
+        (r, None) => r?,
+    };
     res.stats = stats;
+    res.contact_solves = law_ref.evaluations();
     for (i, f) in res.contact_force[fw].iter().enumerate() {
         if *f > peak.0 {
             peak = (*f, res.time[i]);
