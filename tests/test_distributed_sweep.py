@@ -282,3 +282,26 @@ def test_documented_example_studies_are_valid(tmp_path, source):
         study = st.load_study(path)
         assert len(study) > 1
         _study_runner.check_study(study)
+
+
+def test_geometry_flats_travel_as_rebuild_recipes():
+    import pickle
+
+    xi = np.linspace(-0.02, 0.02, 41)
+    flats = [
+        wf.FreshFlat(length=0.05),
+        wf.FreshFlat(depth=3e-4, wheel_radius=0.46, lateral=False),
+        wf.RoundedFlat(depth=6.25e-4),
+        wf.IntermediateFlat(depth=6.25e-4, length=0.06),
+        wf.CosineFlat(3e-4, 0.05, rail_radius=0.25),
+        wf.SampledPerimeter(xi, 0.5 - np.sqrt(0.25 - xi**2) + 1e-5),
+    ]
+    for flat in flats:
+        with pytest.raises(TypeError):
+            pickle.dumps(flat)  # why a recipe is needed at all
+        recipe = wd._portable_flat(flat, {})
+        assert isinstance(recipe, wd.Deferred)
+        rebuilt = wd._resolve(pickle.loads(pickle.dumps(recipe)))
+        assert type(rebuilt) is type(flat) and rebuilt.params() == flat.params()
+        s = np.linspace(-flat.length / 2, flat.length / 2, 2001)
+        assert np.array_equal(rebuilt.irregularity(s), flat.irregularity(s))

@@ -597,7 +597,40 @@ class SampledFlat:
         return np.interp(s, self.s, self.r, left=0.0, right=0.0)
 
 
+def _build(cls: type, kwargs: dict[str, Any]) -> Any:
+    return cls(**kwargs)
+
+
+# The arguments that rebuild each flat of wheelflat_rs.geometry from its params() (the values its
+# compiled geometry was made from, so the rebuilt flat is the same flat).
+_FLAT_REBUILD = {
+    "fresh": ("depth", "wheel_radius", "rail_radius", "lateral"),
+    "rounded": ("depth", "length", "wheel_radius", "rail_radius", "lateral"),
+    "intermediate": ("depth", "length", "wheel_radius", "rail_radius", "lateral"),
+    "cosine": ("depth", "length", "wheel_radius", "rail_radius", "lateral"),
+    "sampled": ("xi", "z", "wheel_radius", "rail_radius"),
+}
+
+
+def _flat_recipe(flat: Any) -> Deferred | None:
+    """A flat of wheelflat_rs.geometry as the recipe that rebuilds it on a worker, if one does."""
+    params_fn = getattr(flat, "params", None)
+    names = _FLAT_REBUILD.get(getattr(flat, "kind", None))
+    if names is None or not callable(params_fn) or type(flat).__module__ != "wheelflat_rs.geometry":
+        return None
+    try:
+        params = params_fn()
+        kwargs = {k: params[k] for k in names}
+        if _build(type(flat), kwargs).params() != params:
+            return None
+    except Exception:
+        return None
+    key = "flat-" + content_key(type(flat).__qualname__, sorted(kwargs.items()))
+    return Deferred(key, _build, (type(flat), kwargs))
+
+
 def _portable_flat(flat: Any, kwargs: Mapping[str, Any]) -> Any:
+    """``flat``, or a picklable equivalent: a rebuild recipe, else its sampled irregularity."""
     if flat is None:
         return None
     try:
@@ -605,6 +638,9 @@ def _portable_flat(flat: Any, kwargs: Mapping[str, Any]) -> Any:
         return flat
     except Exception:
         pass
+    recipe = _flat_recipe(flat)
+    if recipe is not None:
+        return recipe
     import inspect
 
     from . import dynamics
@@ -644,7 +680,7 @@ def _sweep_run(params: dict[str, Any], shared: Mapping[str, Any]) -> dict[str, A
     row = dynamics._sweep_row(
         spec.track,
         spec.vehicle,
-        spec.flat,
+        _resolve(spec.flat),
         params["contact"],
         extra,
         params["speed_kmh"],
@@ -675,9 +711,11 @@ def sweep(
     The rows are in the order of the local sweep (contact slowest, then ``vary``, speed
     fastest), with the local sweep's columns plus ``run_id`` and ``run_index``. The track,
     vehicle, flat and keywords (a contact ``table=`` among them) are sent to each worker once.
-    A flat that cannot be pickled is sent as its irregularity sampled where ``simulate`` samples
-    it (:class:`SampledFlat`). See :func:`execute` for the other arguments (``workers`` is its
-    ``max_workers``).
+    A flat of :mod:`wheelflat_rs.geometry` (a compiled object, not picklable) is rebuilt on each
+    worker from its parameters; any other flat that cannot be pickled is sent as its
+    irregularity sampled where ``simulate`` samples it (:class:`SampledFlat`; not for
+    ``contact="kalker"``, which needs the geometry's 3-D gap). See :func:`execute` for the
+    other arguments (``workers`` is its ``max_workers``).
     """
     contacts = [contact] if isinstance(contact, str) else list(contact)
     vary = dict(vary or {})
