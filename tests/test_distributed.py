@@ -419,3 +419,14 @@ def test_unpicklable_objects_are_named_before_anything_runs():
         execute(runs, oscillator_run, shared=shared, scheduler="processes")
     with pytest.raises(TypeError, match="run_fn"):
         execute(runs, lambda p, s: {}, shared={"lock": 1}, scheduler="processes")
+
+
+def test_progress_bar_counts_every_run_including_stored_ones(tmp_path, capsys):
+    runs = standin_runs()
+    execute(runs[:4], oscillator_run, store=tmp_path, chunk_size=2)
+    capsys.readouterr()
+    execute(runs, oscillator_run, store=tmp_path, chunk_size=2, progress=True, desc="demo")
+    err = capsys.readouterr().err
+    # 11 runs computed: the bar reaches 15/15 only if the 4 stored ones are counted as done
+    last = err.strip().split("\r")[-1]
+    assert last.startswith("demo [") and f" {len(runs)}/{len(runs)} " in last

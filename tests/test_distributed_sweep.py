@@ -305,3 +305,35 @@ def test_geometry_flats_travel_as_rebuild_recipes():
         assert type(rebuilt) is type(flat) and rebuilt.params() == flat.params()
         s = np.linspace(-flat.length / 2, flat.length / 2, 2001)
         assert np.array_equal(rebuilt.irregularity(s), flat.irregularity(s))
+
+
+def test_monte_carlo_study_with_the_real_model(tmp_path, vehicle):
+    path = tmp_path / "mc.toml"
+    path.write_text(
+        textwrap.dedent(
+            """
+            [fixed]
+            flat.type = "fresh"
+            flat.length = 0.05
+            speed_kmh = 60.0
+            simulate.time_before = 0.001
+            simulate.time_after = 0.004
+
+            [monte_carlo]
+            samples = 3
+            seed = 5
+            track.railpad.stiffness = { dist = "lognormal", median = 1.2e8, sigma = 0.3 }
+            vehicle.static_load = { dist = "uniform", low = 8e4, high = 1.2e5 }
+            """
+        )
+    )
+    df = run_study_file(path, scheduler="processes", max_workers=2)
+    assert list(df["sample"]) == [0, 1, 2]
+    assert df["track.railpad.stiffness"].nunique() == 3
+    for _, row in df.iterrows():
+        tr = wf.Track.case_a()
+        tr.railpad.stiffness = row["track.railpad.stiffness"]
+        ve = wf.Vehicle(static_load=row["vehicle.static_load"])
+        r = wf.simulate(tr, ve, wf.FreshFlat(length=0.05), speed_kmh=60.0, **FAST)
+        assert row["peak_force"] == r.peak_force
+        assert row["static_force"] == pytest.approx(row["vehicle.static_load"], rel=1e-6)
