@@ -6,9 +6,11 @@ ceiling 1e-4 s), from static equilibrium through the impact and 25 ms of its dec
 
 1. wheelflat_rs.simulate (Rust core, GIL released);
 2. the same model (same modes, same initial state, same tolerances) integrated by
-   scipy.integrate.solve_ivp(method="RK45") with a vectorised numpy right-hand side written here.
+   scipy.integrate.solve_ivp(method="RK45") with a vectorised numpy right-hand side written here;
+3. the same run with the in-loop Kalker contact (wheelflat_rs.geometry.FreshFlat, default
+   24 x 24 fitted PCA, warm-started), against the Hertz run (target: under 10x).
 
-Prints the medians, the ratio and the peak forces of both (they must agree).
+Prints the medians, the ratios and the peak forces (1 and 2 must agree).
 Run: python benches/bench_dynamics.py [--repeat N]
 """
 
@@ -118,6 +120,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--baseline-repeat", type=int, default=1)
+    ap.add_argument("--no-kalker", action="store_true", help="skip the Kalker run")
     args = ap.parse_args()
     track, vehicle, flat = wf.Track.case_a(), wf.Vehicle.default(), FreshFlat()
     t0 = time.perf_counter()
@@ -160,6 +163,19 @@ def main() -> None:
         f"{f_np.max() / 1e3:.2f} kN (scipy, at output samples), "
         f"{res.force.max() / 1e3:.2f} kN (wheelflat_rs, at output samples)"
     )
+    if not args.no_kalker:
+        geo = wf.FreshFlat(length=0.05)
+        t_h, rh = median_time(lambda: wf.simulate(track, vehicle, geo, **RUN), args.repeat)
+        kal = {**RUN, "contact": "kalker"}
+        t_k, rk = median_time(lambda: wf.simulate(track, vehicle, geo, **kal), 1)
+        print(
+            f"geometry FreshFlat    : Hertz {t_h * 1e3:8.1f} ms, peak {rh.peak_force / 1e3:.2f} kN"
+        )
+        print(
+            f"in-loop Kalker        : {t_k * 1e3:8.1f} ms, peak {rk.peak_force / 1e3:.2f} kN "
+            f"({rk.stats['contact_solves']} solves, {rk.stats['contact_refits']} PCA refits), "
+            f"{t_k / t_h:.1f}x the Hertz run"
+        )
 
 
 if __name__ == "__main__":

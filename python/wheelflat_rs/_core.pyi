@@ -115,10 +115,6 @@ def flat_contact(
 
 # --- dynamics (crates/wheelflat-py/src/dynamics.rs) ---
 
-from typing import Any  # noqa: E402
-
-import numpy as np  # noqa: E402
-
 class DynTrackModel:
     """The modal track built from a parameter dict (see wheelflat_rs.dynamics.Track.to_dict)."""
 
@@ -150,6 +146,7 @@ def dyn_simulate(
     irregularity: tuple[list[float], list[float]] | None,
     wheel_radius: float,
     settings: dict[str, Any],
+    flat_geometry: FlatGeometry | None = None,
 ) -> dict[str, Any]: ...
 def dyn_initial_state(
     track: DynTrackModel,

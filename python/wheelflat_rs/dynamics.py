@@ -602,7 +602,7 @@ def _contact_spec(
         )
     if contact == "kalker":
         e_star = 1.0 / (2.0 * (1.0 - nu * nu) / E)
-        return {"kind": "kalker", "nx": 50, "ny": 50, "e_star": e_star, "margin": 0.02}
+        return {"kind": "kalker", "nx": 24, "ny": 24, "e_star": e_star, "margin": 0.02, "tol": 1e-8}
     raise ValueError(f"invalid contact: got {contact!r}, expected 'hertz', 'table' or 'kalker'")
 
 
@@ -750,6 +750,7 @@ def simulate(
     nu: float = 0.3,
     kalker_grid: tuple[int, int] = (24, 24),
     kalker_margin: float = 0.02,
+    kalker_tol: float = 1e-8,
 ) -> SimulationResult:
     """One run of the coupled model from static equilibrium through the flat.
 
@@ -758,7 +759,8 @@ def simulate(
     ``rail_radius``, ``E``, ``nu``), "table" (see the module doc) or "kalker" (Kalker's normal
     problem solved in the loop on a ``kalker_grid`` PCA fitted to the contact wherever
     ``|s| <= flat.length/2 + kalker_margin``, Hertz elsewhere; needs a flat from
-    :mod:`wheelflat_rs.geometry`). ``integrator``: "rk45"
+    :mod:`wheelflat_rs.geometry`; ``kalker_tol`` is the relative tolerance of each solve).
+    ``integrator``: "rk45"
     (``rtol``, ``atol`` in m of displacement, step ceiling ``max_step`` s) or "rk4" (fixed
     ``step`` s, default ``0.5 / w_max``). The run covers ``time_before`` s before the flat
     reaches the contact, its passage and ``time_after`` s after it; output every
@@ -796,15 +798,15 @@ def simulate(
         spec["nx"], spec["ny"] = kalker_grid
         _check("kalker_margin", kalker_margin, nonneg=True)
         spec["margin"] = float(kalker_margin)
+        _check("kalker_tol", kalker_tol, positive=True)
+        spec["tol"] = float(kalker_tol)
         geom = getattr(flat, "_core", None)
         if flat is None or not isinstance(geom, _core.FlatGeometry):
             raise ValueError(
                 "contact='kalker' needs a flat from wheelflat_rs.geometry (FreshFlat, "
                 "RoundedFlat, ...): the in-loop solve uses its 3-D gap"
             )
-    out = _core.dyn_simulate(
-        model, vehicle.to_dict(), spec, irr_arg, wheel_radius, settings, geom
-    )
+    out = _core.dyn_simulate(model, vehicle.to_dict(), spec, irr_arg, wheel_radius, settings, geom)
     settings.update(
         contact=contact,
         k_hertz=spec.get("k_hertz"),

@@ -11,12 +11,12 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::Arc;
+use wheelflat_core::geometry::FlatContactOptions;
 use wheelflat_core::integrate::IntegrationStats;
 use wheelflat_core::model::contact::{combined_modulus, hertz_constant};
-use wheelflat_core::geometry::FlatContactOptions;
 use wheelflat_core::model::{
-    simulate, ContactLaw, ForceTable, Hertz, Integrator, KalkerContact, PowerLawTable,
-    RunSettings, SampledIrregularity,
+    simulate, ContactLaw, ForceTable, Hertz, Integrator, KalkerContact, PowerLawTable, RunSettings,
+    SampledIrregularity,
 };
 use wheelflat_core::track::{
     RailSection, SleeperModel, SleeperParams, Support, SupportLaw, TrackModel, TrackParams,
@@ -391,12 +391,13 @@ fn kalker_law(d: &Bound<'_, PyDict>, flat: Option<&FlatGeometry>) -> PyResult<Ar
              the in-loop solve uses its 3-D gap",
         )
     })?;
-    let opts = FlatContactOptions {
+    let mut opts = FlatContactOptions {
         nx: u(d, "nx")?,
         ny: u(d, "ny")?,
         e_star: f(d, "e_star")?,
         ..FlatContactOptions::default()
     };
+    opts.solve.tol = f(d, "tol")?;
     Ok(Arc::new(py_result(KalkerContact::new(
         flat.inner.clone(),
         opts,
@@ -458,7 +459,8 @@ fn dyn_simulate<'py>(
     )?;
     d.set_item("lost_contact", r.lost_contact)?;
     let stats = stats_dict(py, &r.stats)?;
-    stats.set_item("contact_solves", r.contact_solves)?;
+    stats.set_item("contact_solves", r.contact_solves.0)?;
+    stats.set_item("contact_refits", r.contact_solves.1)?;
     d.set_item("stats", stats)?;
     d.set_item("n_rail_modes", r.n_modes.0)?;
     d.set_item("n_sleeper_modes", r.n_modes.1)?;

@@ -24,9 +24,10 @@ pub trait ContactLaw: Send + Sync {
     fn failure(&self) -> Option<crate::error::Error> {
         None
     }
-    /// Number of expensive evaluations made (in-loop solves), for the run's statistics.
-    fn evaluations(&self) -> usize {
-        0
+    /// Numbers of expensive evaluations made (in-loop solves, and of those the full refits),
+    /// for the run's statistics.
+    fn evaluations(&self) -> (usize, usize) {
+        (0, 0)
     }
     /// Compression for a force `f > 0` at `s` (used for initial guesses).
     fn approach(&self, f: f64, s: f64) -> f64 {

@@ -6,25 +6,116 @@
 //! flat at position `s` under the rigid approach `delta` (measured, like the dynamics' `delta`,
 //! from the first contact of the rigid bodies: physics reference, sections 3 and 4), solved on a
 //! PCA fitted to the contact by [`FlatContactSolver::solve_approach`]. Elsewhere the round wheel's
-//! Hertz law with the same combined modulus applies. A failed solve (PCA too small, no
-//! convergence) makes the force NaN and is reported by [`ContactLaw::failure`], which the driver
-//! returns as the run's error.
+//! Hertz law with the same combined modulus applies.
+//!
+//! Warm start: consecutive evaluations (the Runge-Kutta stages and steps) are close in `s` and
+//! `delta`, so the last fitted PCA and its pressure field are kept: the next evaluation builds the
+//! gap on that PCA and solves from the previous pressures (scaled by `sqrt(delta/delta_prev)`, the
+//! Hertzian growth of the peak pressure), which typically converges in a few iterations. The PCA
+//! is refitted (a full [`FlatContactSolver::solve_approach`]) when the contact reaches its border,
+//! when the contact fills less than half of it in either direction (resolution), or when the gap
+//! has a basin below `delta` entirely outside it (the flat touching in a second place).
+//!
+//! A failed solve makes the force NaN and is reported by [`ContactLaw::failure`], which the
+//! driver returns as the run's error.
 
 use super::contact::{hertz_constant, ContactLaw, Hertz};
+use crate::contact::{Grid, Load, NormalSolver};
 use crate::error::{check_non_negative, Error, Result};
-use crate::geometry::{FlatContactOptions, FlatContactSolver, WheelFlat};
+use crate::geometry::{FlatContactOptions, FlatContactSolver, Pca, WheelFlat};
 use std::sync::Mutex;
+
+struct Warm {
+    pca: Pca,
+    solver: NormalSolver,
+    pressure: Vec<f64>,
+    approach: f64,
+}
 
 struct State {
     solver: FlatContactSolver,
+    warm: Option<Warm>,
+    gap: Vec<f64>,
+    init: Vec<f64>,
     solves: usize,
+    refits: usize,
     error: Option<Error>,
+}
+
+impl State {
+    fn force(
+        &mut self,
+        flat: &WheelFlat,
+        s: f64,
+        delta: f64,
+        opts: &FlatContactOptions,
+    ) -> Result<f64> {
+        if let Some(w) = self.warm.as_mut() {
+            let pw = w.pca.window();
+            let elsewhere = flat
+                .sublevel_intervals(s, delta)?
+                .iter()
+                .any(|(a, b)| *b < pw.x_min || *a > pw.x_max);
+            if !elsewhere {
+                let n = w.pca.len();
+                self.gap.resize(n, 0.0);
+                self.init.resize(n, 0.0);
+                flat.gap_into(s, &w.pca, &mut self.gap)?;
+                let scale = (delta / w.approach).max(0.0).sqrt();
+                for (i, p) in self.init.iter_mut().zip(&w.pressure) {
+                    *i = p * scale;
+                }
+                match w.solver.solve(
+                    &self.gap,
+                    Load::Approach(delta),
+                    &opts.solve,
+                    Some(&self.init),
+                ) {
+                    Ok(sol) => {
+                        let (nx, ny) = (w.pca.nx, w.pca.ny);
+                        let (mut i0, mut i1, mut j0, mut j1) = (nx, 0, ny, 0);
+                        for (k, p) in sol.pressure.iter().enumerate() {
+                            if *p > 0.0 {
+                                let (i, j) = (k / ny, k % ny);
+                                i0 = i0.min(i);
+                                i1 = i1.max(i);
+                                j0 = j0.min(j);
+                                j1 = j1.max(j);
+                            }
+                        }
+                        let filled = i1 >= i0
+                            && j1 >= j0
+                            && 2 * (i1 - i0 + 1) >= nx
+                            && 2 * (j1 - j0 + 1) >= ny;
+                        if filled {
+                            w.pressure = sol.pressure;
+                            w.approach = delta;
+                            return Ok(sol.force);
+                        }
+                    }
+                    Err(Error::PcaTooSmall { .. }) => {}
+                    Err(e) => return Err(e),
+                }
+            }
+        }
+        self.refits += 1;
+        let c = self.solver.solve_approach(flat, s, delta, None)?;
+        let grid = Grid::new(c.pca.nx, c.pca.ny, c.pca.dx, c.pca.dy)?;
+        self.warm = Some(Warm {
+            pca: c.pca,
+            solver: NormalSolver::new(grid, opts.e_star)?,
+            pressure: c.pressure,
+            approach: delta,
+        });
+        Ok(c.force)
+    }
 }
 
 /// The in-loop Kalker contact of one run (its solver state is per run: do not share it between
 /// concurrent runs).
 pub struct KalkerContact {
     flat: WheelFlat,
+    opts: FlatContactOptions,
     hertz: Hertz,
     near: f64,
     state: Mutex<State>,
@@ -38,14 +129,24 @@ impl KalkerContact {
         let near = 0.5 * flat.length() + margin;
         Ok(KalkerContact {
             flat,
+            opts,
             hertz: Hertz::new(k_h)?,
             near,
             state: Mutex::new(State {
                 solver: FlatContactSolver::new(opts)?,
+                warm: None,
+                gap: vec![],
+                init: vec![],
                 solves: 0,
+                refits: 0,
                 error: None,
             }),
         })
+    }
+
+    /// Number of PCA refits (full fitted solves) made so far.
+    pub fn refits(&self) -> usize {
+        self.state.lock().map(|s| s.refits).unwrap_or(0)
     }
 
     /// Number of Kalker solves made so far.
@@ -69,8 +170,8 @@ impl ContactLaw for KalkerContact {
             return f64::NAN;
         }
         st.solves += 1;
-        match st.solver.solve_approach(&self.flat, s, delta, None) {
-            Ok(c) => c.force,
+        match st.force(&self.flat, s, delta, &self.opts) {
+            Ok(f) => f,
             Err(e) => {
                 st.error = Some(e);
                 f64::NAN
@@ -86,7 +187,7 @@ impl ContactLaw for KalkerContact {
         self.state.lock().ok().and_then(|s| s.error.clone())
     }
 
-    fn evaluations(&self) -> usize {
-        self.solves()
+    fn evaluations(&self) -> (usize, usize) {
+        (self.solves(), self.refits())
     }
 }

@@ -124,8 +124,8 @@ pub struct SimulationResult {
     pub lost_contact: Vec<(usize, f64, f64)>,
     /// Integrator counters.
     pub stats: IntegrationStats,
-    /// In-loop contact solves (Kalker contact only).
-    pub contact_solves: usize,
+    /// In-loop contact solves and, of those, full PCA refits (Kalker contact only).
+    pub contact_solves: (usize, usize),
     /// Rail modes per rail, sleeper modes per sleeper.
     pub n_modes: (usize, usize),
     /// Contact position at `t = 0` and the flat's meeting point (m).
@@ -244,7 +244,7 @@ pub fn simulate(
         static_wheel_displacement: [c0[0].wheel, c0[1].wheel],
         lost_contact: vec![],
         stats: IntegrationStats::default(),
-        contact_solves: 0,
+        contact_solves: (0, 0),
         n_modes: (track.rail.len(), track.sleeper.len()),
         positions: (x0, x_flat),
     };
