@@ -10,11 +10,12 @@ A study is a set of *parameters*, each with a dotted name, combined three ways:
 
 Parameter names: ``speed_kmh``, ``contact``, ``integrator``, ``track.preset`` (``"case_a"``,
 ``"case_b"`` or a track TOML path, relative to the study file), ``vehicle.preset``
-(``"default"``), ``flat.type`` (``"fresh"``, ``"rounded"``, ``"cosine"``, ...), ``flat.<argument>``
-(e.g. ``flat.length``, ``flat.depth``), ``track.<field>``, ``track.<section>.<field>`` and
-``vehicle.<field>`` (overrides of the chosen track's and vehicle's fields), ``simulate.<argument>`` (extra
-keyword arguments of :func:`wheelflat_rs.simulate`), and ``table.<argument>`` (settings of the
-contact table used by ``contact = "table"``). In TOML the groups are sub-tables::
+(``"default"``), ``flat.type`` (``"fresh"``, ``"rounded"``, ``"cosine"``, ...),
+``flat.<argument>`` (e.g. ``flat.length``, ``flat.depth``), ``track.<field>``,
+``track.<section>.<field>`` and ``vehicle.<field>`` (overrides of the chosen track's and
+vehicle's fields), ``simulate.<argument>`` (extra keyword arguments of
+:func:`wheelflat_rs.simulate`), and ``table.<argument>`` (settings of the contact table used by
+``contact = "table"``). In TOML the groups are sub-tables::
 
     [study]
     name = "fresh flat, case A"
