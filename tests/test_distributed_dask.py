@@ -284,7 +284,7 @@ def test_study_tables_built_here_and_sent(client, tmp_path):
 def test_kalker_sweep_on_the_cluster_rebuilds_the_geometry_flat(client, track, vehicle):
     # the in-loop Kalker contact needs the geometry's own flat on the worker, not a sampled one
     flat = wf.FreshFlat(length=0.05)
-    kw = dict(contact="kalker", kalker_grid=(12, 12), **FAST)
+    kw = dict(contact="kalker", kalker_grid=(16, 16), **FAST)
     local = pd.DataFrame(wf.sweep(track, vehicle, flat, [60.0], **kw).rows)
     remote = wf.sweep(track, vehicle, flat, [60.0], scheduler=client, **kw)
     pd.testing.assert_frame_equal(deterministic(remote), deterministic(local), check_exact=True)
