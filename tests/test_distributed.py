@@ -430,3 +430,20 @@ def test_progress_bar_counts_every_run_including_stored_ones(tmp_path, capsys):
     # 11 runs computed: the bar reaches 15/15 only if the 4 stored ones are counted as done
     last = err.strip().split("\r")[-1]
     assert last.startswith("demo [") and f" {len(runs)}/{len(runs)} " in last
+
+
+def test_store_compaction_keeps_every_run_once(tmp_path):
+    runs = standin_runs()
+    full = execute(runs, oscillator_run, store=tmp_path, chunk_size=2)
+    store = ResultStore(tmp_path)
+    (tmp_path / "part-copy.parquet").write_bytes(store.parts()[0].read_bytes())  # a duplicate
+    assert len(store.parts()) == 9
+    out = store.compact()
+    assert store.parts() == [out]
+    pd.testing.assert_frame_equal(store.load(), full, check_exact=True)
+    assert len(pd.read_parquet(out)) == len(runs)
+    # a compacted store resumes like any other
+    pd.testing.assert_frame_equal(
+        execute(runs, failing_run, store=tmp_path), full, check_exact=True
+    )
+    assert store.compact() == out

@@ -242,6 +242,28 @@ class ResultStore:
         """Every stored run as a DataFrame, one row per run id, in ``run_index`` order."""
         return _to_frame(self.tables(), None)
 
+    def compact(self) -> Path | None:
+        """Merge the part files into one (duplicates dropped); the new file is written before
+        the old ones are removed, so an interruption leaves duplicates, never a loss."""
+        parts = self.parts()
+        if len(parts) < 2:
+            return parts[0] if parts else None
+        pa = self._pa
+        table = pa.concat_tables(
+            [self._pq.read_table(p) for p in parts], promote_options="permissive"
+        )
+        ids = table.column("run_id").to_pylist()
+        first: dict[str, int] = {}
+        for i, rid in enumerate(ids):
+            first.setdefault(rid, i)
+        table = table.take(pa.array(sorted(first.values()), type=pa.int64()))
+        key = hashlib.sha256("".join(sorted(first)).encode()).hexdigest()[:16]
+        out = self.write(table, f"compact-{key}")
+        for p in parts:
+            if p != out:
+                p.unlink()
+        return out
+
 
 def _to_frame(tables: list, order: Sequence[str] | None):
     """Concatenate chunk tables into a DataFrame: deduplicated by run id, in study order."""
