@@ -337,3 +337,30 @@ def test_monte_carlo_study_with_the_real_model(tmp_path, vehicle):
         r = wf.simulate(tr, ve, wf.FreshFlat(length=0.05), speed_kmh=60.0, **FAST)
         assert row["peak_force"] == r.peak_force
         assert row["static_force"] == pytest.approx(row["vehicle.static_load"], rel=1e-6)
+
+
+def test_vary_over_objects_sends_each_once_and_names_it(track, vehicle):
+    from sweep_standin import PowerLawTable
+
+    tables = [PowerLawTable(wf.hertz_constant()), PowerLawTable(1.3 * wf.hertz_constant())]
+    kw = dict(contact="table", vary={"table": tables}, **FAST)
+    ref = pd.DataFrame(wf.sweep(track, vehicle, CosineDip(3e-4, 0.05), [50.0, 90.0], **kw).rows)
+    df = wd.sweep(track, vehicle, CosineDip(3e-4, 0.05), [50.0, 90.0], scheduler="processes", **kw)
+    # an object parameter is named by a content hash in the table, the same for equal objects
+    names = list(df["table"])
+    assert names[0] == names[1] != names[2] == names[3] and names[0].startswith("table:")
+    pd.testing.assert_frame_equal(
+        deterministic(df).drop(columns="table"),
+        deterministic(ref).drop(columns="table"),
+        check_exact=True,
+    )
+    assert df["peak_force"][0] != df["peak_force"][2]
+
+
+def test_an_executor_of_the_callers_is_used_and_left_open(track, vehicle, local):
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(2) as ex:
+        df = wd.sweep(track, vehicle, CosineDip(3e-4, 0.05), SPEEDS, scheduler=ex, **FAST)
+        pd.testing.assert_frame_equal(deterministic(df), deterministic(local), check_exact=True)
+        assert ex.submit(lambda: 1).result() == 1  # still usable
