@@ -339,3 +339,18 @@ def test_kalker_contact_in_the_loop(case_a):
     assert k.peak_force < 0.95 * h.peak_force
     with pytest.raises(ValueError, match="geometry"):
         wf.simulate(case_a, None, FreshFlat(), contact="kalker", **kw)
+
+
+def test_contact_table_object_from_the_tables_module(case_a):
+    """The tables module's ContactTable plugs in as contact="table" (fit and interpolation)."""
+    flat = wf.FreshFlat(length=0.05)
+    pos = np.linspace(0.0, 0.045, 19)
+    table = wf.contact_table(flat, pos, np.geomspace(5e3, 600e3, 8), grid=(16, 16))
+    h = wf.simulate(case_a, None, flat, speed_kmh=50)
+    fit = wf.simulate(case_a, None, flat, speed_kmh=50, contact="table", table=table)
+    interp = wf.simulate(
+        case_a, None, flat, speed_kmh=50, contact="table", table=table, table_method="interpolate"
+    )
+    assert fit.settings["contact"] == "table"
+    assert fit.peak_force == pytest.approx(interp.peak_force, rel=0.05)
+    assert fit.peak_force < h.peak_force

@@ -7,12 +7,17 @@
 //!
 //! - [`Hertz`]: eq. 1, `F = K_H delta^1.5`, with `K_H` given or computed by [`hertz_constant`]
 //!   from the wheel radius, the transverse rail-head radius and the combined modulus;
-//! - [`PowerLawTable`]: the paper's eq. 10, `F = K(s) delta^a(s)`, `K` and `a` linearly
-//!   interpolated between table positions (end values outside the table);
+//! - [`PowerLawTable`]: the paper's eq. 10, `F = K(s) delta^a(s)`, with `ln K` and `a` linearly
+//!   interpolated between table positions (end values outside the table). Interpolating `K`
+//!   itself would be wrong: `K` changes units with `a` (N/m^a) and by orders of magnitude where
+//!   `a` changes (1 on a fresh flat, 1.5 off it), so a linear mix of two neighbouring laws would
+//!   overshoot both by up to `delta^(-da/2)` (about 10x); with `ln K` the force is the geometric
+//!   mean of the two neighbouring laws' forces at the same `delta`, always between them;
 //! - [`ForceTable`]: direct interpolation of a table `delta(F_i, s_j)`: at each table position the
 //!   force-approach curve is interpolated log-log (exact for power laws, so Hertz-like curves
 //!   are reproduced between grid forces and extrapolated with the end segments' local
-//!   exponents), then the force is linear in `s` between the two bracketing positions.
+//!   exponents), then `ln F` is linear in `s` between the two bracketing positions (the same
+//!   geometric mean of neighbouring laws as for [`PowerLawTable`]).
 
 use crate::error::{check_finite_slice, check_positive, Error, Result};
 
@@ -180,7 +185,7 @@ fn check_increasing(name: &str, v: &[f64]) -> Result<()> {
 #[derive(Clone, Debug, PartialEq)]
 pub struct PowerLawTable {
     positions: Vec<f64>,
-    k: Vec<f64>,
+    ln_k: Vec<f64>,
     a: Vec<f64>,
 }
 
@@ -212,7 +217,11 @@ impl PowerLawTable {
                 ));
             }
         }
-        Ok(PowerLawTable { positions, k, a })
+        Ok(PowerLawTable {
+            positions,
+            ln_k: k.iter().map(|v| v.ln()).collect(),
+            a,
+        })
     }
 }
 
@@ -224,9 +233,9 @@ impl ContactLaw for PowerLawTable {
         }
         let (i, w) = locate(&self.positions, s);
         let j = (i + 1).min(self.positions.len() - 1);
-        let k = (1.0 - w) * self.k[i] + w * self.k[j];
+        let ln_k = (1.0 - w) * self.ln_k[i] + w * self.ln_k[j];
         let a = (1.0 - w) * self.a[i] + w * self.a[j];
-        k * delta.powf(a)
+        (ln_k + a * delta.ln()).exp()
     }
 }
 
@@ -284,8 +293,9 @@ impl ForceTable {
         })
     }
 
+    /// `ln F` at position row `j` for `ld = ln delta`.
     #[inline]
-    fn force_at(&self, j: usize, ld: f64) -> f64 {
+    fn ln_force_at(&self, j: usize, ld: f64) -> f64 {
         let nf = self.log_f.len();
         let row = &self.log_d[j * nf..(j + 1) * nf];
         // Extrapolate with the end segments (clamped locate gives w outside [0, 1] here).
@@ -297,7 +307,7 @@ impl ForceTable {
             row.partition_point(|v| *v <= ld) - 1
         };
         let w = (ld - row[i]) / (row[i + 1] - row[i]);
-        ((1.0 - w) * self.log_f[i] + w * self.log_f[i + 1]).exp()
+        (1.0 - w) * self.log_f[i] + w * self.log_f[i + 1]
     }
 }
 
@@ -308,14 +318,10 @@ impl ContactLaw for ForceTable {
         }
         let ld = delta.ln();
         let (i, w) = locate(&self.positions, s);
-        if self.positions.len() == 1 {
-            return self.force_at(0, ld);
+        if self.positions.len() == 1 || w == 0.0 {
+            return self.ln_force_at(i, ld).exp();
         }
-        let f0 = self.force_at(i, ld);
-        if w == 0.0 {
-            return f0;
-        }
-        (1.0 - w) * f0 + w * self.force_at(i + 1, ld)
+        ((1.0 - w) * self.ln_force_at(i, ld) + w * self.ln_force_at(i + 1, ld)).exp()
     }
 }
 
@@ -359,5 +365,13 @@ mod tests {
         let p = PowerLawTable::new(vec![0.0, 1.0], vec![kh, kh], vec![1.5, 1.5]).expect("p");
         assert!((p.force(1e-4, 0.3) / h.force(1e-4, 0.3) - 1.0).abs() < 1e-12);
         assert!(PowerLawTable::new(vec![1.0, 0.0], vec![kh, kh], vec![1.5, 1.5]).is_err());
+        // Between a fresh-flat law (a = 1) and a Hertz-like one the force stays between the two.
+        let (k1, k2) = (5e9, 9.6e10);
+        let t = PowerLawTable::new(vec![0.0, 1.0], vec![k1, k2], vec![1.0, 1.5]).expect("t");
+        for d in [1e-5, 1e-4, 3e-4] {
+            let (f1, f2, fm) = (k1 * d, k2 * d.powf(1.5), t.force(d, 0.5));
+            assert!(fm >= f1.min(f2) && fm <= f1.max(f2), "{d}: {f1} {fm} {f2}");
+            assert!((fm / (f1 * f2).sqrt() - 1.0).abs() < 1e-12);
+        }
     }
 }
