@@ -91,6 +91,9 @@ def test_scheduler_address(cluster):
     local = execute(runs, oscillator_run)
     remote = execute(runs, oscillator_run, scheduler=cluster.scheduler_address, chunk_size=1)
     pd.testing.assert_frame_equal(remote, local, check_exact=True)
+    # the cluster object itself will do as well
+    remote = execute(runs, oscillator_run, scheduler=cluster, chunk_size=1)
+    pd.testing.assert_frame_equal(remote, local, check_exact=True)
 
 
 def test_shared_tables_scattered_once_or_cached_on_workers(client):

@@ -7,9 +7,10 @@ Where the chunks run is chosen by ``scheduler``:
 - ``None`` or ``"threads"``: a thread pool in this process (the Rust core releases the GIL, so
   the threads run in parallel);
 - ``"processes"``: a pool of worker processes on this machine (spawned, not forked);
-- a ``dask.distributed.Client``, or a scheduler address such as ``"tcp://host:8786"``: the chunks
-  are submitted to the cluster a window at a time and their results streamed back as they finish
-  (``as_completed``); a worker that dies has its tasks rescheduled by Dask;
+- a ``dask.distributed.Client``, a cluster object (``LocalCluster``, ...) or a scheduler address
+  such as ``"tcp://host:8786"``: the chunks are submitted to the cluster a window at a time and
+  their results streamed back as they finish (``as_completed``); a worker that dies has its
+  tasks rescheduled by Dask;
 - any ``concurrent.futures.Executor``.
 
 Objects that many runs share (contact tables, a track or vehicle) are passed once, not per run:
@@ -475,7 +476,8 @@ def execute(
     client, own_client, own_executor, executor = None, False, False, None
     if _is_dask_client(scheduler):
         client = scheduler
-    elif _is_address(scheduler):
+    elif _is_address(scheduler) or isinstance(getattr(scheduler, "scheduler_address", None), str):
+        # an address, or a cluster object (LocalCluster, a dask-jobqueue cluster, ...)
         distributed = _require("distributed", f"scheduler={scheduler!r}")
         client = distributed.Client(scheduler)
         own_client = True
