@@ -132,7 +132,7 @@ def test_real_sweep_on_the_cluster_equals_the_local_sweep_bit_for_bit(client, tr
     assert list(remote["peak_force"][:3]) != list(remote["peak_force"][3:])  # the table was used
 
 
-def test_a_worker_killed_mid_sweep_loses_and_duplicates_nothing(client, track, vehicle):
+def test_a_worker_killed_mid_sweep_loses_and_duplicates_nothing(client, track, vehicle, tmp_path):
     flat = CosineDip(3e-4, 0.05)
     speeds = [float(v) for v in range(30, 150, 10)]
     local = pd.DataFrame(wf.sweep(track, vehicle, flat, speeds, **SLOW).rows)
@@ -151,7 +151,15 @@ def test_a_worker_killed_mid_sweep_loses_and_duplicates_nothing(client, track, v
         os.kill(pid, signal.SIGKILL)
 
     remote = wd.sweep(
-        track, vehicle, flat, speeds, scheduler=client, chunk_size=1, on_chunk=kill_one, **SLOW
+        track,
+        vehicle,
+        flat,
+        speeds,
+        scheduler=client,
+        chunk_size=1,
+        on_chunk=kill_one,
+        store=tmp_path,
+        **SLOW,
     )
     assert killed and killed[0] in workers_before
     deadline = time.monotonic() + 30
@@ -161,6 +169,9 @@ def test_a_worker_killed_mid_sweep_loses_and_duplicates_nothing(client, track, v
     assert len(remote) == len(speeds)
     assert remote["run_id"].is_unique
     pd.testing.assert_frame_equal(deterministic(remote), deterministic(local), check_exact=True)
+    # and on disk: every run stored exactly once
+    stored = pd.concat([pd.read_parquet(p) for p in ResultStore(tmp_path).parts()])
+    assert sorted(stored["run_id"]) == sorted(remote["run_id"])
 
 
 def test_interrupted_cluster_sweep_resumes(client, tmp_path):
