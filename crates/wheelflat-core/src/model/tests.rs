@@ -1,0 +1,94 @@
+use super::*;
+use crate::model::contact::{combined_modulus, hertz_constant};
+use crate::track::TrackParams;
+use crate::vehicle::VehicleParams;
+
+fn fresh_flat(lo: f64, radius: f64, n: usize) -> SampledIrregularity {
+    let s: Vec<f64> = (0..n)
+        .map(|i| -0.5 * lo + lo * i as f64 / (n - 1) as f64)
+        .collect();
+    let r: Vec<f64> = s
+        .iter()
+        .map(|x| (0.5 * lo - x.abs()).max(0.0).powi(2) / (2.0 * radius))
+        .collect();
+    SampledIrregularity::new(s, r, radius).expect("flat")
+}
+
+fn hertz() -> Arc<dyn ContactLaw> {
+    let es = combined_modulus(210e9, 0.3, 210e9, 0.3).expect("E*");
+    Arc::new(Hertz::new(hertz_constant(0.5, 0.3, es).expect("kh")).expect("law"))
+}
+
+#[test]
+fn perfect_wheel_stays_at_static_equilibrium() {
+    let track = Arc::new(TrackModel::new(&TrackParams::case_a()).expect("track"));
+    let veh = VehicleParams::default().build().expect("veh");
+    let st = RunSettings {
+        time_before: 0.0,
+        time_after: 0.02,
+        ..Default::default()
+    };
+    let r = simulate(track, veh, hertz(), None, &st).expect("run");
+    assert!(
+        (r.static_force[0] / 100e3 - 1.0).abs() < 1e-9,
+        "{:?}",
+        r.static_force
+    );
+    let fmax = r.contact_force[0].iter().cloned().fold(f64::MIN, f64::max);
+    let fmin = r.contact_force[0].iter().cloned().fold(f64::MAX, f64::min);
+    // Only the sleeper-passing ripple: a few per cent at 50 km/h.
+    assert!(fmax < 103e3 && fmin > 97e3, "{fmin} {fmax}");
+    assert!(r.lost_contact.is_empty());
+}
+
+#[test]
+fn fresh_flat_loses_contact_and_impacts() {
+    let track = Arc::new(TrackModel::new(&TrackParams::case_a()).expect("track"));
+    let veh = VehicleParams::default().build().expect("veh");
+    let st = RunSettings {
+        speed: 100.0 / 3.6,
+        ..Default::default()
+    };
+    let r = simulate(track, veh, hertz(), Some(fresh_flat(0.05, 0.5, 2001)), &st).expect("run");
+    assert!(!r.lost_contact.is_empty(), "no loss of contact");
+    assert!(r.peak_force > 150e3, "peak {}", r.peak_force);
+    // The other wheel never loses contact.
+    assert!(r.lost_contact.iter().all(|(w, _, _)| *w == 0));
+}
+
+#[test]
+fn rk4_and_rk45_agree_on_a_flat_run() {
+    let track = Arc::new(TrackModel::new(&TrackParams::case_a()).expect("track"));
+    let veh = VehicleParams::default().build().expect("veh");
+    let a = RunSettings {
+        speed: 80.0 / 3.6,
+        time_after: 0.01,
+        ..Default::default()
+    };
+    let b = RunSettings {
+        integrator: Integrator::Rk4 { step: 5e-6 },
+        ..a.clone()
+    };
+    let flat = Some(fresh_flat(0.05, 0.5, 2001));
+    let ra = simulate(track.clone(), veh.clone(), hertz(), flat.clone(), &a).expect("rk45");
+    let rb = simulate(track, veh, hertz(), flat, &b).expect("rk4");
+    assert!((ra.peak_force / rb.peak_force - 1.0).abs() < 5e-3);
+    let worst = ra.contact_force[0]
+        .iter()
+        .zip(&rb.contact_force[0])
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 0.01 * ra.peak_force, "{worst}");
+}
+
+#[test]
+fn rk4_rejects_an_unresolving_step() {
+    let track = Arc::new(TrackModel::new(&TrackParams::case_a()).expect("track"));
+    let veh = VehicleParams::default().build().expect("veh");
+    let st = RunSettings {
+        integrator: Integrator::Rk4 { step: 1e-4 },
+        ..Default::default()
+    };
+    let e = simulate(track, veh, hertz(), None, &st).unwrap_err();
+    assert!(e.to_string().contains("step"), "{e}");
+}
