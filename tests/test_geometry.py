@@ -239,3 +239,24 @@ def test_far_from_the_flat_gap_is_the_round_wheel():
 def test_bad_input_is_a_value_error(make, match):
     with pytest.raises(ValueError, match=match):
         make()
+
+
+@pytest.mark.parametrize(
+    "flat",
+    [
+        wf.FreshFlat(length=0.05),
+        wf.RoundedFlat(depth=0.625e-3),
+        wf.IntermediateFlat(depth=0.625e-3, length=0.08),
+        wf.CosineFlat(depth=0.3e-3, length=0.09, lateral=False),
+        wf.SampledPerimeter(np.linspace(-0.02, 0.02, 41), np.full(41, 0.5e-3)),
+    ],
+    ids=lambda f: type(f).__name__,
+)
+def test_flats_pickle_to_the_same_flat(flat):
+    import pickle
+
+    back = pickle.loads(pickle.dumps(flat))
+    assert type(back) is type(flat)
+    assert back.params() == flat.params()
+    s = np.linspace(-0.06, 0.06, 241)
+    np.testing.assert_array_equal(back.irregularity(s), flat.irregularity(s))

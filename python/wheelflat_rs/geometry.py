@@ -121,6 +121,13 @@ class _Flat:
             "lateral": self.lateral,
         }
 
+    # Constructor arguments that rebuild the flat exactly (pickling, worker processes).
+    _rebuild_args: tuple[str, ...] = ("depth", "length", "wheel_radius", "rail_radius", "lateral")
+
+    def __reduce__(self):
+        p = self.params()
+        return (_rebuild_flat, (type(self), {k: p[k] for k in self._rebuild_args}))
+
     def __eq__(self, other: object) -> bool:
         return isinstance(other, _Flat) and self.params() == other.params()
 
@@ -242,12 +249,20 @@ def _flag(name: str, value: Any) -> bool:
     return bool(value)
 
 
+def _rebuild_flat(cls: type, kwargs: dict[str, Any]) -> _Flat:
+    """Unpickles a flat: calls its constructor with the arguments it was built from."""
+    if kwargs.get("xi") is not None:
+        kwargs = {**kwargs, "xi": np.asarray(kwargs["xi"]), "z": np.asarray(kwargs["z"])}
+    return cls(**kwargs)
+
+
 class FreshFlat(_Flat):
     """Fresh flat (eqs. 5, 6): give its chord ``length`` Lo or its ``depth`` d; the other follows
     from ``Lo = sqrt(8 R d - 4 d^2)``. ``FreshFlat(length=0.05)`` is the paper's flat (d = 0.625
     mm on R = 0.5 m)."""
 
     kind = "fresh"
+    _rebuild_args = ("depth", "wheel_radius", "rail_radius", "lateral")
 
     def __init__(
         self,
@@ -366,6 +381,7 @@ class SampledPerimeter(_Flat):
     measure from the largest radius). Every lateral section carries the same perimeter."""
 
     kind = "sampled"
+    _rebuild_args = ("xi", "z", "wheel_radius", "rail_radius")
 
     def __init__(
         self, xi: Any, z: Any, wheel_radius: float = 0.5, rail_radius: float = 0.3
