@@ -250,12 +250,11 @@ pub fn rk45<S: OdeSystem>(
     for (i, a) in opts.atol.iter().enumerate() {
         check_positive(&format!("atol[{i}]"), *a)?;
     }
-    let atol = |i: usize| {
-        if opts.atol.len() == 1 {
-            opts.atol[0]
-        } else {
-            opts.atol[i]
-        }
+    // One tolerance per component (no per-component branch in the error norm).
+    let atol: Vec<f64> = if opts.atol.len() == 1 {
+        vec![opts.atol[0]; n]
+    } else {
+        opts.atol.clone()
     };
     let mut stats = IntegrationStats {
         min_step: f64::INFINITY,
@@ -269,6 +268,7 @@ pub fn rk45<S: OdeSystem>(
     let mut yt = vec![0.0; n];
     let mut ynew = vec![0.0; n];
     let mut dense = vec![0.0; n];
+    let mut cont = vec![0.0; 4 * n];
     let mut t = t0;
     let mut next_out = 0usize;
     while next_out < t_out.len() && t_out[next_out] <= t0 {
@@ -304,44 +304,56 @@ pub fn rk45<S: OdeSystem>(
         let [k2, k3, k4, k5, k6, k7] = rest else {
             unreachable!("seven stage buffers")
         };
+        // Slices of the known length n: the bounds checks leave the stage loops, which then
+        // vectorise (the vectors are re-read through their slices, not through the Vec headers).
+        let (k1, k2, k3, k4, k5, k6, k7) = (
+            &k1[..n],
+            &mut k2[..n],
+            &mut k3[..n],
+            &mut k4[..n],
+            &mut k5[..n],
+            &mut k6[..n],
+            &mut k7[..n],
+        );
+        let (yv, yt, yn) = (&y[..n], &mut yt[..n], &mut ynew[..n]);
         for i in 0..n {
-            yt[i] = y[i] + h * A21 * k1[i];
+            yt[i] = yv[i] + h * A21 * k1[i];
         }
-        sys.rhs(t + C2 * h, &yt, k2);
+        sys.rhs(t + C2 * h, yt, k2);
         for i in 0..n {
-            yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
+            yt[i] = yv[i] + h * (A31 * k1[i] + A32 * k2[i]);
         }
-        sys.rhs(t + C3 * h, &yt, k3);
+        sys.rhs(t + C3 * h, yt, k3);
         for i in 0..n {
-            yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+            yt[i] = yv[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
         }
-        sys.rhs(t + C4 * h, &yt, k4);
+        sys.rhs(t + C4 * h, yt, k4);
         for i in 0..n {
-            yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+            yt[i] = yv[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
         }
-        sys.rhs(t + C5 * h, &yt, k5);
+        sys.rhs(t + C5 * h, yt, k5);
         for i in 0..n {
             yt[i] =
-                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+                yv[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
         }
-        sys.rhs(t + h, &yt, k6);
+        sys.rhs(t + h, yt, k6);
         for i in 0..n {
-            ynew[i] =
-                y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+            yn[i] =
+                yv[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
         let t_new = if last { t_end } else { t + h };
-        sys.rhs(t_new, &ynew, k7);
+        sys.rhs(t_new, yn, k7);
         stats.rhs_evaluations += 6;
         let mut err2 = 0.0;
         for i in 0..n {
             let e =
                 h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-            let sc = atol(i) + opts.rtol * y[i].abs().max(ynew[i].abs());
+            let sc = atol[i] + opts.rtol * yv[i].abs().max(yn[i].abs());
             err2 += (e / sc) * (e / sc);
         }
         let err = (err2 / n as f64).sqrt();
         if !err.is_finite() {
-            if !finite(&ynew) && h < 1e-12 {
+            if !finite(yn) && h < 1e-12 {
                 return Err(Error::Integration {
                     time: t,
                     detail: "the state became non-finite (NaN or infinity)".into(),
@@ -359,19 +371,34 @@ pub fn rk45<S: OdeSystem>(
             continue;
         }
         // Accepted: dense output for every requested time inside (t, t_new].
+        if next_out < t_out.len() && t_out[next_out] <= t_new {
+            // The continuous extension's coefficients do not depend on the output time: form
+            // them once per step (several output times usually fall in one step).
+            let (c1, rest) = cont.split_at_mut(n);
+            let (c2, rest) = rest.split_at_mut(n);
+            let (c3, c4) = rest.split_at_mut(n);
+            for i in 0..n {
+                let ydiff = yn[i] - yv[i];
+                let bspl = h * k1[i] - ydiff;
+                c1[i] = ydiff;
+                c2[i] = bspl;
+                c3[i] = ydiff - h * k7[i] - bspl;
+                c4[i] = h
+                    * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+            }
+        }
         while next_out < t_out.len() && t_out[next_out] <= t_new {
             let to = t_out[next_out];
             let th = ((to - t) / h).clamp(0.0, 1.0);
             let th1 = 1.0 - th;
+            let (c1, rest) = cont.split_at(n);
+            let (c2, rest) = rest.split_at(n);
+            let (c3, c4) = rest.split_at(n);
+            let dense = &mut dense[..n];
             for i in 0..n {
-                let ydiff = ynew[i] - y[i];
-                let bspl = h * k1[i] - ydiff;
-                let r4 = ydiff - h * k7[i] - bspl;
-                let r5 = h
-                    * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
-                dense[i] = y[i] + th * (ydiff + th1 * (bspl + th * (r4 + th1 * r5)));
+                dense[i] = yv[i] + th * (c1[i] + th1 * (c2[i] + th * (c3[i] + th1 * c4[i])));
             }
-            observe(sys, next_out, to, &dense);
+            observe(sys, next_out, to, dense);
             next_out += 1;
         }
         stats.accepted_steps += 1;

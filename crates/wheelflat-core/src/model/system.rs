@@ -89,6 +89,69 @@ fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
+/// The rail mode values at the sleepers, folded onto the first `n_bays` sine harmonics.
+///
+/// Sleeper `j` sits at `x_j = (j + 1/2) L / N` (`N = n_bays`), so with `theta_j = pi (j + 1/2) / N`
+/// the mode values are `W_m sin(m theta_j)`, and `2 N theta_j = (2 j + 1) pi` gives the aliasing
+/// identities `sin((m + 2N) theta_j) = -sin(m theta_j)` and `sin((2N - m) theta_j) =
+/// sin(m theta_j)`. Every mode therefore samples as `sign_m sin(i_m theta_j)` with
+/// `i_m in 1..=N`: `u(x_j) = sum_i S_ji Q_i`, `Q_i = sum_{m: i_m = i} sign_m W_m q_m`, and the
+/// modal pad loads are `f_m = sign_m W_m (S^T P)_{i_m}`. With 127 modes on 40 bays this replaces
+/// the 40 x 127 products by 40 x 40 ones (the physics is unchanged: an exact identity).
+#[derive(Clone, Debug)]
+struct SleeperFold {
+    /// Folded index `i_m - 1` of each mode.
+    index: Vec<usize>,
+    /// `sign_m W_m`.
+    weight: Vec<f64>,
+    /// Number of folded harmonics used (`max i_m`).
+    nf: usize,
+    /// `S_ji = sin((i + 1) theta_j)`, row-major `[j * nf + i]`.
+    s: Vec<f64>,
+}
+
+impl SleeperFold {
+    fn new(rail: &crate::track::RailModes, ns: usize) -> Self {
+        let n2 = 2 * ns;
+        let mut index = Vec::with_capacity(rail.len());
+        let mut weight = Vec::with_capacity(rail.len());
+        for (k, a) in rail.amplitude.iter().enumerate() {
+            let m = k + 1;
+            let mut r = m % (2 * n2);
+            let mut sign = 1.0;
+            if r >= n2 {
+                r -= n2;
+                sign = -1.0;
+            }
+            if r > ns {
+                r = n2 - r;
+            }
+            if r == 0 {
+                // m a multiple of 2N: the mode vanishes at every sleeper.
+                index.push(0);
+                weight.push(0.0);
+            } else {
+                index.push(r - 1);
+                weight.push(sign * a);
+            }
+        }
+        let nf = index.iter().map(|i| i + 1).max().unwrap_or(0);
+        let mut s = vec![0.0; ns * nf];
+        for j in 0..ns {
+            let th = std::f64::consts::PI * (j as f64 + 0.5) / ns as f64;
+            for i in 0..nf {
+                s[j * nf + i] = ((i + 1) as f64 * th).sin();
+            }
+        }
+        SleeperFold {
+            index,
+            weight,
+            nf,
+            s,
+        }
+    }
+}
+
 /// The coupled vehicle-track ODE.
 pub struct CoupledModel {
     pub(crate) track: Arc<TrackModel>,
@@ -115,6 +178,16 @@ pub struct CoupledModel {
     phi_c: Vec<f64>,
     qd_rail: Vec<f64>,
     qd_sl: Vec<f64>,
+    /// Folded rail-at-sleeper map (see [`SleeperFold`]).
+    fold: SleeperFold,
+    /// Both support laws linear: the fused right-hand side applies.
+    linear_supports: bool,
+    /// Work vectors of the fused path: folded rail coordinates `[rail][i]`, their transposed
+    /// products, and one sleeper's combined coordinates.
+    fq: Vec<f64>,
+    fg: Vec<f64>,
+    zs: Vec<f64>,
+    zb: Vec<f64>,
     /// Linear contact `k_ref delta` in place of the law (static solve only).
     static_k_ref: Option<f64>,
 }
@@ -164,6 +237,8 @@ impl CoupledModel {
             .collect();
         let ballast: Vec<f64> = sl.ballast.iter().flatten().copied().collect();
         let n_ballast = sl.ballast.len();
+        let fold = SleeperFold::new(&track.rail, ns);
+        let linear_supports = track.params.railpad.is_linear() && track.params.ballast.is_linear();
         Ok(CoupledModel {
             track,
             vehicle,
@@ -187,6 +262,12 @@ impl CoupledModel {
             phi_c: vec![0.0; nr],
             qd_rail: vec![0.0; 2 * nr],
             qd_sl: vec![0.0; ns * nm],
+            fold,
+            linear_supports,
+            fq: vec![0.0; 2 * ns],
+            fg: vec![0.0; 2 * ns],
+            zs: vec![0.0; nm],
+            zb: vec![0.0; nm],
             static_k_ref: None,
         })
     }
@@ -553,6 +634,95 @@ impl CoupledModel {
         }
         unreachable!("loop returns")
     }
+    /// Railpad and ballast forces point by point (any force law).
+    fn supports_pointwise(&mut self, y: &[f64], dy: &mut [f64]) {
+        let (_, rp, sq, sp, _, _) = self.offsets();
+        let (nr, nm) = (self.nr, self.nm);
+        let pad = self.track.params.railpad;
+        let bp = self.track.ballast_point;
+        for j in 0..self.ns {
+            let phi = &self.track.rail_at_sleepers[j * nr..(j + 1) * nr];
+            let qs = &y[sq + j * nm..sq + (j + 1) * nm];
+            let qds = &self.qd_sl[j * nm..(j + 1) * nm];
+            for r in 0..2 {
+                let (ur, vr) = dot2(
+                    phi,
+                    &y[r * nr..(r + 1) * nr],
+                    &self.qd_rail[r * nr..(r + 1) * nr],
+                );
+                let seat = &self.seat[r * nm..(r + 1) * nm];
+                let (us, vs) = dot2(seat, qs, qds);
+                let p = pad.force(ur - us, vr - vs);
+                axpy(-p, phi, &mut dy[rp + r * nr..rp + (r + 1) * nr]);
+                axpy(p, seat, &mut dy[sp + j * nm..sp + (j + 1) * nm]);
+            }
+            for b in 0..self.n_ballast {
+                let psi = &self.ballast[b * nm..(b + 1) * nm];
+                let (ub, vb) = dot2(psi, qs, qds);
+                let f = bp.force(ub, vb);
+                axpy(-f, psi, &mut dy[sp + j * nm..sp + (j + 1) * nm]);
+            }
+        }
+    }
+
+    /// Railpad and ballast forces for linear laws, exact rewrite of [`Self::supports_pointwise`]:
+    /// `P = k_p (u_r - u_s) + c_p (v_r - v_s)` is a linear functional of `z = k_p q + c_p q'`
+    /// (one product per point instead of two), and the rail side runs on the folded harmonics.
+    fn supports_linear(&mut self, y: &[f64], dy: &mut [f64]) {
+        let (_, rp, sq, sp, _, _) = self.offsets();
+        let (nr, nm, ns) = (self.nr, self.nm, self.ns);
+        let pad = self.track.params.railpad;
+        let bp = self.track.ballast_point;
+        let (kp, cp, kb, cb) = (pad.stiffness, pad.damping, bp.stiffness, bp.damping);
+        let fold = &self.fold;
+        let nf = fold.nf;
+        // Folded combined rail coordinates.
+        self.fq.fill(0.0);
+        for r in 0..2 {
+            let fq = &mut self.fq[r * nf..(r + 1) * nf];
+            let q = &y[r * nr..(r + 1) * nr];
+            let qd = &self.qd_rail[r * nr..(r + 1) * nr];
+            for (((&i, &w), &a), &b) in fold.index.iter().zip(&fold.weight).zip(q).zip(qd) {
+                fq[i] += w * (kp * a + cp * b);
+            }
+        }
+        self.fg.fill(0.0);
+        let (fq0, fq1) = self.fq[..2 * nf].split_at(nf);
+        let (fg0, fg1) = self.fg[..2 * nf].split_at_mut(nf);
+        let (seat0, seat1) = self.seat.split_at(nm);
+        for j in 0..ns {
+            let srow = &fold.s[j * nf..(j + 1) * nf];
+            // k_p u_r + c_p v_r at the seat of each rail.
+            let (zr0, zr1) = dot2(srow, fq0, fq1);
+            let qs = &y[sq + j * nm..sq + (j + 1) * nm];
+            let qds = &self.qd_sl[j * nm..(j + 1) * nm];
+            for (((zs, zb), &a), &b) in self.zs.iter_mut().zip(self.zb.iter_mut()).zip(qs).zip(qds)
+            {
+                *zs = kp * a + cp * b;
+                *zb = kb * a + cb * b;
+            }
+            let (zs0, zs1) = dot2(&self.zs, seat0, seat1);
+            let (p0, p1) = (zr0 - zs0, zr1 - zs1);
+            axpy(p0, srow, fg0);
+            axpy(p1, srow, fg1);
+            let acc = &mut dy[sp + j * nm..sp + (j + 1) * nm];
+            for ((a, &s0), &s1) in acc.iter_mut().zip(seat0).zip(seat1) {
+                *a += p0 * s0 + p1 * s1;
+            }
+            for psi in self.ballast.chunks_exact(nm) {
+                let f = dot(psi, &self.zb);
+                axpy(-f, psi, acc);
+            }
+        }
+        // Unfold the pad loads onto the rail modes: f_m = -sign_m W_m (S^T P)_{i_m}.
+        for r in 0..2 {
+            let fg = &self.fg[r * nf..(r + 1) * nf];
+            let out = &mut dy[rp + r * nr..rp + (r + 1) * nr];
+            for ((o, &i), &w) in out.iter_mut().zip(&fold.index).zip(&fold.weight) {
+                *o -= w * fg[i];
+            }
+        }
+    }
 }
 
 impl OdeSystem for CoupledModel {
@@ -579,30 +749,10 @@ impl OdeSystem for CoupledModel {
                 dy[sp + i] = -self.sl_w2[k] * y[sq + i];
             }
         }
-        let pad = self.track.params.railpad;
-        let bp = self.track.ballast_point;
-        for j in 0..self.ns {
-            let phi = &self.track.rail_at_sleepers[j * nr..(j + 1) * nr];
-            let qs = &y[sq + j * nm..sq + (j + 1) * nm];
-            let qds = &self.qd_sl[j * nm..(j + 1) * nm];
-            for r in 0..2 {
-                let (ur, vr) = dot2(
-                    phi,
-                    &y[r * nr..(r + 1) * nr],
-                    &self.qd_rail[r * nr..(r + 1) * nr],
-                );
-                let seat = &self.seat[r * nm..(r + 1) * nm];
-                let (us, vs) = dot2(seat, qs, qds);
-                let p = pad.force(ur - us, vr - vs);
-                axpy(-p, phi, &mut dy[rp + r * nr..rp + (r + 1) * nr]);
-                axpy(p, seat, &mut dy[sp + j * nm..sp + (j + 1) * nm]);
-            }
-            for b in 0..self.n_ballast {
-                let psi = &self.ballast[b * nm..(b + 1) * nm];
-                let (ub, vb) = dot2(psi, qs, qds);
-                let f = bp.force(ub, vb);
-                axpy(-f, psi, &mut dy[sp + j * nm..sp + (j + 1) * nm]);
-            }
+        if self.linear_supports {
+            self.supports_linear(y, dy);
+        } else {
+            self.supports_pointwise(y, dy);
         }
         let cp = self.contact(t, y);
         let forces = [cp[0].force, cp[1].force];
@@ -619,6 +769,70 @@ impl OdeSystem for CoupledModel {
             a -= veh.minv_bt[i * 2] * forces[0] + veh.minv_bt[i * 2 + 1] * forces[1];
             dy[vw + i] = y[vv + i];
             dy[vv + i] = a;
+        }
+    }
+}
+
+#[cfg(test)]
+mod fused_tests {
+    use super::*;
+    use crate::model::contact::{combined_modulus, hertz_constant, Hertz};
+    use crate::track::TrackParams;
+    use crate::vehicle::VehicleParams;
+
+    fn model(params: &TrackParams) -> CoupledModel {
+        let track = Arc::new(TrackModel::new(params).expect("track"));
+        let es = combined_modulus(210e9, 0.3, 210e9, 0.3).expect("E*");
+        let law: Arc<dyn ContactLaw> =
+            Arc::new(Hertz::new(hertz_constant(0.5, 0.3, es).expect("kh")).expect("law"));
+        let veh = VehicleParams::default().build().expect("veh");
+        let x0 = 0.5 * params.length() + 0.1;
+        CoupledModel::new(track, veh, law, None, 0, x0, 10.0, x0 + 0.2).expect("model")
+    }
+
+    /// The folded map reproduces the rail mode values at the sleepers, and the fused linear
+    /// right-hand side equals the point-by-point one on an arbitrary state; with more modes than
+    /// twice the bays (every aliasing branch) and fewer modes than bays.
+    #[test]
+    fn fused_supports_equal_pointwise() {
+        let mut short = TrackParams::case_a();
+        short.n_bays = 8;
+        let mut coarse = TrackParams::case_b();
+        coarse.rail_max_frequency = 300.0;
+        for p in [TrackParams::case_a(), short, coarse] {
+            let mut m = model(&p);
+            let (nr, ns, nf) = (m.nr, m.ns, m.fold.nf);
+            for j in 0..ns {
+                for k in 0..nr {
+                    let v = m.fold.weight[k] * m.fold.s[j * nf + m.fold.index[k]];
+                    let e = m.track.rail_at_sleepers[j * nr + k];
+                    assert!((v - e).abs() < 1e-12 * m.track.rail.amplitude[k], "{j} {k}");
+                }
+            }
+            let n = m.dim();
+            // Deterministic pseudo-random state scaled like a loaded track.
+            let mut seed = 12345u64;
+            let y: Vec<f64> = (0..n)
+                .map(|_| {
+                    seed = seed
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e-3
+                })
+                .collect();
+            let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+            m.rhs(0.001, &y, &mut a);
+            m.linear_supports = false;
+            m.rhs(0.001, &y, &mut b);
+            let scale = b.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            for i in 0..n {
+                assert!(
+                    (a[i] - b[i]).abs() <= 1e-11 * scale,
+                    "{i}: {} {}",
+                    a[i],
+                    b[i]
+                );
+            }
         }
     }
 }
