@@ -74,6 +74,12 @@ def numpy_model(track, vehicle, flat):
     o_vw = o_sp + ns * nm
     o_vv = o_vw + nv
 
+    rail = track.rail
+    length = np.pi / kr[0]
+    ei = rail.young * rail.inertia
+    kga = rail.shear_coefficient * rail.shear_modulus * rail.area
+    inv_w2 = 1.0 / w_r**2
+
     def contact(t, y):
         xc = x0 + v * t
         phic = amp * np.sin(kr * xc)
@@ -82,8 +88,21 @@ def numpy_model(track, vehicle, flat):
         ww = bmap @ y[o_vw:o_vv]
         s = xf - xc
         rr = np.array([np.interp(s, s_grid, r_grid, left=0.0, right=0.0), 0.0])
-        delta = ww - wr - rr
-        return kh * np.maximum(delta, 0.0) ** 1.5, phic
+        d0 = np.maximum(ww - wr - rr, 0.0)
+        # Residual flexibility of the truncated rail modes at the contact (closed-form simply
+        # supported Timoshenko flexibility minus the kept modes'), in series with Hertz:
+        # delta + g kh delta^1.5 = d0, by Newton on both wheels at once.
+        b = length - xc
+        g = xc * b * (length**2 - b**2 - xc**2) / (6 * ei * length) + xc * b / (kga * length)
+        g -= np.dot(phic * phic, inv_w2)
+        delta = d0 / (1.0 + 1.5 * g * kh * np.sqrt(d0))
+        for _ in range(20):
+            sq = np.sqrt(delta)
+            r = delta + g * kh * delta * sq - d0
+            if np.all(np.abs(r) <= 1e-12 * np.maximum(d0, 1e-300)):
+                break
+            delta = np.maximum(delta - r / (1.0 + 1.5 * g * kh * sq), 0.0)
+        return kh * delta**1.5, phic
 
     def rhs(t, y):
         qr = y[:o_rp].reshape(2, nr)

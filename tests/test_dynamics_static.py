@@ -113,8 +113,10 @@ def static_run(track):
 
 @pytest.mark.parametrize("case", ["a", "b"])
 def test_static_deflection_matches_independent_fe(case):
-    base = wf.Track.case_a() if case == "a" else wf.Track.case_b()
-    track = fine(base)
+    # Default truncation (rail modes to 5 kHz, sleepers to 3 kHz): the rail's residual
+    # flexibility at the contact and the sleepers' static-correction modes make up the truncated
+    # modes' static share.
+    track = wf.Track.case_a() if case == "a" else wf.Track.case_b()
     res, xc = static_run(track)
     # The default vehicle carries 100 kN per wheel; the contact force equals it.
     np.testing.assert_allclose(res.static_force, [100e3, 100e3], rtol=1e-9)
@@ -134,8 +136,8 @@ def test_static_truncation_error_decreases_with_modes():
         w = fe_static(t, [(0, xc, 100e3), (1, xc, 100e3)])
         errs.append(abs(res.static_rail_displacement[0] / w(0, xc) - 1.0))
     assert all(a > b for a, b in zip(errs, errs[1:], strict=False)), errs
-    # At the default limits (rail 5 kHz, sleepers 3 kHz) the error is below 2 %.
-    assert errs[-1] < 0.01 and errs[1] < 0.02, errs
+    # At the default limits (rail 5 kHz, sleepers 3 kHz) the error is below 1 %.
+    assert errs[-1] < 0.01 and errs[1] < 0.01, errs
 
 
 def test_sleeper_static_correction_restores_seat_flexibility():
@@ -151,8 +153,9 @@ def test_sleeper_static_correction_restores_seat_flexibility():
 
 
 def test_receptance_at_zero_frequency_is_the_fe_static_flexibility():
-    track = fine(wf.Track.case_b())
-    for pos in ("sleeper", "midspan"):
+    for pos, track in [
+        (p, t) for p in ("sleeper", "midspan") for t in (fine(wf.Track.case_b()), wf.Track.case_b())
+    ]:
         x = track.position(pos)
         h0 = track.receptance([0.0], pos)[0]
         assert abs(h0.imag) < 1e-6 * abs(h0.real)

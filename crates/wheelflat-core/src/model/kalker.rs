@@ -183,6 +183,10 @@ impl ContactLaw for KalkerContact {
         self.hertz.approach(f, s)
     }
 
+    fn accuracy(&self) -> f64 {
+        self.opts.solve.tol
+    }
+
     fn failure(&self) -> Option<Error> {
         self.state.lock().ok().and_then(|s| s.error.clone())
     }

@@ -16,6 +16,16 @@
 //! centre meets the rail at `x_f`: `s = x_f - x_c` is the position of the flat centre relative to
 //! the contact point (positive while the flat is still ahead of it).
 //!
+//! Truncated rail modes: the rail under the wheel also deflects by the quasi-static response of
+//! the truncated modes, `g_res(x_c) F` (`RailModes::residual_flexibility`, the residual
+//! flexibility at the moving contact point, with the closed-form simply supported Timoshenko
+//! flexibility). It acts as a massless compliance in series with the contact law: with the
+//! modal compression `d0 = w_wheel - w_rail,modal - r`, the contact compression solves
+//! `delta + g_res F(delta) = d0`, and the reported rail displacement is `w_rail,modal + g_res F`.
+//! The mutual residual terms between the contact and the railpads are left out (their share of
+//! the static deflection is of the order of 0.1 % for the default track, estimated from the
+//! residual flexibility between the contact and the nearest sleepers).
+//!
 //! The right-hand side allocates nothing: all work vectors live in the struct.
 
 use super::contact::ContactLaw;
@@ -40,6 +50,92 @@ pub struct ContactPoint {
     pub rail: f64,
     /// Irregularity `r(s)` (m).
     pub irregularity: f64,
+}
+
+/// Last solution of the series contact of one wheel: compression, force, local slope.
+#[derive(Clone, Copy, Debug, Default)]
+struct SeriesMemo {
+    delta: f64,
+    force: f64,
+    slope: f64,
+}
+
+/// Contact law in series with the rail's residual flexibility `g >= 0` at the contact: solves
+/// `delta + g F(delta) = d0` for the contact compression `delta` and returns `(F, delta)`.
+///
+/// Predictor: the previous solution's tangent `F ~ F_p + k_p (delta - delta_p)` (the state moves
+/// little between evaluations), else the power-law slope `1.5 F / delta` at `d0`; then secant
+/// steps through the last two evaluations, kept inside the bracket `[0, d0]` where the residual
+/// changes sign (bisection when a step would leave it), so any monotone law converges. The stop
+/// is at `max(1e-13, law accuracy) d0` on the compression: closed-form laws converge to rounding
+/// (the static solve differentiates the contact numerically), laws that are iterative solutions
+/// themselves (the in-loop Kalker solve, each evaluation a solve) stop at their own accuracy.
+fn series_contact(
+    law: &dyn ContactLaw,
+    d0: f64,
+    s: f64,
+    g: f64,
+    memo: &mut SeriesMemo,
+) -> (f64, f64) {
+    if d0 <= 0.0 {
+        return (0.0, d0);
+    }
+    if g <= 0.0 {
+        return (law.force(d0, s), d0);
+    }
+    let (mut lo, mut hi) = (0.0, d0);
+    let tol = law.accuracy().max(1e-13) * d0;
+    let (mut d, mut k_prev) = if memo.force > 0.0 && memo.slope > 0.0 {
+        let k = memo.slope;
+        (
+            (d0 - g * memo.force + g * k * memo.delta) / (1.0 + g * k),
+            k,
+        )
+    } else {
+        let f0 = law.force(d0, s);
+        if !f0.is_finite() || f0 <= 0.0 {
+            return (f0, d0);
+        }
+        let k = 1.5 * f0 / d0;
+        (d0 / (1.0 + g * k), k)
+    };
+    if !(d > lo && d < hi) {
+        d = 0.5 * d0;
+    }
+    let mut prev: Option<(f64, f64)> = None;
+    for _ in 0..60 {
+        let f = law.force(d, s);
+        if !f.is_finite() {
+            return (f, d);
+        }
+        let r = d + g * f - d0;
+        let k = match prev {
+            Some((dp, fp)) if (d - dp).abs() > 1e-13 * d0 => ((f - fp) / (d - dp)).max(0.0),
+            _ => k_prev,
+        };
+        if r.abs() <= tol {
+            *memo = SeriesMemo {
+                delta: d,
+                force: f,
+                slope: if f > 0.0 { k } else { 0.0 },
+            };
+            return (f, d);
+        }
+        if r > 0.0 {
+            hi = d;
+        } else {
+            lo = d;
+        }
+        let mut dn = d - r / (1.0 + g * k);
+        if !(dn > lo && dn < hi) {
+            dn = 0.5 * (lo + hi);
+        }
+        prev = Some((d, f));
+        k_prev = k;
+        d = dn;
+    }
+    *memo = SeriesMemo::default();
+    (law.force(d, s), d)
 }
 
 #[inline]
@@ -188,6 +284,8 @@ pub struct CoupledModel {
     fg: Vec<f64>,
     zs: Vec<f64>,
     zb: Vec<f64>,
+    /// Last series-contact solution per wheel (predictor of the next one).
+    memo: [SeriesMemo; 2],
     /// Linear contact `k_ref delta` in place of the law (static solve only).
     static_k_ref: Option<f64>,
 }
@@ -268,6 +366,7 @@ impl CoupledModel {
             fg: vec![0.0; 2 * ns],
             zs: vec![0.0; nm],
             zb: vec![0.0; nm],
+            memo: [SeriesMemo::default(); 2],
             static_k_ref: None,
         })
     }
@@ -299,6 +398,10 @@ impl CoupledModel {
         let (_, _, _, _, vw, _) = self.offsets();
         let xc = self.contact_position(t);
         self.track.rail.shapes_at(xc, &mut self.phi_c);
+        let g_res = self
+            .track
+            .rail
+            .residual_flexibility(&self.track.params.rail, xc, &self.phi_c);
         let s = self.x_flat - xc;
         let mut out = [ContactPoint::default(); 2];
         for (r, o) in out.iter_mut().enumerate() {
@@ -311,16 +414,17 @@ impl CoupledModel {
                 (Some(ir), true) => (ir.eval(s), s),
                 _ => (0.0, f64::INFINITY),
             };
-            let delta = ww - wr - irr;
-            let force = match self.static_k_ref {
-                Some(k) => k * delta,
-                None => self.law.force(delta, s_r),
+            let d0 = ww - wr - irr;
+            let (force, delta) = match self.static_k_ref {
+                Some(k) => (k * d0 / (1.0 + k * g_res), d0 / (1.0 + k * g_res)),
+                None => series_contact(self.law.as_ref(), d0, s_r, g_res, &mut self.memo[r]),
             };
             *o = ContactPoint {
                 force,
                 approach: delta,
                 wheel: ww,
-                rail: wr,
+                // The modal deflection plus the quasi-static one of the truncated modes.
+                rail: wr + g_res * force,
                 irregularity: irr,
             };
         }
@@ -468,13 +572,18 @@ impl CoupledModel {
                 .map(|(a, b)| a * b)
                 .sum()
         };
+        // Residual flexibility of the truncated rail modes under each wheel (its own rail only).
+        let g_res = self
+            .track
+            .rail
+            .residual_flexibility(&self.track.params.rail, xc, &phi_c);
         let mut gmat = [[0.0; 2]; 2];
         for c in 0..2 {
             let mut f = [0.0; 2];
             f[c] = 1.0;
             let (q, _) = self.track.static_response(&phi_c, f)?;
             for (r, row) in gmat.iter_mut().enumerate() {
-                row[c] = rail_at(&q, r);
+                row[c] = rail_at(&q, r) + if r == c { g_res } else { 0.0 };
             }
         }
         let veh = &self.vehicle;

@@ -22,6 +22,16 @@
 //! `(L/2) (rho A W^2 + rho I Psi^2) = 1`, which reduces to the familiar `W = sqrt(2 / (rho A L))`
 //! when rotary inertia is neglected. Modes are kept while their frequency does not exceed the
 //! user's limit (the lower branch rises monotonically with `m`, so the kept set is m = 1..N).
+//!
+//! Residual flexibility (static correction of the truncation): the kept modes miss the static
+//! share of the truncated ones (and of the whole upper branch), mostly the local shear
+//! flexibility under a point load. At a point `x` it is
+//! `g_res(x) = g(x, x) - sum_m phi_m(x)^2 / w_m^2`, with `g` the closed-form static flexibility of
+//! the simply supported Timoshenko beam ([`simply_supported_flexibility`]). This is the
+//! mode-acceleration / residual-flexibility correction of structural dynamics (e.g. Craig and
+//! Kurdila, *Fundamentals of Structural Dynamics*, 2nd ed., 2006, section 11.4; Dickens, Nakagawa
+//! and Wittbrodt, J. Sound Vib. 200 (1997) 451-466): the truncated modes, all far above the
+//! excitation, respond quasi-statically. The model applies it at the moving contact point.
 
 use crate::error::{check_non_negative, check_positive, Error, Result};
 
@@ -100,6 +110,19 @@ impl RailSection {
     }
 }
 
+/// Exact static flexibility of the simply supported Timoshenko beam (m/N): deflection at `x`
+/// under a unit load at `a`, bending plus shear,
+/// `g = b' a' (L^2 - b'^2 - a'^2) / (6 E I L) + a' b' / (kappa G A L)` with `a' = min(x, a)` and
+/// `b' = L - max(x, a)` (the static Timoshenko equations split into `E I w_b'''' = q` and
+/// `kappa G A w_s'' = -q`, both simply supported).
+pub fn simply_supported_flexibility(section: &RailSection, length: f64, x: f64, a: f64) -> f64 {
+    let (lo, hi) = (x.min(a), x.max(a));
+    let b = length - hi;
+    let ei = section.young * section.inertia;
+    let kga = section.shear_coefficient * section.shear_modulus * section.area;
+    b * lo * (length * length - b * b - lo * lo) / (6.0 * ei * length) + lo * b / (kga * length)
+}
+
 /// The kept modes of one simply supported rail of length `length`.
 #[derive(Clone, Debug)]
 pub struct RailModes {
@@ -158,6 +181,19 @@ impl RailModes {
             ));
         }
         Ok(modes)
+    }
+
+    /// Residual (static) flexibility of the truncated modes at `x` (m/N): the exact static
+    /// flexibility of the simply supported beam minus that of the kept modes,
+    /// `g_res(x) = g(x, x) - sum_m phi_m(x)^2 / w_m^2`; `phi_x` are the kept mode values at `x`.
+    /// It also holds the static share of the upper (rotation) branch, which the modes leave out.
+    pub fn residual_flexibility(&self, section: &RailSection, x: f64, phi_x: &[f64]) -> f64 {
+        let kept: f64 = phi_x
+            .iter()
+            .zip(&self.omega)
+            .map(|(p, w)| p * p / (w * w))
+            .sum();
+        (simply_supported_flexibility(section, self.length, x, x) - kept).max(0.0)
     }
 
     /// Number of kept modes.
@@ -222,6 +258,38 @@ mod tests {
             let d = modes.amplitude[m] * (modes.wavenumber[m] * 12.124).sin();
             assert!((val - d).abs() < 1e-12, "{m}");
         }
+    }
+
+    /// The kept modes' static flexibility tends to the closed form as modes are added (so the
+    /// residual falls), and the modal series of `g(x, a)` off the diagonal matches it too.
+    #[test]
+    fn residual_flexibility_falls_with_modes() {
+        let s = RailSection::uic60();
+        let (x, a) = (12.124, 11.8);
+        let mut last = f64::INFINITY;
+        for hz in [2000.0, 5000.0, 20000.0, 80000.0] {
+            let m = RailModes::new(&s, 24.0, hz).expect("modes");
+            let mut v = vec![0.0; m.len()];
+            m.shapes_at(x, &mut v);
+            let g = m.residual_flexibility(&s, x, &v);
+            assert!(g > 0.0 && g < last, "{hz}: {g}");
+            last = g;
+        }
+        // Independent check of the closed form: its sine series (2/L) sum sin sin c_k with
+        // c_k = 1/(EI k^4) + 1/(kGA k^2), summed far out.
+        let (l, ei) = (24.0, s.young * s.inertia);
+        let kga = s.shear_coefficient * s.shear_modulus * s.area;
+        let series: f64 = (1..400_000)
+            .map(|m| {
+                let k = m as f64 * std::f64::consts::PI / l;
+                (2.0 / l)
+                    * (k * x).sin()
+                    * (k * a).sin()
+                    * (1.0 / (ei * k.powi(4)) + 1.0 / (kga * k * k))
+            })
+            .sum();
+        let g = simply_supported_flexibility(&s, l, x, a);
+        assert!((series / g - 1.0).abs() < 1e-6, "{series} {g}");
     }
 
     #[test]

@@ -51,6 +51,7 @@ impl TrackModel {
         }
         let mut phi_x = vec![0.0; nr];
         self.rail.shapes_at(x, &mut phi_x);
+        let g_res = self.rail.residual_flexibility(&self.params.rail, x, &phi_x);
         let sl = &self.sleeper;
         let nm = sl.len();
         let pad = &self.params.railpad;
@@ -107,7 +108,8 @@ impl TrackModel {
                     total += q[p] * phi_x[p];
                 }
             }
-            out.push(total);
+            // Quasi-static share of the truncated rail modes (same correction as the time model).
+            out.push(total + C64::new(g_res, 0.0));
         }
         Ok(out)
     }
