@@ -34,9 +34,9 @@ pub trait ContactLaw: Send + Sync {
     fn evaluations(&self) -> (usize, usize) {
         (0, 0)
     }
-    /// Relative accuracy of the returned force (0 for closed forms; the solver tolerance for
-    /// laws that solve a contact problem). Iterations on the law stop near this level.
-    fn accuracy(&self) -> f64 {
+    /// Relative accuracy of the force returned at `s` (0 for closed forms; the solver tolerance
+    /// where the law solves a contact problem). Iterations on the law stop near this level.
+    fn accuracy(&self, _s: f64) -> f64 {
         0.0
     }
     /// Compression for a force `f > 0` at `s` (used for initial guesses).

@@ -183,8 +183,12 @@ impl ContactLaw for KalkerContact {
         self.hertz.approach(f, s)
     }
 
-    fn accuracy(&self) -> f64 {
-        self.opts.solve.tol
+    fn accuracy(&self, s: f64) -> f64 {
+        if s.is_nan() || s.abs() > self.near {
+            0.0
+        } else {
+            self.opts.solve.tol
+        }
     }
 
     fn failure(&self) -> Option<Error> {

@@ -84,7 +84,7 @@ fn series_contact(
         return (law.force(d0, s), d0);
     }
     let (mut lo, mut hi) = (0.0, d0);
-    let tol = law.accuracy().max(1e-13) * d0;
+    let tol = law.accuracy(s).max(1e-13) * d0;
     let (mut d, mut k_prev) = if memo.force > 0.0 && memo.slope > 0.0 {
         let k = memo.slope;
         (
@@ -286,6 +286,8 @@ pub struct CoupledModel {
     zb: Vec<f64>,
     /// Last series-contact solution per wheel (predictor of the next one).
     memo: [SeriesMemo; 2],
+    /// Last contact evaluation per wheel: inputs `(d0, s, g_res)` bitwise, force, compression.
+    last: [Option<([u64; 3], f64, f64)>; 2],
     /// Linear contact `k_ref delta` in place of the law (static solve only).
     static_k_ref: Option<f64>,
 }
@@ -367,6 +369,7 @@ impl CoupledModel {
             zs: vec![0.0; nm],
             zb: vec![0.0; nm],
             memo: [SeriesMemo::default(); 2],
+            last: [None; 2],
             static_k_ref: None,
         })
     }
@@ -417,7 +420,25 @@ impl CoupledModel {
             let d0 = ww - wr - irr;
             let (force, delta) = match self.static_k_ref {
                 Some(k) => (k * d0 / (1.0 + k * g_res), d0 / (1.0 + k * g_res)),
-                None => series_contact(self.law.as_ref(), d0, s_r, g_res, &mut self.memo[r]),
+                None => {
+                    // The same inputs recur (the FSAL stage is the accepted state the run
+                    // records): reuse the last result rather than solve again (exact).
+                    let key = [d0.to_bits(), s_r.to_bits(), g_res.to_bits()];
+                    match self.last[r] {
+                        Some((k, f, d)) if k == key => (f, d),
+                        _ => {
+                            let (f, d) = series_contact(
+                                self.law.as_ref(),
+                                d0,
+                                s_r,
+                                g_res,
+                                &mut self.memo[r],
+                            );
+                            self.last[r] = Some((key, f, d));
+                            (f, d)
+                        }
+                    }
+                }
             };
             *o = ContactPoint {
                 force,
