@@ -15,6 +15,9 @@
 //! `[diag(w_m^2 - w^2 + 2 i zeta w_m w) + (Z_00 +- Z_01) S] q = phi(x) F / 2`, and the receptance
 //! of rail 0 at `x` is the sum of the two responses. These are exactly the equations of motion of
 //! the time-domain model, linearised, so the receptance is "from the same modes".
+//! Like the time model, it adds the rail's residual flexibility at `x`
+//! ([`super::RailModes::residual_flexibility`]): the quasi-static response of the truncated
+//! modes, frequency-independent.
 
 use super::TrackModel;
 use crate::error::{check_finite_slice, check_non_negative, Error, Result};
