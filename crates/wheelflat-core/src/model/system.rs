@@ -67,9 +67,12 @@ struct SeriesMemo {
 /// little between evaluations), else the power-law slope `1.5 F / delta` at `d0`; then secant
 /// steps through the last two evaluations, kept inside the bracket `[0, d0]` where the residual
 /// changes sign (bisection when a step would leave it), so any monotone law converges. The stop
-/// is at `max(1e-13, law accuracy) d0` on the compression: closed-form laws converge to rounding
-/// (the static solve differentiates the contact numerically), laws that are iterative solutions
-/// themselves (the in-loop Kalker solve, each evaluation a solve) stop at their own accuracy.
+/// is at `max(1e-13, 100 x law accuracy) d0` on the compression: closed-form laws converge to
+/// rounding (the static solve differentiates the contact numerically); for laws that are
+/// iterative solutions themselves (the in-loop Kalker solve, each evaluation a solve; accuracy
+/// 1e-8 by default) the stop at `1e-6 d0` leaves a force error near `1e-6 g k / (1 + g k)`, about
+/// 1e-7 of the force with the residual compliance `g` at 8 % of the contact's: below the
+/// integrator's tolerances, and it saves a quarter of the solves.
 fn series_contact(
     law: &dyn ContactLaw,
     d0: f64,
@@ -84,7 +87,7 @@ fn series_contact(
         return (law.force(d0, s), d0);
     }
     let (mut lo, mut hi) = (0.0, d0);
-    let tol = law.accuracy(s).max(1e-13) * d0;
+    let tol = (100.0 * law.accuracy(s)).max(1e-13) * d0;
     let (mut d, mut k_prev) = if memo.force > 0.0 && memo.slope > 0.0 {
         let k = memo.slope;
         (
