@@ -139,6 +139,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--baseline-repeat", type=int, default=1)
+    ap.add_argument("--kalker-repeat", type=int, default=3)
     ap.add_argument("--no-kalker", action="store_true", help="skip the Kalker run")
     args = ap.parse_args()
     track, vehicle, flat = wf.Track.case_a(), wf.Vehicle.default(), FreshFlat()
@@ -186,12 +187,13 @@ def main() -> None:
         geo = wf.FreshFlat(length=0.05)
         t_h, rh = median_time(lambda: wf.simulate(track, vehicle, geo, **RUN), args.repeat)
         kal = {**RUN, "contact": "kalker"}
-        t_k, rk = median_time(lambda: wf.simulate(track, vehicle, geo, **kal), 1)
+        t_k, rk = median_time(lambda: wf.simulate(track, vehicle, geo, **kal), args.kalker_repeat)
         print(
             f"geometry FreshFlat    : Hertz {t_h * 1e3:8.1f} ms, peak {rh.peak_force / 1e3:.2f} kN"
         )
         print(
-            f"in-loop Kalker        : {t_k * 1e3:8.1f} ms, peak {rk.peak_force / 1e3:.2f} kN "
+            f"in-loop Kalker        : {t_k * 1e3:8.1f} ms (median of {args.kalker_repeat}), "
+            f"peak {rk.peak_force / 1e3:.3f} kN "
             f"({rk.stats['contact_solves']} solves, {rk.stats['contact_refits']} PCA refits), "
             f"{t_k / t_h:.1f}x the Hertz run"
         )

@@ -21,6 +21,11 @@
 
 use crate::error::{check_finite_slice, check_positive, Error, Result};
 
+/// Evaluation context of the integrator's stages (see [`ContactLaw::set_context`]).
+pub const CONTEXT_STEP: usize = 0;
+/// Evaluation context of the recorded output samples (see [`ContactLaw::set_context`]).
+pub const CONTEXT_SAMPLE: usize = 1;
+
 /// A contact law `F(delta, s)`.
 pub trait ContactLaw: Send + Sync {
     /// Contact force (N) for compression `delta` (m) at flat position `s` (m).
@@ -39,6 +44,11 @@ pub trait ContactLaw: Send + Sync {
     fn accuracy(&self, _s: f64) -> f64 {
         0.0
     }
+    /// Selects the evaluation context of the following calls: [`CONTEXT_STEP`] for the
+    /// integrator's stages, [`CONTEXT_SAMPLE`] for the recorded output samples (dense output,
+    /// which jumps back in time within each step). Laws that keep a warm start keep one per
+    /// context, so that sampling neither disturbs the stepping one nor starts from far away.
+    fn set_context(&self, _context: usize) {}
     /// Compression for a force `f > 0` at `s` (used for initial guesses).
     fn approach(&self, f: f64, s: f64) -> f64 {
         // Bisection on the monotone law: robust for every implementation.

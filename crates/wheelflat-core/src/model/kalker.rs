@@ -16,6 +16,10 @@
 //! when the contact fills less than half of it in either direction (resolution), or when the gap
 //! has a basin below `delta` entirely outside it (the flat touching in a second place).
 //!
+//! The recorded output samples are evaluated at dense-output times that jump back within each
+//! step: they have their own warm start ([`ContactLaw::set_context`]), so the stepping one is
+//! not disturbed and the samples, which advance monotonically, warm-start from each other.
+//!
 //! A failed solve makes the force NaN and is reported by [`ContactLaw::failure`], which the
 //! driver returns as the run's error.
 
@@ -34,7 +38,9 @@ struct Warm {
 
 struct State {
     solver: FlatContactSolver,
-    warm: Option<Warm>,
+    /// Warm start per evaluation context (stepping, sampling).
+    warm: [Option<Warm>; 2],
+    context: usize,
     gap: Vec<f64>,
     init: Vec<f64>,
     solves: usize,
@@ -50,7 +56,7 @@ impl State {
         delta: f64,
         opts: &FlatContactOptions,
     ) -> Result<f64> {
-        if let Some(w) = self.warm.as_mut() {
+        if let Some(w) = self.warm[self.context].as_mut() {
             let pw = w.pca.window();
             let elsewhere = flat
                 .sublevel_intervals(s, delta)?
@@ -101,7 +107,7 @@ impl State {
         self.refits += 1;
         let c = self.solver.solve_approach(flat, s, delta, None)?;
         let grid = Grid::new(c.pca.nx, c.pca.ny, c.pca.dx, c.pca.dy)?;
-        self.warm = Some(Warm {
+        self.warm[self.context] = Some(Warm {
             pca: c.pca,
             solver: NormalSolver::new(grid, opts.e_star)?,
             pressure: c.pressure,
@@ -134,7 +140,8 @@ impl KalkerContact {
             near,
             state: Mutex::new(State {
                 solver: FlatContactSolver::new(opts)?,
-                warm: None,
+                warm: [None, None],
+                context: 0,
                 gap: vec![],
                 init: vec![],
                 solves: 0,
@@ -188,6 +195,12 @@ impl ContactLaw for KalkerContact {
             0.0
         } else {
             self.opts.solve.tol
+        }
+    }
+
+    fn set_context(&self, context: usize) {
+        if let Ok(mut st) = self.state.lock() {
+            st.context = context.min(1);
         }
     }
 

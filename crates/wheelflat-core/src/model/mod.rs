@@ -251,7 +251,7 @@ pub fn simulate(
     let fw = st.flat_wheel;
     let mut peak = (f64::NEG_INFINITY, 0.0);
     let record = |m: &mut CoupledModel, _i: usize, t: f64, y: &[f64], r: &mut SimulationResult| {
-        let c = m.contact(t, y);
+        let c = m.sample_contact(t, y);
         for w in 0..2 {
             r.contact_force[w].push(c[w].force);
             r.approach[w].push(c[w].approach);

@@ -28,7 +28,7 @@
 //!
 //! The right-hand side allocates nothing: all work vectors live in the struct.
 
-use super::contact::ContactLaw;
+use super::contact::{ContactLaw, CONTEXT_SAMPLE, CONTEXT_STEP};
 use super::irregularity::SampledIrregularity;
 use crate::error::{Error, Result};
 use crate::integrate::OdeSystem;
@@ -287,10 +287,13 @@ pub struct CoupledModel {
     fg: Vec<f64>,
     zs: Vec<f64>,
     zb: Vec<f64>,
-    /// Last series-contact solution per wheel (predictor of the next one).
-    memo: [SeriesMemo; 2],
-    /// Last contact evaluation per wheel: inputs `(d0, s, g_res)` bitwise, force, compression.
-    last: [Option<([u64; 3], f64, f64)>; 2],
+    /// Evaluation context (stepping or sampling, see [`ContactLaw::set_context`]).
+    context: usize,
+    /// Last series-contact solution per context and wheel (predictor of the next one).
+    memo: [[SeriesMemo; 2]; 2],
+    /// Last contact evaluation per context and wheel: inputs `(d0, s, g_res)` bitwise, force,
+    /// compression.
+    last: [[Option<([u64; 3], f64, f64)>; 2]; 2],
     /// Linear contact `k_ref delta` in place of the law (static solve only).
     static_k_ref: Option<f64>,
 }
@@ -371,8 +374,9 @@ impl CoupledModel {
             fg: vec![0.0; 2 * ns],
             zs: vec![0.0; nm],
             zb: vec![0.0; nm],
-            memo: [SeriesMemo::default(); 2],
-            last: [None; 2],
+            context: CONTEXT_STEP,
+            memo: [[SeriesMemo::default(); 2]; 2],
+            last: [[None; 2]; 2],
             static_k_ref: None,
         })
     }
@@ -427,7 +431,7 @@ impl CoupledModel {
                     // The same inputs recur (the FSAL stage is the accepted state the run
                     // records): reuse the last result rather than solve again (exact).
                     let key = [d0.to_bits(), s_r.to_bits(), g_res.to_bits()];
-                    match self.last[r] {
+                    match self.last[self.context][r] {
                         Some((k, f, d)) if k == key => (f, d),
                         _ => {
                             let (f, d) = series_contact(
@@ -435,9 +439,9 @@ impl CoupledModel {
                                 d0,
                                 s_r,
                                 g_res,
-                                &mut self.memo[r],
+                                &mut self.memo[self.context][r],
                             );
-                            self.last[r] = Some((key, f, d));
+                            self.last[self.context][r] = Some((key, f, d));
                             (f, d)
                         }
                     }
@@ -453,6 +457,17 @@ impl CoupledModel {
             };
         }
         out
+    }
+
+    /// [`Self::contact`] for a recorded output sample: evaluated in the sampling context, so
+    /// that the warm starts of the stepping (contact law and series predictor) are untouched.
+    pub fn sample_contact(&mut self, t: f64, y: &[f64]) -> [ContactPoint; 2] {
+        self.context = CONTEXT_SAMPLE;
+        self.law.set_context(CONTEXT_SAMPLE);
+        let c = self.contact(t, y);
+        self.law.set_context(CONTEXT_STEP);
+        self.context = CONTEXT_STEP;
+        c
     }
 
     /// Highest kept angular frequency (rad/s).
