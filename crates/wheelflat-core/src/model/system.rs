@@ -299,6 +299,9 @@ impl SleeperFold {
     }
 }
 
+/// A contact evaluation: its inputs `(d0, s, g_res)` bitwise, force, compression.
+type LastEval = ([u64; 3], f64, f64);
+
 /// The coupled vehicle-track ODE.
 pub struct CoupledModel {
     pub(crate) track: Arc<TrackModel>,
@@ -341,7 +344,7 @@ pub struct CoupledModel {
     memo: [[SeriesMemo; 2]; 2],
     /// Last contact evaluation per context and wheel: inputs `(d0, s, g_res)` bitwise, force,
     /// compression.
-    last: [[Option<([u64; 3], f64, f64)>; 2]; 2],
+    last: [[Option<LastEval>; 2]; 2],
     /// Linear contact `k_ref delta` in place of the law (static solve only).
     static_k_ref: Option<f64>,
 }
