@@ -17,8 +17,11 @@
 //! has a basin below `delta` entirely outside it (the flat touching in a second place).
 //!
 //! The recorded output samples are evaluated at dense-output times that jump back within each
-//! step: they have their own warm start ([`ContactLaw::set_context`]), so the stepping one is
-//! not disturbed and the samples, which advance monotonically, warm-start from each other.
+//! step: they keep their own pressures ([`ContactLaw::set_context`]) on the shared fitted PCA, so
+//! the stepping's warm start is not disturbed and the samples, which advance monotonically,
+//! warm-start from each other. The PCA itself is shared (a refit by either context serves both,
+//! its pressures the start of both): separate PCAs would double the refits and solve the
+//! recorded samples on a different discretisation from the steps around them.
 //!
 //! A failed solve makes the force NaN and is reported by [`ContactLaw::failure`], which the
 //! driver returns as the run's error.
@@ -29,17 +32,18 @@ use crate::error::{check_non_negative, Error, Result};
 use crate::geometry::{FlatContactOptions, FlatContactSolver, Pca, WheelFlat};
 use std::sync::Mutex;
 
+/// The fitted PCA shared by the evaluation contexts, with each context's last pressures.
 struct Warm {
     pca: Pca,
     solver: NormalSolver,
-    pressure: Vec<f64>,
-    approach: f64,
+    /// Last pressure field and approach per context (both set to the fitted solution at a refit).
+    pressure: [Vec<f64>; 2],
+    approach: [f64; 2],
 }
 
 struct State {
     solver: FlatContactSolver,
-    /// Warm start per evaluation context (stepping, sampling).
-    warm: [Option<Warm>; 2],
+    warm: Option<Warm>,
     context: usize,
     gap: Vec<f64>,
     init: Vec<f64>,
@@ -56,7 +60,8 @@ impl State {
         delta: f64,
         opts: &FlatContactOptions,
     ) -> Result<f64> {
-        if let Some(w) = self.warm[self.context].as_mut() {
+        let c = self.context;
+        if let Some(w) = self.warm.as_mut() {
             let pw = w.pca.window();
             let elsewhere = flat
                 .sublevel_intervals(s, delta)?
@@ -67,8 +72,8 @@ impl State {
                 self.gap.resize(n, 0.0);
                 self.init.resize(n, 0.0);
                 flat.gap_into(s, &w.pca, &mut self.gap)?;
-                let scale = (delta / w.approach).max(0.0).sqrt();
-                for (i, p) in self.init.iter_mut().zip(&w.pressure) {
+                let scale = (delta / w.approach[c]).max(0.0).sqrt();
+                for (i, p) in self.init.iter_mut().zip(&w.pressure[c]) {
                     *i = p * scale;
                 }
                 match w.solver.solve(
@@ -94,8 +99,8 @@ impl State {
                             && 2 * (i1 - i0 + 1) >= nx
                             && 2 * (j1 - j0 + 1) >= ny;
                         if filled {
-                            w.pressure = sol.pressure;
-                            w.approach = delta;
+                            w.pressure[c] = sol.pressure;
+                            w.approach[c] = delta;
                             return Ok(sol.force);
                         }
                     }
@@ -105,15 +110,15 @@ impl State {
             }
         }
         self.refits += 1;
-        let c = self.solver.solve_approach(flat, s, delta, None)?;
-        let grid = Grid::new(c.pca.nx, c.pca.ny, c.pca.dx, c.pca.dy)?;
-        self.warm[self.context] = Some(Warm {
-            pca: c.pca,
+        let fit = self.solver.solve_approach(flat, s, delta, None)?;
+        let grid = Grid::new(fit.pca.nx, fit.pca.ny, fit.pca.dx, fit.pca.dy)?;
+        self.warm = Some(Warm {
+            pca: fit.pca,
             solver: NormalSolver::new(grid, opts.e_star)?,
-            pressure: c.pressure,
-            approach: delta,
+            pressure: [fit.pressure.clone(), fit.pressure],
+            approach: [delta; 2],
         });
-        Ok(c.force)
+        Ok(fit.force)
     }
 }
 
@@ -140,7 +145,7 @@ impl KalkerContact {
             near,
             state: Mutex::new(State {
                 solver: FlatContactSolver::new(opts)?,
-                warm: [None, None],
+                warm: None,
                 context: 0,
                 gap: vec![],
                 init: vec![],
