@@ -10,8 +10,9 @@
 //!
 //! Warm start: consecutive evaluations (the Runge-Kutta stages and steps) are close in `s` and
 //! `delta`, so the last fitted PCA and its pressure field are kept: the next evaluation builds the
-//! gap on that PCA and solves from the previous pressures (scaled by `sqrt(delta/delta_prev)`, the
-//! Hertzian growth of the peak pressure), which typically converges in a few iterations. The PCA
+//! gap on that PCA and solves from the previous pressures (extrapolated linearly in `s` from the
+//! last two, clipped at zero, and scaled by `sqrt(delta/delta_prev)`, the Hertzian growth of the
+//! peak pressure), which typically converges in a few iterations. The PCA
 //! is refitted (a full [`FlatContactSolver::solve_approach`]) when the contact reaches its border,
 //! when the contact fills less than half of it in either direction (resolution), or when the gap
 //! has a basin below `delta` entirely outside it (the flat touching in a second place).
@@ -39,6 +40,10 @@ struct Warm {
     /// Last pressure field and approach per context (both set to the fitted solution at a refit).
     pressure: [Vec<f64>; 2],
     approach: [f64; 2],
+    /// Flat position of those pressures, and the context's solution before (for extrapolation).
+    position: [f64; 2],
+    pressure_prev: [Vec<f64>; 2],
+    position_prev: [f64; 2],
 }
 
 struct State {
@@ -73,8 +78,21 @@ impl State {
                 self.init.resize(n, 0.0);
                 flat.gap_into(s, &w.pca, &mut self.gap)?;
                 let scale = (delta / w.approach[c]).max(0.0).sqrt();
-                for (i, p) in self.init.iter_mut().zip(&w.pressure[c]) {
-                    *i = p * scale;
+                // Linear extrapolation in s from the context's last two solutions (the field
+                // shifts as the flat passes), limited to twice their spacing.
+                let span = w.position[c] - w.position_prev[c];
+                let x = if span.abs() > 1e-9 {
+                    ((s - w.position[c]) / span).clamp(0.0, 2.0)
+                } else {
+                    0.0
+                };
+                for ((i, p), q) in self
+                    .init
+                    .iter_mut()
+                    .zip(&w.pressure[c])
+                    .zip(&w.pressure_prev[c])
+                {
+                    *i = (p + x * (p - q)).max(0.0) * scale;
                 }
                 match w.solver.solve(
                     &self.gap,
@@ -99,7 +117,10 @@ impl State {
                             && 2 * (i1 - i0 + 1) >= nx
                             && 2 * (j1 - j0 + 1) >= ny;
                         if filled {
-                            w.pressure[c] = sol.pressure;
+                            w.pressure_prev[c] =
+                                std::mem::replace(&mut w.pressure[c], sol.pressure);
+                            w.position_prev[c] = w.position[c];
+                            w.position[c] = s;
                             w.approach[c] = delta;
                             return Ok(sol.force);
                         }
@@ -115,8 +136,11 @@ impl State {
         self.warm = Some(Warm {
             pca: fit.pca,
             solver: NormalSolver::new(grid, opts.e_star)?,
-            pressure: [fit.pressure.clone(), fit.pressure],
+            pressure: [fit.pressure.clone(), fit.pressure.clone()],
             approach: [delta; 2],
+            position: [s; 2],
+            pressure_prev: [fit.pressure.clone(), fit.pressure],
+            position_prev: [s; 2],
         });
         Ok(fit.force)
     }
