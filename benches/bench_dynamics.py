@@ -74,6 +74,12 @@ def numpy_model(track, vehicle, flat):
     o_vw = o_sp + ns * nm
     o_vv = o_vw + nv
 
+    rail = track.rail
+    length = np.pi / kr[0]
+    ei = rail.young * rail.inertia
+    kga = rail.shear_coefficient * rail.shear_modulus * rail.area
+    inv_w2 = 1.0 / w_r**2
+
     def contact(t, y):
         xc = x0 + v * t
         phic = amp * np.sin(kr * xc)
@@ -82,8 +88,21 @@ def numpy_model(track, vehicle, flat):
         ww = bmap @ y[o_vw:o_vv]
         s = xf - xc
         rr = np.array([np.interp(s, s_grid, r_grid, left=0.0, right=0.0), 0.0])
-        delta = ww - wr - rr
-        return kh * np.maximum(delta, 0.0) ** 1.5, phic
+        d0 = np.maximum(ww - wr - rr, 0.0)
+        # Residual flexibility of the truncated rail modes at the contact (closed-form simply
+        # supported Timoshenko flexibility minus the kept modes'), in series with Hertz:
+        # delta + g kh delta^1.5 = d0, by Newton on both wheels at once.
+        b = length - xc
+        g = xc * b * (length**2 - b**2 - xc**2) / (6 * ei * length) + xc * b / (kga * length)
+        g -= np.dot(phic * phic, inv_w2)
+        delta = d0 / (1.0 + 1.5 * g * kh * np.sqrt(d0))
+        for _ in range(20):
+            sq = np.sqrt(delta)
+            r = delta + g * kh * delta * sq - d0
+            if np.all(np.abs(r) <= 1e-12 * np.maximum(d0, 1e-300)):
+                break
+            delta = np.maximum(delta - r / (1.0 + 1.5 * g * kh * sq), 0.0)
+        return kh * delta**1.5, phic
 
     def rhs(t, y):
         qr = y[:o_rp].reshape(2, nr)
@@ -120,6 +139,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--baseline-repeat", type=int, default=1)
+    ap.add_argument("--kalker-repeat", type=int, default=3)
     ap.add_argument("--no-kalker", action="store_true", help="skip the Kalker run")
     args = ap.parse_args()
     track, vehicle, flat = wf.Track.case_a(), wf.Vehicle.default(), FreshFlat()
@@ -167,12 +187,13 @@ def main() -> None:
         geo = wf.FreshFlat(length=0.05)
         t_h, rh = median_time(lambda: wf.simulate(track, vehicle, geo, **RUN), args.repeat)
         kal = {**RUN, "contact": "kalker"}
-        t_k, rk = median_time(lambda: wf.simulate(track, vehicle, geo, **kal), 1)
+        t_k, rk = median_time(lambda: wf.simulate(track, vehicle, geo, **kal), args.kalker_repeat)
         print(
             f"geometry FreshFlat    : Hertz {t_h * 1e3:8.1f} ms, peak {rh.peak_force / 1e3:.2f} kN"
         )
         print(
-            f"in-loop Kalker        : {t_k * 1e3:8.1f} ms, peak {rk.peak_force / 1e3:.2f} kN "
+            f"in-loop Kalker        : {t_k * 1e3:8.1f} ms (median of {args.kalker_repeat}), "
+            f"peak {rk.peak_force / 1e3:.3f} kN "
             f"({rk.stats['contact_solves']} solves, {rk.stats['contact_refits']} PCA refits), "
             f"{t_k / t_h:.1f}x the Hertz run"
         )

@@ -21,6 +21,11 @@
 
 use crate::error::{check_finite_slice, check_positive, Error, Result};
 
+/// Evaluation context of the integrator's stages (see [`ContactLaw::set_context`]).
+pub const CONTEXT_STEP: usize = 0;
+/// Evaluation context of the recorded output samples (see [`ContactLaw::set_context`]).
+pub const CONTEXT_SAMPLE: usize = 1;
+
 /// A contact law `F(delta, s)`.
 pub trait ContactLaw: Send + Sync {
     /// Contact force (N) for compression `delta` (m) at flat position `s` (m).
@@ -34,6 +39,16 @@ pub trait ContactLaw: Send + Sync {
     fn evaluations(&self) -> (usize, usize) {
         (0, 0)
     }
+    /// Relative accuracy of the force returned at `s` (0 for closed forms; the solver tolerance
+    /// where the law solves a contact problem). Iterations on the law stop near this level.
+    fn accuracy(&self, _s: f64) -> f64 {
+        0.0
+    }
+    /// Selects the evaluation context of the following calls: [`CONTEXT_STEP`] for the
+    /// integrator's stages, [`CONTEXT_SAMPLE`] for the recorded output samples (dense output,
+    /// which jumps back in time within each step). Laws that keep a warm start keep one per
+    /// context, so that sampling neither disturbs the stepping one nor starts from far away.
+    fn set_context(&self, _context: usize) {}
     /// Compression for a force `f > 0` at `s` (used for initial guesses).
     fn approach(&self, f: f64, s: f64) -> f64 {
         // Bisection on the monotone law: robust for every implementation.

@@ -10,11 +10,19 @@
 //!
 //! Warm start: consecutive evaluations (the Runge-Kutta stages and steps) are close in `s` and
 //! `delta`, so the last fitted PCA and its pressure field are kept: the next evaluation builds the
-//! gap on that PCA and solves from the previous pressures (scaled by `sqrt(delta/delta_prev)`, the
-//! Hertzian growth of the peak pressure), which typically converges in a few iterations. The PCA
+//! gap on that PCA and solves from the previous pressures (extrapolated linearly in `s` from the
+//! last two, clipped at zero, and scaled by `sqrt(delta/delta_prev)`, the Hertzian growth of the
+//! peak pressure), which typically converges in a few iterations. The PCA
 //! is refitted (a full [`FlatContactSolver::solve_approach`]) when the contact reaches its border,
 //! when the contact fills less than half of it in either direction (resolution), or when the gap
 //! has a basin below `delta` entirely outside it (the flat touching in a second place).
+//!
+//! The recorded output samples are evaluated at dense-output times that jump back within each
+//! step: they keep their own pressures ([`ContactLaw::set_context`]) on the shared fitted PCA, so
+//! the stepping's warm start is not disturbed and the samples, which advance monotonically,
+//! warm-start from each other. The PCA itself is shared (a refit by either context serves both,
+//! its pressures the start of both): separate PCAs would double the refits and solve the
+//! recorded samples on a different discretisation from the steps around them.
 //!
 //! A failed solve makes the force NaN and is reported by [`ContactLaw::failure`], which the
 //! driver returns as the run's error.
@@ -25,16 +33,23 @@ use crate::error::{check_non_negative, Error, Result};
 use crate::geometry::{FlatContactOptions, FlatContactSolver, Pca, WheelFlat};
 use std::sync::Mutex;
 
+/// The fitted PCA shared by the evaluation contexts, with each context's last pressures.
 struct Warm {
     pca: Pca,
     solver: NormalSolver,
-    pressure: Vec<f64>,
-    approach: f64,
+    /// Last pressure field and approach per context (both set to the fitted solution at a refit).
+    pressure: [Vec<f64>; 2],
+    approach: [f64; 2],
+    /// Flat position of those pressures, and the context's solution before (for extrapolation).
+    position: [f64; 2],
+    pressure_prev: [Vec<f64>; 2],
+    position_prev: [f64; 2],
 }
 
 struct State {
     solver: FlatContactSolver,
     warm: Option<Warm>,
+    context: usize,
     gap: Vec<f64>,
     init: Vec<f64>,
     solves: usize,
@@ -50,6 +65,7 @@ impl State {
         delta: f64,
         opts: &FlatContactOptions,
     ) -> Result<f64> {
+        let c = self.context;
         if let Some(w) = self.warm.as_mut() {
             let pw = w.pca.window();
             let elsewhere = flat
@@ -61,9 +77,22 @@ impl State {
                 self.gap.resize(n, 0.0);
                 self.init.resize(n, 0.0);
                 flat.gap_into(s, &w.pca, &mut self.gap)?;
-                let scale = (delta / w.approach).max(0.0).sqrt();
-                for (i, p) in self.init.iter_mut().zip(&w.pressure) {
-                    *i = p * scale;
+                let scale = (delta / w.approach[c]).max(0.0).sqrt();
+                // Linear extrapolation in s from the context's last two solutions (the field
+                // shifts as the flat passes), limited to twice their spacing.
+                let span = w.position[c] - w.position_prev[c];
+                let x = if span.abs() > 1e-9 {
+                    ((s - w.position[c]) / span).clamp(0.0, 2.0)
+                } else {
+                    0.0
+                };
+                for ((i, p), q) in self
+                    .init
+                    .iter_mut()
+                    .zip(&w.pressure[c])
+                    .zip(&w.pressure_prev[c])
+                {
+                    *i = (p + x * (p - q)).max(0.0) * scale;
                 }
                 match w.solver.solve(
                     &self.gap,
@@ -88,8 +117,11 @@ impl State {
                             && 2 * (i1 - i0 + 1) >= nx
                             && 2 * (j1 - j0 + 1) >= ny;
                         if filled {
-                            w.pressure = sol.pressure;
-                            w.approach = delta;
+                            w.pressure_prev[c] =
+                                std::mem::replace(&mut w.pressure[c], sol.pressure);
+                            w.position_prev[c] = w.position[c];
+                            w.position[c] = s;
+                            w.approach[c] = delta;
                             return Ok(sol.force);
                         }
                     }
@@ -99,15 +131,18 @@ impl State {
             }
         }
         self.refits += 1;
-        let c = self.solver.solve_approach(flat, s, delta, None)?;
-        let grid = Grid::new(c.pca.nx, c.pca.ny, c.pca.dx, c.pca.dy)?;
+        let fit = self.solver.solve_approach(flat, s, delta, None)?;
+        let grid = Grid::new(fit.pca.nx, fit.pca.ny, fit.pca.dx, fit.pca.dy)?;
         self.warm = Some(Warm {
-            pca: c.pca,
+            pca: fit.pca,
             solver: NormalSolver::new(grid, opts.e_star)?,
-            pressure: c.pressure,
-            approach: delta,
+            pressure: [fit.pressure.clone(), fit.pressure.clone()],
+            approach: [delta; 2],
+            position: [s; 2],
+            pressure_prev: [fit.pressure.clone(), fit.pressure],
+            position_prev: [s; 2],
         });
-        Ok(c.force)
+        Ok(fit.force)
     }
 }
 
@@ -135,6 +170,7 @@ impl KalkerContact {
             state: Mutex::new(State {
                 solver: FlatContactSolver::new(opts)?,
                 warm: None,
+                context: 0,
                 gap: vec![],
                 init: vec![],
                 solves: 0,
@@ -181,6 +217,20 @@ impl ContactLaw for KalkerContact {
 
     fn approach(&self, f: f64, s: f64) -> f64 {
         self.hertz.approach(f, s)
+    }
+
+    fn accuracy(&self, s: f64) -> f64 {
+        if s.is_nan() || s.abs() > self.near {
+            0.0
+        } else {
+            self.opts.solve.tol
+        }
+    }
+
+    fn set_context(&self, context: usize) {
+        if let Ok(mut st) = self.state.lock() {
+            st.context = context.min(1);
+        }
     }
 
     fn failure(&self) -> Option<Error> {
