@@ -284,7 +284,7 @@ def test_documented_example_studies_are_valid(tmp_path, source):
         _study_runner.check_study(study)
 
 
-def test_geometry_flats_travel_as_rebuild_recipes():
+def test_geometry_flats_travel_as_themselves():
     import pickle
 
     xi = np.linspace(-0.02, 0.02, 41)
@@ -297,11 +297,8 @@ def test_geometry_flats_travel_as_rebuild_recipes():
         wf.SampledPerimeter(xi, 0.5 - np.sqrt(0.25 - xi**2) + 1e-5),
     ]
     for flat in flats:
-        with pytest.raises(TypeError):
-            pickle.dumps(flat)  # why a recipe is needed at all
-        recipe = wd._portable_flat(flat, {})
-        assert isinstance(recipe, wd.Deferred)
-        rebuilt = wd._resolve(pickle.loads(pickle.dumps(recipe)))
+        assert wd._portable_flat(flat, {}) is flat
+        rebuilt = pickle.loads(pickle.dumps(flat))
         assert type(rebuilt) is type(flat) and rebuilt.params() == flat.params()
         s = np.linspace(-flat.length / 2, flat.length / 2, 2001)
         assert np.array_equal(rebuilt.irregularity(s), flat.irregularity(s))

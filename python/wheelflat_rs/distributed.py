@@ -621,40 +621,9 @@ class SampledFlat:
         return np.interp(s, self.s, self.r, left=0.0, right=0.0)
 
 
-def _build(cls: type, kwargs: dict[str, Any]) -> Any:
-    return cls(**kwargs)
-
-
-# The arguments that rebuild each flat of wheelflat_rs.geometry from its params() (the values its
-# compiled geometry was made from, so the rebuilt flat is the same flat).
-_FLAT_REBUILD = {
-    "fresh": ("depth", "wheel_radius", "rail_radius", "lateral"),
-    "rounded": ("depth", "length", "wheel_radius", "rail_radius", "lateral"),
-    "intermediate": ("depth", "length", "wheel_radius", "rail_radius", "lateral"),
-    "cosine": ("depth", "length", "wheel_radius", "rail_radius", "lateral"),
-    "sampled": ("xi", "z", "wheel_radius", "rail_radius"),
-}
-
-
-def _flat_recipe(flat: Any) -> Deferred | None:
-    """A flat of wheelflat_rs.geometry as the recipe that rebuilds it on a worker, if one does."""
-    params_fn = getattr(flat, "params", None)
-    names = _FLAT_REBUILD.get(getattr(flat, "kind", None))
-    if names is None or not callable(params_fn) or type(flat).__module__ != "wheelflat_rs.geometry":
-        return None
-    try:
-        params = params_fn()
-        kwargs = {k: params[k] for k in names}
-        if _build(type(flat), kwargs).params() != params:
-            return None
-    except Exception:
-        return None
-    key = "flat-" + content_key(type(flat).__qualname__, sorted(kwargs.items()))
-    return Deferred(key, _build, (type(flat), kwargs))
-
-
 def _portable_flat(flat: Any, kwargs: Mapping[str, Any]) -> Any:
-    """``flat``, or a picklable equivalent: a rebuild recipe, else its sampled irregularity."""
+    """``flat`` if it pickles (every flat of wheelflat_rs.geometry does), else its sampled
+    irregularity."""
     if flat is None:
         return None
     try:
@@ -662,9 +631,6 @@ def _portable_flat(flat: Any, kwargs: Mapping[str, Any]) -> Any:
         return flat
     except Exception:
         pass
-    recipe = _flat_recipe(flat)
-    if recipe is not None:
-        return recipe
     import inspect
 
     from . import dynamics
