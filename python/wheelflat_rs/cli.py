@@ -1,0 +1,798 @@
+"""The ``wheelflat`` command line.
+
+``wheelflat reproduce`` runs the paper's study end to end (:mod:`wheelflat_rs.reproduce`);
+``wheelflat table``, ``simulate`` and ``sweep`` expose the building blocks; ``wheelflat params``
+writes the built-in track case files. Values on the command line are in the unit named in each
+option's help (mm, kN, km/h, ms) and may also carry an explicit unit (``--speed "13.9 m/s"``,
+``--flat-length "0.05 m"``); inside the code everything is SI. Bad input gives one line on stderr
+and exit status 2 (1 for a failed computation), never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import re
+import sys
+from collections.abc import Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any, NoReturn
+
+__all__ = ["main", "build_parser", "parse_quantity", "parse_values"]
+
+_UNITS: dict[str, dict[str, float]] = {
+    "length": {"m": 1.0, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "cm": 1e-2},
+    "speed": {"km/h": 1 / 3.6, "kmh": 1 / 3.6, "kph": 1 / 3.6, "m/s": 1.0},
+    "force": {"N": 1.0, "kN": 1e3, "MN": 1e6},
+    "time": {"s": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6},
+}
+_NAMES = {"length": "a length", "speed": "a speed", "force": "a force", "time": "a time"}
+_NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+
+
+class CliError(ValueError):
+    """A bad command-line value (reported as one line, exit status 2)."""
+
+
+def parse_quantity(text: str, dim: str, default_unit: str, option: str) -> float:
+    """``"50"`` (in ``default_unit``), or ``"50 mm"`` / ``"0.05m"``: the value in SI units."""
+    m = re.fullmatch(rf"\s*({_NUM})\s*([^\s\d].*?)?\s*", str(text))
+    if not m:
+        raise CliError(
+            f"invalid {option}: got {text!r}, expected a number (in {default_unit}) "
+            f"optionally followed by a unit ({', '.join(_UNITS[dim])})"
+        )
+    unit = m.group(2) or default_unit
+    units = _UNITS[dim]
+    factor = units.get(unit)
+    if factor is None:
+        low = {k.lower(): v for k, v in units.items()}
+        factor = low.get(unit.lower())
+    if factor is None:
+        raise CliError(
+            f"invalid {option}: got {text!r}: {unit!r} is not a unit of {_NAMES[dim]} "
+            f"(use {', '.join(units)})"
+        )
+    v = float(m.group(1)) * factor
+    if not math.isfinite(v):
+        raise CliError(f"invalid {option}: got {text!r}, expected a finite number")
+    return v
+
+
+def parse_values(text: str, dim: str, default_unit: str, option: str) -> list[float]:
+    """A comma list (``"40,50,70"``) or an inclusive range ``START:STOP:STEP``, all in
+    ``default_unit`` unless a unit follows (``"10:200:5 km/h"``); values in SI units."""
+    text = str(text).strip()
+    unit = ""
+    m = re.fullmatch(rf"(.*?{_NUM})\s*([^\s\d,:.+-][^,:]*)", text)
+    if m:
+        text, unit = m.group(1), m.group(2)
+
+    def q(x: str) -> float:
+        return parse_quantity(f"{x} {unit}" if unit else x, dim, default_unit, option)
+
+    if ":" in text:
+        parts = text.split(":")
+        if len(parts) != 3:
+            raise CliError(f"invalid {option}: got {text!r}, expected START:STOP:STEP")
+        a, b, step = (q(p) for p in parts)
+        if step <= 0 or b < a:
+            raise CliError(f"invalid {option}: got {text!r}, expected START <= STOP and STEP > 0")
+        n = int(math.floor((b - a) / step + 1e-9)) + 1
+        if n > 100000:
+            raise CliError(f"invalid {option}: got {text!r}, which gives {n} values (too many)")
+        return [float(f"{a + i * step:.12g}") for i in range(n)]
+    vals = [q(p) for p in text.split(",") if p.strip()]
+    if not vals:
+        raise CliError(f"invalid {option}: got {text!r}, expected at least one value")
+    return vals
+
+
+def _positive(values: Sequence[float], option: str, unit: str, factor: float) -> None:
+    for v in values:
+        if not v > 0:
+            raise CliError(f"invalid {option}: got {v / factor:g} {unit}, expected values > 0")
+
+
+# ---------------------------------------------------------------------------------------------
+# Parser
+
+
+class _Parser(argparse.ArgumentParser):
+    def __init__(self, *a: Any, **kw: Any) -> None:
+        super().__init__(*a, **kw)
+        # values such as "-60:60:1" (mm) are values, not options
+        self._negative_number_matcher = re.compile(r"^-\d|^-\.\d")
+
+    def error(self, message: str) -> NoReturn:  # one line, no usage block
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+class _Fmt(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    pass
+
+
+def _add_case(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--case",
+        default="case-a",
+        metavar="CASE",
+        help="track: 'case-a' (stiff, wooden sleepers), 'case-b' (soft, concrete sleepers) or a "
+        "TOML case file laid out like 'wheelflat params case-a' writes (SI units inside)",
+    )
+
+
+def _add_flat(p: argparse.ArgumentParser, allow_none: bool = True) -> None:
+    kinds = ["fresh", "rounded", "intermediate", "cosine"] + (["none"] if allow_none else [])
+    p.add_argument(
+        "--flat",
+        default="fresh",
+        choices=kinds,
+        help="flat shape: fresh (eqs. 5-6), rounded (eq. 7), intermediate (their mean), cosine "
+        "(1 - cos flat of the given depth)" + (", none (a perfect wheel)" if allow_none else ""),
+    )
+    p.add_argument(
+        "--flat-length",
+        default=None,
+        metavar="MM",
+        help="flat length in mm: Lo of a fresh flat (default 50 mm when no depth is given), L of "
+        "a rounded/intermediate/cosine flat (default 4 sqrt(R d), cosine: pi sqrt(2 R d))",
+    )
+    p.add_argument(
+        "--flat-depth",
+        default=None,
+        metavar="MM",
+        help="flat depth d in mm (default: that of the 50 mm fresh flat, 0.625 mm on R = 500 mm)",
+    )
+    p.add_argument(
+        "--wheel-radius", default="500", metavar="MM", help="nominal wheel rolling radius R in mm"
+    )
+    p.add_argument(
+        "--rail-radius",
+        default="300",
+        metavar="MM",
+        help="transverse radius of the rail head in mm (the contact's lateral curvature)",
+    )
+
+
+def _add_table_grid(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--positions",
+        default="-60:60:1",
+        metavar="MM",
+        help="flat positions s in mm (flat centre relative to the nominal contact point): "
+        "START:STOP:STEP (inclusive) or a comma list",
+    )
+    p.add_argument(
+        "--forces",
+        default=None,
+        metavar="KN",
+        help="normal forces in kN: START:STOP:STEP or a comma list (default: 20 forces "
+        "geometrically spaced from 10 to 250 kN)",
+    )
+    p.add_argument(
+        "--grid",
+        default="50x50",
+        metavar="NXxNY",
+        help="elements of the potential contact area along x (rolling) and y (lateral), fitted "
+        "to the contact area of every solve",
+    )
+    p.add_argument(
+        "--tol", type=float, default=1e-8, help="relative tolerance of each normal contact solve"
+    )
+
+
+def _add_sim(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--contact",
+        default="hertz",
+        help="wheel-rail contact: hertz (eq. 1), table (the paper's non-Hertzian table and its "
+        "eq. 10 fit) or kalker (in-loop Kalker solve, where the build supports it)"
+        + "; sweep: a comma list",
+    )
+    p.add_argument(
+        "--table",
+        default=None,
+        metavar="FILE.npz",
+        help="contact table for --contact table (written by 'wheelflat table'); default: "
+        "computed for the flat with the 'wheelflat table' defaults",
+    )
+    p.add_argument(
+        "--table-method",
+        default="fit",
+        choices=["fit", "interpolate"],
+        help="use the table through its eq. 10 power-law fit (the paper's method) or by direct "
+        "interpolation of the tabulated approaches",
+    )
+    p.add_argument(
+        "--integrator",
+        default="rk45",
+        choices=["rk45", "rk4"],
+        help="adaptive Dormand-Prince RK45 or fixed-step RK4 (step 0.5 / highest mode in rad/s)",
+    )
+    p.add_argument(
+        "--time-before",
+        default="2",
+        metavar="MS",
+        help="simulated time in ms before the flat reaches the contact",
+    )
+    p.add_argument(
+        "--time-after",
+        default="25",
+        metavar="MS",
+        help="simulated time in ms after the flat has passed the contact",
+    )
+    p.add_argument(
+        "--output-step", default="0.01", metavar="MS", help="output sample interval in ms"
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``wheelflat`` argument parser (every option documented with its unit)."""
+    top = _Parser(
+        prog="wheelflat",
+        description="Wheel-flat impact forces with Hertzian and non-Hertzian (Kalker) contact "
+        "(Baeza et al., Nonlinear Dynamics 45, 2006). Start with 'wheelflat reproduce'.",
+        formatter_class=_Fmt,
+    )
+    from . import __version__
+
+    top.add_argument("--version", action="version", version=f"wheelflat_rs {__version__}")
+    sub = top.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    p = sub.add_parser(
+        "reproduce",
+        help="reproduce the paper's Sections 5 and 6: figures, data and a report",
+        description="Compute the contact tables (cached), run every simulation and write Figs. "
+        "2, 5, 6, 7, the fitted a(s) and K(s), Figs. 8 to 11, the CSV data behind each, "
+        "summary.json and report.md into --out. The directory is written under a temporary name "
+        "and renamed when complete; an existing directory is replaced only if an earlier "
+        "'wheelflat reproduce' wrote it.",
+        formatter_class=_Fmt,
+    )
+    p.add_argument("--out", default="wheelflat-out", metavar="DIR", help="output directory")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="coarser run (speed step 10 km/h instead of 5 km/h, 61 x 10 instead of 121 x 20 "
+        "table points), under a minute",
+    )
+    p.add_argument(
+        "--with-kalker",
+        dest="with_kalker",
+        action="store_true",
+        default=None,
+        help="add the in-loop Kalker contact as a third curve in Figs. 9 and 10, at every "
+        "10 km/h (default: on when this build has it)",
+    )
+    p.add_argument(
+        "--no-kalker", dest="with_kalker", action="store_false", help="leave the Kalker curve out"
+    )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="parallel simulations and contact-solve threads (default: number of CPUs)",
+    )
+    p.add_argument(
+        "--cache-dir",
+        default=None,
+        metavar="DIR",
+        help="directory of cached contact tables, shared between runs (default: the tables/ "
+        "folder of the previous output in --out)",
+    )
+    p.add_argument(
+        "--speeds",
+        default=None,
+        metavar="KMH",
+        help="override the speeds of Figs. 9 and 10 in km/h (START:STOP:STEP or a comma list)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+    p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser(
+        "table",
+        help="compute a non-Hertzian contact table (approach vs force and flat position)",
+        description="Solve Kalker's normal contact problem for every (position, force) pair, fit "
+        "eq. 10 per position, and write the table (.npz), optionally as CSV and a plot.",
+        formatter_class=_Fmt,
+    )
+    _add_flat(p, allow_none=False)
+    _add_table_grid(p)
+    p.add_argument("--out", required=True, metavar="FILE.npz", help="table file to write (.npz)")
+    p.add_argument(
+        "--csv",
+        default=None,
+        metavar="FILE.csv",
+        help="also write the table as CSV (s in mm, force in kN, approach in um, fit a and K)",
+    )
+    p.add_argument(
+        "--plot", default=None, metavar="FILE.png", help="also plot approach vs force and position"
+    )
+    p.set_defaults(func=cmd_table)
+
+    p = sub.add_parser(
+        "simulate",
+        help="one run of the vehicle-track model through a flat",
+        description="Run the coupled vehicle-track model from static equilibrium through the "
+        "flat and write the contact force history (CSV or NPZ); prints the peak force.",
+        formatter_class=_Fmt,
+    )
+    _add_case(p)
+    _add_flat(p)
+    p.add_argument(
+        "--speed", required=True, metavar="KMH", help="vehicle speed in km/h (must be > 0)"
+    )
+    _add_sim(p)
+    p.add_argument(
+        "--out",
+        default=None,
+        metavar="FILE",
+        help="write the history: .csv (time in s, forces in kN, displacements in mm) or .npz (SI)",
+    )
+    p.add_argument("--plot", default=None, metavar="FILE.png", help="plot the contact force")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser(
+        "sweep",
+        help="peak contact force over speeds (or a study file, locally or on Dask)",
+        description="Either a speed sweep of one track and flat (--speeds) written as CSV, or a "
+        "parameter study described by a TOML file (--study), run on threads, processes or a "
+        "Dask cluster (--scheduler) into a resumable Parquet store (--out DIR).",
+        formatter_class=_Fmt,
+    )
+    _add_case(p)
+    _add_flat(p)
+    p.add_argument(
+        "--speeds",
+        default="10:200:10",
+        metavar="KMH",
+        help="speeds in km/h: START:STOP:STEP (inclusive) or a comma list",
+    )
+    _add_sim(p)
+    p.add_argument(
+        "--jobs", type=int, default=None, metavar="N", help="parallel runs (default: CPUs)"
+    )
+    p.add_argument(
+        "--study",
+        default=None,
+        metavar="FILE.toml",
+        help="run the study described in this TOML file instead (see docs/distributed.md)",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDR",
+        help="with --study: 'threads' (default), 'processes' or a Dask scheduler address "
+        "such as tcp://host:8786",
+    )
+    p.add_argument(
+        "--out",
+        default=None,
+        metavar="PATH",
+        help="speed sweep: CSV file of the rows (peak force in N); with --study: directory of "
+        "the resumable Parquet store",
+    )
+    p.add_argument(
+        "--csv",
+        default=None,
+        metavar="FILE.csv",
+        help="with --study: also write all result rows as CSV",
+    )
+    p.add_argument("--plot", default=None, metavar="FILE.png", help="plot peak force vs speed")
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser(
+        "params",
+        help="write a built-in track case file (TOML) to stdout, as a template to edit",
+        description="Write the built-in TOML case file to stdout, e.g. 'wheelflat params case-a "
+        "> mytrack.toml', then edit it and pass it with --case mytrack.toml. The values are "
+        "reconstructions (the paper's Table 1 is lost); SI units.",
+        formatter_class=_Fmt,
+    )
+    p.add_argument("which", choices=["case-a", "case-b"], help="which case file")
+    p.set_defaults(func=cmd_params)
+    return top
+
+
+# ---------------------------------------------------------------------------------------------
+# Building objects from the options
+
+
+def _mm(args, name: str, option: str) -> float | None:
+    v = getattr(args, name)
+    if v is None:
+        return None
+    x = parse_quantity(v, "length", "mm", option)
+    if not x > 0:
+        raise CliError(f"invalid {option}: got {v!r}, expected a length > 0")
+    return x
+
+
+def make_flat(args) -> Any:
+    """The flat described by the --flat* options (None for 'none')."""
+    from . import geometry
+
+    kind = args.flat
+    if kind == "none":
+        return None
+    length = _mm(args, "flat_length", "--flat-length")
+    depth = _mm(args, "flat_depth", "--flat-depth")
+    r = _mm(args, "wheel_radius", "--wheel-radius")
+    rr = _mm(args, "rail_radius", "--rail-radius")
+    if kind == "fresh":
+        if length is None and depth is None:
+            length = 0.05
+        return geometry.FreshFlat(length=length, depth=depth, wheel_radius=r, rail_radius=rr)
+    if depth is None:
+        depth = geometry.fresh_flat_depth(0.05, r)
+    if kind == "cosine":
+        if length is None:
+            length = math.pi * math.sqrt(2 * r * depth)
+        return geometry.CosineFlat(depth, length, wheel_radius=r, rail_radius=rr)
+    cls = geometry.RoundedFlat if kind == "rounded" else geometry.IntermediateFlat
+    return cls(depth, length, wheel_radius=r, rail_radius=rr)
+
+
+def make_track(case: str) -> Any:
+    """A track from 'case-a', 'case-b' or a TOML case file."""
+    from .dynamics import Track
+
+    if case in ("case-a", "case_a", "a", "A"):
+        return Track.case_a()
+    if case in ("case-b", "case_b", "b", "B"):
+        return Track.case_b()
+    p = Path(case)
+    if not p.is_file():
+        raise CliError(
+            f"invalid --case: got {case!r}, expected 'case-a', 'case-b' or an existing TOML file"
+        )
+    try:
+        return Track.from_toml(p)
+    except ValueError as e:
+        msg = str(e)
+        if "expected a number" in msg and "got '" in msg:
+            msg += " (case files take plain numbers in SI units: m, kg, N, Pa, s)"
+        raise CliError(msg) from None
+
+
+def _grid(text: str) -> tuple[int, int]:
+    m = re.fullmatch(r"\s*(\d+)\s*[xX,]\s*(\d+)\s*", text)
+    if not m:
+        raise CliError(f"invalid --grid: got {text!r}, expected NXxNY such as 50x50")
+    return int(m.group(1)), int(m.group(2))
+
+
+def _forces(text: str | None) -> list[float]:
+    import numpy as np
+
+    if text is None:
+        return list(np.geomspace(10e3, 250e3, 20))
+    f = parse_values(text, "force", "kN", "--forces")
+    _positive(f, "--forces", "kN", 1e3)
+    return f
+
+
+def _positions(text: str) -> list[float]:
+    return parse_values(text, "length", "mm", "--positions")
+
+
+def _build_table(flat, args) -> Any:
+    from .tables import contact_table
+
+    return contact_table(
+        flat, _positions(args.positions), _forces(args.forces), grid=_grid(args.grid), tol=args.tol
+    )
+
+
+def _load_or_build_table(flat, args) -> Any:
+    from .tables import ContactTable
+
+    if args.table is not None:
+        if not Path(args.table).is_file():
+            raise CliError(f"invalid --table: {args.table!r} is not a file")
+        return ContactTable.load(args.table, flat=flat)
+    if flat is None:
+        raise CliError("invalid --contact table: a table needs a flat (not --flat none)")
+    ns = argparse.Namespace(positions="-60:60:1", forces=None, grid="50x50", tol=1e-8)
+    _say("computing the contact table for this flat (121 x 20 solves) ...")
+    return _build_table(flat, ns)
+
+
+def _say(msg: str) -> None:
+    sys.stderr.write(f"wheelflat: {msg}\n")
+    sys.stderr.flush()
+
+
+def _writable_file(path: str, option: str) -> Path:
+    p = Path(path)
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise CliError(f"invalid {option}: directory {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise CliError(f"invalid {option}: cannot write to directory {str(parent)!r}")
+    if p.is_dir():
+        raise CliError(f"invalid {option}: {path!r} is a directory, expected a file name")
+    return p
+
+
+def _sim_kwargs(args) -> dict[str, Any]:
+    kw: dict[str, Any] = {"integrator": args.integrator}
+    for name, opt in (
+        ("time_before", "--time-before"),
+        ("time_after", "--time-after"),
+        ("output_step", "--output-step"),
+    ):
+        v = parse_quantity(getattr(args, name), "time", "ms", opt)
+        if v < 0 or (name == "output_step" and v == 0):
+            raise CliError(f"invalid {opt}: got {getattr(args, name)!r}, expected a time >= 0")
+        kw[name] = v
+    return kw
+
+
+def _contacts(text: str, allow_many: bool) -> list[str]:
+    items = [c.strip() for c in text.split(",") if c.strip()]
+    for c in items:
+        if c not in ("hertz", "table", "kalker"):
+            raise CliError(f"invalid --contact: got {c!r}, expected hertz, table or kalker")
+    if not items or (len(items) > 1 and not allow_many):
+        raise CliError(f"invalid --contact: got {text!r}, expected one of hertz, table, kalker")
+    return items
+
+
+# ---------------------------------------------------------------------------------------------
+# Commands
+
+
+def cmd_reproduce(args) -> int:
+    from .reproduce import ReproduceConfig, reproduce
+
+    if args.jobs is not None and args.jobs < 1:
+        raise CliError(f"invalid --jobs: got {args.jobs}, expected an integer >= 1")
+    speeds = None
+    if args.speeds is not None:
+        speeds = [round(v * 3.6, 9) for v in parse_values(args.speeds, "speed", "km/h", "--speeds")]
+        _positive(speeds, "--speeds", "km/h", 1.0)
+    cfg = ReproduceConfig(
+        out=Path(args.out),
+        quick=args.quick,
+        with_kalker=args.with_kalker,
+        jobs=args.jobs,
+        cache_dir=Path(args.cache_dir) if args.cache_dir else None,
+        speeds_kmh=speeds,
+        verbose=not args.quiet,
+    )
+    summary = reproduce(cfg)
+    failed = [k for k, c in summary["checks"].items() if not c["holds"]]
+    print(f"{Path(args.out) / 'report.md'}")
+    if failed:
+        _say("findings of the paper not reproduced: " + ", ".join(failed) + " (see the report)")
+    return 0
+
+
+def cmd_table(args) -> int:
+    import numpy as np
+
+    out = _writable_file(args.out, "--out")
+    if args.csv:
+        _writable_file(args.csv, "--csv")
+    if args.plot:
+        _writable_file(args.plot, "--plot")
+    flat = make_flat(args)
+    table = _build_table(flat, args)
+    path = out if out.suffix == ".npz" else out.with_name(out.name + ".npz")
+    table.save(path)
+    fit = table.fit()
+    if args.csv:
+        from .reproduce import write_csv
+
+        rows = []
+        for i, p in enumerate(table.positions):
+            for j, f in enumerate(table.forces):
+                rows.append((p * 1e3, f / 1e3, table.approach[i, j] * 1e6, fit.a[i], fit.K[i]))
+        write_csv(
+            Path(args.csv), ["s_mm", "force_kN", "approach_um", "fit_a", "fit_K_N_per_m^a"], rows
+        )
+    if args.plot:
+        from .plotting import table_figure
+
+        table_figure(table).savefig(args.plot, dpi=130)
+    i0 = int(np.argmin(np.abs(table.positions)))
+    print(
+        f"{path}: {table.positions.size} positions x {table.forces.size} forces; fitted a from "
+        f"{fit.a.min():.3f} to {fit.a.max():.3f} (a = {fit.a[i0]:.3f} at s = "
+        f"{table.positions[i0] * 1e3:g} mm)"
+    )
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    import numpy as np
+
+    from .dynamics import simulate
+
+    speed = parse_quantity(args.speed, "speed", "km/h", "--speed")
+    if not speed > 0:
+        raise CliError(f"invalid --speed: got {args.speed!r}, expected a speed > 0 km/h")
+    if args.out:
+        _writable_file(args.out, "--out")
+    if args.plot:
+        _writable_file(args.plot, "--plot")
+    contact = _contacts(args.contact, allow_many=False)[0]
+    track = make_track(args.case)
+    flat = make_flat(args)
+    kw = _sim_kwargs(args)
+    if contact == "table":
+        kw["table"] = _load_or_build_table(flat, args)
+        kw["table_method"] = args.table_method
+    r = simulate(track, None, flat, speed=speed, contact=contact, **kw)
+    if args.out:
+        fw = r.settings["flat_wheel"]
+        if args.out.endswith(".npz"):
+            np.savez(
+                args.out,
+                time=r.time,
+                contact_force=r.contact_force,
+                approach=r.approach,
+                wheel_displacement=r.wheel_displacement,
+                rail_displacement=r.rail_displacement,
+                flat_position=r.flat_position,
+                irregularity=r.irregularity,
+            )
+        else:
+            from .reproduce import write_csv
+
+            write_csv(
+                Path(args.out),
+                [
+                    "time_s",
+                    "flat_position_mm",
+                    "irregularity_mm",
+                    "force_flat_wheel_kN",
+                    "force_other_wheel_kN",
+                    "approach_flat_wheel_um",
+                    "wheel_displacement_mm",
+                    "rail_displacement_mm",
+                ],
+                zip(
+                    r.time,
+                    r.flat_position * 1e3,
+                    r.irregularity * 1e3,
+                    r.contact_force[fw] / 1e3,
+                    r.contact_force[1 - fw] / 1e3,
+                    r.approach[fw] * 1e6,
+                    r.wheel_displacement[fw] * 1e3,
+                    r.rail_displacement[fw] * 1e3,
+                    strict=True,
+                ),
+            )
+    if args.plot:
+        from .plotting_dynamics import history_figure
+
+        history_figure(
+            {f"{contact}": r}, title=f"{track.name}, {args.flat} flat, {speed * 3.6:g} km/h"
+        ).savefig(args.plot, dpi=130)
+    lost = r.lost_contact_duration
+    print(
+        f"peak contact force {r.peak_force / 1e3:.1f} kN at t = {r.peak_time * 1e3:.2f} ms "
+        f"(static {r.static_force[r.settings['flat_wheel']] / 1e3:.1f} kN); "
+        f"loss of contact {lost * 1e3:.2f} ms"
+    )
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    if args.study is not None:
+        return _sweep_study(args)
+    from .dynamics import sweep
+
+    if args.jobs is not None and args.jobs < 1:
+        raise CliError(f"invalid --jobs: got {args.jobs}, expected an integer >= 1")
+    speeds = [round(v * 3.6, 9) for v in parse_values(args.speeds, "speed", "km/h", "--speeds")]
+    _positive(speeds, "--speeds", "km/h", 1.0)
+    if args.out:
+        _writable_file(args.out, "--out")
+    if args.plot:
+        _writable_file(args.plot, "--plot")
+    contacts = _contacts(args.contact, allow_many=True)
+    track = make_track(args.case)
+    flat = make_flat(args)
+    kw = _sim_kwargs(args)
+    if "table" in contacts:
+        kw["table"] = _load_or_build_table(flat, args)
+        kw["table_method"] = args.table_method
+    rows = sweep(track, None, flat, speeds, contact=contacts, workers=args.jobs, **kw)
+    text = rows.to_csv(args.out) if args.out else rows.to_csv()
+    if not args.out:
+        sys.stdout.write(text)
+    if args.plot:
+        from .plotting_dynamics import peak_figure
+
+        peak_figure(list(rows), title=f"{track.name}, {args.flat} flat").savefig(args.plot, dpi=130)
+    if args.out:
+        best = max(rows, key=lambda r: r["peak_force"])
+        print(
+            f"{args.out}: {len(rows)} runs; largest peak {best['peak_force'] / 1e3:.1f} kN "
+            f"({best['contact']}, {best['speed_kmh']:g} km/h)"
+        )
+    return 0
+
+
+def _sweep_study(args) -> int:
+    from .distributed import run_study_file
+
+    if not Path(args.study).is_file():
+        raise CliError(f"invalid --study: {args.study!r} is not a file")
+    if args.csv:
+        _writable_file(args.csv, "--csv")
+    if args.out:
+        p = Path(args.out)
+        if p.exists() and not p.is_dir():
+            raise CliError(f"invalid --out: {args.out!r} exists and is not a directory")
+    frame = run_study_file(args.study, scheduler=args.scheduler, out=args.out)
+    n = len(frame)
+    if args.csv:
+        frame.to_csv(args.csv, index=False)
+    if args.out or args.csv:
+        print(
+            f"{n} runs"
+            + (f"; store {args.out}" if args.out else "")
+            + (f"; CSV {args.csv}" if args.csv else "")
+        )
+    else:
+        sys.stdout.write(frame.to_csv(index=False))
+    return 0
+
+
+def cmd_params(args) -> int:
+    name = {"case-a": "case_a.toml", "case-b": "case_b.toml"}[args.which]
+    sys.stdout.write(resources.files("wheelflat_rs").joinpath("data", name).read_text("utf-8"))
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def _one_line(e: BaseException) -> str:
+    msg = str(e) or e.__class__.__name__
+    if isinstance(e, OSError) and e.filename and str(e.filename) not in msg:
+        msg = f"{msg}: {e.filename}"
+    return " ".join(msg.split())
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``wheelflat`` console script; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    jobs = getattr(args, "jobs", None)
+    if isinstance(jobs, int) and jobs >= 1 and "RAYON_NUM_THREADS" not in os.environ:
+        os.environ["RAYON_NUM_THREADS"] = str(jobs)
+    prog = f"wheelflat {args.command}"
+    from ._core import WheelflatError
+
+    try:
+        return int(args.func(args) or 0)
+    except KeyboardInterrupt:
+        sys.stderr.write(f"{prog}: interrupted\n")
+        return 130
+    except BrokenPipeError:
+        return 0
+    except (ValueError, OSError, ImportError) as e:
+        hint = ""
+        if isinstance(e, ImportError):
+            hint = " (pip install wheelflat_rs[distributed])"
+        sys.stderr.write(f"{prog}: error: {_one_line(e)}{hint}\n")
+        return 2
+    except (WheelflatError, NotImplementedError, RuntimeError) as e:
+        sys.stderr.write(f"{prog}: error: {e.__class__.__name__}: {_one_line(e)}\n")
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

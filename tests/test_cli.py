@@ -1,0 +1,209 @@
+"""The ``wheelflat`` command line: help, parameters, units, bad input, small runs."""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tomllib
+from importlib import resources
+
+import numpy as np
+import pytest
+from wheelflat_rs import Track
+from wheelflat_rs.cli import CliError, build_parser, main, parse_quantity, parse_values
+
+UNIT_WORDS = ("mm", "kN", "km/h", "ms", "m/s", "SI", "Hz", "N)", "(N", "um")
+
+
+def _subparsers(parser):
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return action.choices
+    raise AssertionError("no sub-commands")
+
+
+def run(capsys, *argv):
+    rc = main(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_every_option_of_every_command_has_help():
+    subs = _subparsers(build_parser())
+    assert set(subs) == {"reproduce", "table", "simulate", "sweep", "params"}
+    for name, p in subs.items():
+        for a in p._actions:
+            if isinstance(a, argparse._HelpAction):
+                continue
+            assert a.help and len(a.help) > 10, (name, a.dest)
+            # an option taking a physical value names its unit
+            if a.metavar in ("MM", "KN", "KMH", "MS"):
+                assert any(u in a.help for u in UNIT_WORDS), (name, a.dest, a.help)
+
+
+@pytest.mark.parametrize("cmd", ["reproduce", "table", "simulate", "sweep", "params"])
+def test_help_exits_zero(cmd, capsys):
+    with pytest.raises(SystemExit) as e:
+        main([cmd, "--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    assert "usage: wheelflat " + cmd in out
+
+
+@pytest.mark.parametrize("which,file", [("case-a", "case_a.toml"), ("case-b", "case_b.toml")])
+def test_params_writes_the_builtin_case_file(which, file, capsys, tmp_path):
+    rc, out, err = run(capsys, "params", which)
+    assert rc == 0 and err == ""
+    text = resources.files("wheelflat_rs").joinpath("data", file).read_text("utf-8")
+    assert out == text
+    tomllib.loads(out)
+    # the template round-trips: a track read from it equals the built-in case
+    p = tmp_path / "mytrack.toml"
+    p.write_text(out)
+    builtin = Track.case_a() if which == "case-a" else Track.case_b()
+    assert Track.from_toml(p).to_dict() == builtin.to_dict()
+
+
+def test_parse_quantity_units():
+    assert parse_quantity("50", "speed", "km/h", "--speed") == pytest.approx(50 / 3.6)
+    assert parse_quantity("13.9 m/s", "speed", "km/h", "--speed") == pytest.approx(13.9)
+    assert parse_quantity("0.05m", "length", "mm", "--x") == pytest.approx(0.05)
+    assert parse_quantity("50", "length", "mm", "--x") == pytest.approx(0.05)
+    assert parse_quantity("100 kN", "force", "kN", "--f") == pytest.approx(1e5)
+    with pytest.raises(CliError, match="not a unit of a speed"):
+        parse_quantity("50 mm", "speed", "km/h", "--speed")
+    with pytest.raises(CliError, match="expected a number"):
+        parse_quantity("fast", "speed", "km/h", "--speed")
+
+
+def test_parse_values_ranges_and_lists():
+    v = parse_values("10:200:5", "speed", "km/h", "--speeds")
+    assert len(v) == 39
+    assert np.allclose(np.asarray(v) * 3.6, np.arange(10, 201, 5))
+    assert parse_values("40,50,70", "force", "kN", "--f") == [40e3, 50e3, 70e3]
+    assert parse_values("-60:60:30 mm", "length", "mm", "--p") == pytest.approx(
+        [-0.06, -0.03, 0.0, 0.03, 0.06]
+    )
+    with pytest.raises(CliError, match="START <= STOP"):
+        parse_values("10:5:1", "speed", "km/h", "--speeds")
+    with pytest.raises(CliError):
+        parse_values("1:2", "speed", "km/h", "--speeds")
+
+
+def _assert_one_line_error(rc, err):
+    assert rc != 0
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err and "error:" in lines[0]
+
+
+@pytest.mark.parametrize(
+    "argv,match",
+    [
+        (["simulate", "--speed", "-5"], "expected a speed > 0"),
+        (["simulate", "--speed", "0"], "expected a speed > 0"),
+        (["simulate", "--speed", "50 mm"], "not a unit of a speed"),
+        (["simulate", "--speed", "50", "--contact", "magic"], "invalid --contact"),
+        (["sweep", "--speeds", "-10:50:10"], "expected values > 0"),
+        (["sweep", "--speeds", "10,abc"], "invalid --speeds"),
+        (["simulate", "--speed", "50", "--flat-length", "-3"], "expected a length > 0"),
+        (["simulate", "--speed", "50", "--case", "nope.toml"], "invalid --case"),
+        (["simulate", "--speed", "50", "--out", "/nonexistent-dir/x.csv"], "does not exist"),
+        (["table", "--out", "t.npz", "--grid", "fifty"], "invalid --grid"),
+        (["table", "--out", "t.npz", "--forces", "-10,20"], "expected values > 0"),
+        (["reproduce", "--jobs", "0"], "invalid --jobs"),
+        (["reproduce", "--speeds", "-5,10"], "expected values > 0"),
+        (["simulate"], "required"),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
+def test_bad_input_is_one_line_error(argv, match, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    try:
+        rc = main(argv)
+    except SystemExit as e:  # argparse usage errors
+        rc = e.code
+    err = capsys.readouterr().err
+    _assert_one_line_error(rc, err)
+    assert match in err
+
+
+def _case_file(tmp_path, old, new):
+    text = resources.files("wheelflat_rs").joinpath("data", "case_a.toml").read_text("utf-8")
+    assert old in text
+    p = tmp_path / "case.toml"
+    p.write_text(text.replace(old, new, 1))
+    return p
+
+
+@pytest.mark.parametrize(
+    "old,new,match",
+    [
+        ("n_bays = 40", "n_bayz = 40", "unknown key"),
+        ("sleeper_spacing = 0.6", 'sleeper_spacing = "0.6 m"', "plain numbers in SI units"),
+        ("[ballast]", "[balast]", "unknown key"),
+        ("stiffness = 180e6", "stiffness = -180e6", "expected a finite number > 0"),
+    ],
+)
+def test_bad_case_file_is_one_line_error(old, new, match, capsys, tmp_path):
+    p = _case_file(tmp_path, old, new)
+    rc, _, err = run(capsys, "simulate", "--case", str(p), "--speed", "50")
+    _assert_one_line_error(rc, err)
+    assert match in err
+
+
+def test_reproduce_refuses_unwritable_or_foreign_out(capsys, tmp_path):
+    f = tmp_path / "afile"
+    f.write_text("x")
+    rc, _, err = run(capsys, "reproduce", "--out", str(f / "out"), "--quiet")
+    _assert_one_line_error(rc, err)
+    assert "cannot write output" in err
+    rc, _, err = run(capsys, "reproduce", "--out", str(f), "--quiet")
+    _assert_one_line_error(rc, err)
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "thesis.tex").write_text("precious")
+    rc, _, err = run(capsys, "reproduce", "--out", str(foreign), "--quiet")
+    _assert_one_line_error(rc, err)
+    assert "not written by" in err
+    assert (foreign / "thesis.tex").read_text() == "precious"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "mine"]
+
+
+def test_simulate_hertz_writes_history(capsys, tmp_path):
+    out = tmp_path / "run.csv"
+    png = tmp_path / "run.png"
+    rc, stdout, err = run(
+        capsys, "simulate", "--speed", "50", "--out", str(out), "--plot", str(png)
+    )
+    assert rc == 0, err
+    assert "peak contact force" in stdout
+    data = np.genfromtxt(out, delimiter=",", names=True)
+    assert data["time_s"].size > 100
+    # the printed peak is the largest force of the written history
+    peak = float(stdout.split("peak contact force ")[1].split(" kN")[0])
+    assert peak == pytest.approx(data["force_flat_wheel_kN"].max(), abs=0.05)
+    # before the flat arrives the wheel carries the static load
+    assert data["force_flat_wheel_kN"][0] == pytest.approx(100.0, rel=1e-3)
+    assert png.stat().st_size > 1000
+
+
+def test_sweep_hertz_csv(capsys, tmp_path):
+    out = tmp_path / "sweep.csv"
+    rc, stdout, err = run(capsys, "sweep", "--speeds", "30,60", "--out", str(out), "--jobs", "2")
+    assert rc == 0, err
+    rows = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
+    assert list(rows["speed_kmh"]) == [30.0, 60.0]
+    assert np.all(rows["peak_force"] > 100e3)
+
+
+def test_console_script_entry_point_no_traceback(tmp_path):
+    r = subprocess.run(
+        [sys.executable, "-m", "wheelflat_rs.cli", "simulate", "--speed", "-1"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert r.returncode == 2
+    assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
