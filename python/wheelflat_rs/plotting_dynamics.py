@@ -262,10 +262,10 @@ def write_histories_csv(
                         kind,
                         contact,
                         v,
-                        repr(float(t[n])),
-                        repr(float(tm[n])),
-                        repr(float(s[n])),
-                        repr(float(f0[n])),
-                        repr(float(f1[n])),
+                        f"{t[n]:.9g}",
+                        f"{tm[n]:.6f}",
+                        f"{s[n]:.6f}",
+                        f"{f0[n]:.6f}",
+                        f"{f1[n]:.6f}",
                     ]
                 )

@@ -167,6 +167,9 @@ def _make_tmp(out: Path) -> Path:
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+        umask = os.umask(0)
+        os.umask(umask)
+        tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; the output is not
     except OSError as e:
         raise OutputError(
             f"cannot write output to {str(out)!r}: {e.strerror or e} ({e.filename or out.parent})"
@@ -356,15 +359,18 @@ def history_agreement(
     support: float,
     static: float,
     settle: float = 0.01,
+    margin: float = 0.01,
 ) -> dict[str, float]:
     """How closely two force histories of the same run agree away from the impact.
 
-    The impact window is from when the flat's support (``|s| <= support/2``) reaches the
-    contact until ``settle`` s after it has left; outside it the largest difference is compared
+    The impact window is from when the flat's support, grown by ``margin`` (m) for the size of
+    the contact patch (``|s| <= support/2 + margin``), reaches the contact until ``settle`` s
+    after it has left; outside it the largest difference is compared
     with the largest difference inside it, both relative to the static load."""
     t = np.asarray(t)
     s = np.asarray(s)
-    on = np.abs(s) <= 0.5 * support
+    # the flat changes the contact from about one contact half-length before its support
+    on = np.abs(s) <= 0.5 * support + margin
     if not np.any(on):
         return {"impact_diff": 0.0, "outside_diff": 0.0, "outside_rms_diff": 0.0}
     t_in, t_out = float(t[on][0]), float(t[on][-1])
