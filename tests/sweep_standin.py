@@ -51,3 +51,69 @@ def failing_run(params, shared):
 
 def build_table(scale):
     return {"scale": scale}
+
+
+class CosineDip:
+    """A picklable flat for the dynamics: a cosine dip of ``depth`` over ``length``."""
+
+    def __init__(self, depth, length, wheel_radius=0.5):
+        self.depth, self.length, self.wheel_radius = depth, length, wheel_radius
+
+    def irregularity(self, s):
+        s = np.asarray(s, dtype=float)
+        inside = np.abs(s) < self.length / 2
+        return np.where(inside, 0.5 * self.depth * (1 + np.cos(2 * np.pi * s / self.length)), 0.0)
+
+
+class PowerLawTable:
+    """A contact table in the form the dynamics reads: positions and an eq. 10 fit per position
+    (here K grows a little away from the flat centre, so the table is not Hertz)."""
+
+    def __init__(self, k_hertz, n=41, half_width=0.04):
+        self.positions = np.linspace(0.0, half_width, n)
+        self.k = k_hertz * (0.8 + 0.2 * self.positions / half_width)
+
+    def fit(self):
+        return self.k, np.full_like(self.k, 1.5)
+
+
+BUILT_TABLES = []  # (pid, args) of every table built by make_table in this process
+
+
+def make_table(flat, positions, forces, scale=1.0):
+    """A table builder with the signature of wheelflat_rs.contact_table (for study files)."""
+    import os
+
+    BUILT_TABLES.append((os.getpid(), flat.depth, scale))
+    from wheelflat_rs import hertz_constant
+
+    return PowerLawTable(scale * hertz_constant(), n=len(positions), half_width=max(positions))
+
+
+def built_tables():
+    return list(BUILT_TABLES)
+
+
+def oscillator_run_with_pid(params, shared):
+    import os
+
+    return {**oscillator_run(params, shared), "pid": os.getpid()}
+
+
+# A study of contact-table runs: 4 distinct (flat, table) pairs x 3 speeds.
+TABLE_STUDY = """
+    [fixed]
+    flat.type = "sweep_standin:CosineDip"
+    flat.length = 0.05
+    contact = "table"
+    table.builder = "sweep_standin:make_table"
+    table.positions = [0.0, 0.01, 0.02, 0.03]
+    table.forces = [5e4, 1e5, 2e5]
+    simulate.time_before = 0.001
+    simulate.time_after = 0.004
+
+    [grid]
+    flat.depth = [1e-4, 3e-4]
+    table.scale = [1.0, 1.2]
+    speed_kmh = [40.0, 80.0, 120.0]
+"""

@@ -10,7 +10,46 @@ class IntegrationError(WheelflatError): ...
 
 # --- contact (crates/wheelflat-py/src/contact.rs) ---
 
+import numpy as np  # noqa: E402
+import numpy.typing as npt  # noqa: E402
+
+def combined_modulus(e1: float, nu1: float, e2: float, nu2: float) -> float: ...
+def hertz(
+    force: float, curvature_x: float, curvature_y: float, e_star: float
+) -> tuple[float, float, float, float, float, float]:
+    """(a, b, approach, p0, stiffness_constant, eccentricity)."""
+
+def influence_matrix(
+    nx: int, ny: int, dx: float, dy: float, e_star: float
+) -> npt.NDArray[np.float64]: ...
+def solve_normal(
+    gap: npt.NDArray[np.float64],
+    dx: float,
+    dy: float,
+    e_star: float,
+    force: float | None = None,
+    approach: float | None = None,
+    method: str = "auto",
+    tol: float = 1e-10,
+    max_iter: int = 2000,
+    initial_pressure: npt.NDArray[np.float64] | None = None,
+) -> dict[str, object]: ...
+def solve_normal_batch(
+    gaps: list[npt.NDArray[np.float64]],
+    dxs: npt.NDArray[np.float64],
+    dys: npt.NDArray[np.float64],
+    e_star: float,
+    forces: npt.NDArray[np.float64] | None = None,
+    approaches: npt.NDArray[np.float64] | None = None,
+    method: str = "auto",
+    tol: float = 1e-10,
+    max_iter: int = 2000,
+    initial_pressures: list[npt.NDArray[np.float64] | None] | None = None,
+) -> list[dict[str, object] | BaseException]: ...
+
 # --- geometry (crates/wheelflat-py/src/geometry.rs) ---
+
+from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402  (kept inside the section to keep sections apart)
 import numpy.typing as npt  # noqa: E402
@@ -51,4 +90,75 @@ class FlatGeometry:
         self, s: float, nx: int, ny: int, x_min: float, x_max: float, y_min: float, y_max: float
     ) -> tuple[npt.NDArray[np.float64], float, float, float, float]: ...
 
+def flat_contact_table(
+    flat: FlatGeometry,
+    positions: npt.NDArray[np.float64],
+    forces: npt.NDArray[np.float64],
+    nx: int,
+    ny: int,
+    e_star: float,
+    tol: float,
+    method: str,
+    max_iter: int,
+    margin: float,
+) -> dict[str, npt.NDArray[np.float64]]: ...
+def flat_contact(
+    flat: FlatGeometry,
+    s: float,
+    force: float | None,
+    approach: float | None,
+    nx: int,
+    ny: int,
+    e_star: float,
+    tol: float,
+    method: str,
+    max_iter: int,
+    margin: float,
+) -> dict[str, Any]: ...
+
 # --- dynamics (crates/wheelflat-py/src/dynamics.rs) ---
+
+from typing import Any
+
+import numpy as np
+
+class DynTrackModel:
+    """The modal track built from a parameter dict (see wheelflat_rs.dynamics.Track.to_dict)."""
+
+    def __init__(self, params: dict[str, Any]) -> None: ...
+    def rail_frequencies(self) -> np.ndarray: ...
+    def sleeper_frequencies(self) -> np.ndarray: ...
+    def named_position(self, name: str) -> float: ...
+    def default_flat_position(self) -> float: ...
+    def arrays(self) -> dict[str, Any]: ...
+    def receptance(self, frequencies: list[float], x: float) -> tuple[np.ndarray, np.ndarray]: ...
+
+def dyn_vehicle_matrices(
+    params: dict[str, Any],
+) -> tuple[
+    list[list[float]], list[list[float]], list[list[float]], list[float], list[list[float]]
+]: ...
+def dyn_hertz_constant(
+    wheel_radius: float,
+    rail_radius: float,
+    young: float,
+    poisson: float,
+    young_rail: float,
+    poisson_rail: float,
+) -> float: ...
+def dyn_simulate(
+    track: DynTrackModel,
+    vehicle_params: dict[str, Any],
+    contact: dict[str, Any],
+    irregularity: tuple[list[float], list[float]] | None,
+    wheel_radius: float,
+    settings: dict[str, Any],
+) -> dict[str, Any]: ...
+def dyn_initial_state(
+    track: DynTrackModel,
+    vehicle_params: dict[str, Any],
+    contact: dict[str, Any],
+    irregularity: tuple[list[float], list[float]] | None,
+    wheel_radius: float,
+    settings: dict[str, Any],
+) -> tuple[list[float], list[float], list[float], float, float]: ...

@@ -43,6 +43,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ._progress import Progress
 from .study import Run, Study, grid_runs, load_study
 
@@ -51,6 +53,8 @@ __all__ = [
     "ResultStore",
     "execute",
     "run_grid",
+    "sweep",
+    "SampledFlat",
     "run_study",
     "run_study_file",
 ]
@@ -376,6 +380,18 @@ def _iter_dask(
 # The engine
 
 
+def _check_picklable(run_fn: RunFn, shared: Mapping[str, Any], dumps: Callable) -> None:
+    """Fail early, naming the culprit, when something cannot travel to another process."""
+    for name, obj in [("run_fn", run_fn), *((f"shared[{k!r}]", v) for k, v in shared.items())]:
+        try:
+            dumps(obj)
+        except Exception as exc:
+            raise TypeError(
+                f"{name} ({type(obj).__name__}) cannot be pickled, so it cannot be sent to "
+                f"another process: {exc}. Use scheduler='threads', or a picklable object"
+            ) from exc
+
+
 def _default_window(n_workers: int) -> int:
     # Enough chunks in flight that no worker waits for a round trip to this process (measured:
     # a window of 4 tasks on 2 workers costs ~3x the per-task latency of a window of 32), few
@@ -403,8 +419,8 @@ def execute(
     ``run_fn(params, shared)`` must be picklable (a module-level function) for ``"processes"`` and
     Dask; it returns a mapping of outputs (scalars, or arrays stored as lists). ``shared`` maps
     names (those a run lists in ``Run.needs``) to objects passed once per worker (see the module
-    docs). ``chunk_size`` runs make one task (default: enough for about four tasks per worker,
-    at most 64 runs). ``window`` bounds the chunks in flight (default ``max(32, 4 * workers)``).
+    docs). ``chunk_size`` runs make one task (default: about sixteen tasks per worker, at most
+    64 runs a task). ``window`` bounds the chunks in flight (default ``max(32, 4 * workers)``).
     ``on_error="raise"`` stops at the first failing run; ``"record"`` stores the error message in
     an ``error`` column and goes on. ``on_chunk(n_done_chunks, rows)`` is called on this process
     after every chunk is collected (and stored): an exception there stops the sweep, keeping
@@ -463,11 +479,19 @@ def execute(
         )
 
     if client is not None:
+        # Dask falls back to cloudpickle (lambdas, functions of __main__), processes do not.
+        _check_picklable(run_fn, shared, _require("distributed.protocol.pickle", "Dask").dumps)
+    elif scheduler == "processes":
+        _check_picklable(run_fn, shared, pickle.dumps)
+    if client is not None:
         n_workers = max(sum(client.nthreads().values()), 1)
     else:
         n_workers = getattr(executor, "_max_workers", None) or os.cpu_count() or 1
     if chunk_size is None:
-        chunk_size = max(1, min(64, -(-len(todo) // (4 * n_workers)) if todo else 1))
+        # Sixteen chunks a worker keep the load balanced when run times differ (slow speeds
+        # take longer); 64 runs a chunk bound the loss when a worker dies, and the task count
+        # of huge studies. With the window, a chunk of one costs a few ms (see the benchmark).
+        chunk_size = max(1, min(64, -(-len(todo) // (16 * n_workers))))
     chunks = list(_chunks(todo, int(chunk_size)))
 
     tables = st.tables() if st is not None else []
@@ -542,6 +566,186 @@ def run_grid(
 
 
 # ---------------------------------------------------------------------------------------------
+# Sweeps of wheelflat_rs.sweep
+
+
+def _is_plain(value: Any) -> bool:
+    return value is None or isinstance(value, bool | int | float | str | np.generic)
+
+
+class SampledFlat:
+    """A flat given by its irregularity sampled on the grid that ``simulate`` evaluates.
+
+    Stands in, on other processes, for a flat object that cannot be pickled: at the sampled
+    positions it returns the very values the original flat gave (so results are identical);
+    elsewhere it interpolates linearly.
+    """
+
+    def __init__(self, s: np.ndarray, r: np.ndarray, length: float, wheel_radius: Any) -> None:
+        self.s, self.r = np.asarray(s, dtype=float), np.asarray(r, dtype=float)
+        self.length = length
+        if wheel_radius is not None:
+            self.wheel_radius = wheel_radius
+
+    def irregularity(self, s: Any) -> np.ndarray:
+        s = np.asarray(s, dtype=float)
+        if s.shape == self.s.shape and np.array_equal(s, self.s):
+            return self.r.copy()
+        return np.interp(s, self.s, self.r, left=0.0, right=0.0)
+
+
+def _portable_flat(flat: Any, kwargs: Mapping[str, Any]) -> Any:
+    if flat is None:
+        return None
+    try:
+        pickle.dumps(flat, protocol=5)
+        return flat
+    except Exception:
+        pass
+    import inspect
+
+    from . import dynamics
+
+    n = kwargs.get(
+        "irregularity_samples",
+        inspect.signature(dynamics.simulate).parameters["irregularity_samples"].default,
+    )
+    wr = kwargs.get("wheel_radius")
+    flat_wr = getattr(flat, "wheel_radius", None)
+    if wr is None:
+        wr = float(flat_wr) if flat_wr is not None else 0.5
+    s, r = dynamics._sample_flat(flat, n, float(wr))
+    return SampledFlat(s, r, float(flat.length), flat_wr)
+
+
+@dataclass(frozen=True)
+class _SweepSpec:
+    """What every run of a sweep shares: sent once to each worker."""
+
+    track: Any
+    vehicle: Any
+    flat: Any
+    kwargs: dict[str, Any]
+    objects: dict[str, Any]  # non-scalar values of ``vary``, by a content-hash name
+
+
+def _sweep_run(params: dict[str, Any], shared: Mapping[str, Any]) -> dict[str, Any]:
+    from . import dynamics
+
+    spec: _SweepSpec = shared["sweep"]
+    extra = {
+        k: (spec.objects[v] if isinstance(v, str) and v in spec.objects else v)
+        for k, v in params.items()
+        if k not in ("contact", "speed_kmh")
+    }
+    row = dynamics._sweep_row(
+        spec.track,
+        spec.vehicle,
+        spec.flat,
+        params["contact"],
+        extra,
+        params["speed_kmh"],
+        spec.kwargs,
+    )
+    return {k: v for k, v in row.items() if k not in params}
+
+
+def sweep(
+    track: Any,
+    vehicle: Any,
+    flat: Any,
+    speeds_kmh: Sequence[float],
+    *,
+    contact: str | Sequence[str] = "hertz",
+    vary: Mapping[str, Sequence[Any]] | None = None,
+    scheduler: Any = "threads",
+    store: str | os.PathLike | None = None,
+    workers: int | None = None,
+    progress: bool | None = None,
+    chunk_size: int | None = None,
+    on_error: str = "raise",
+    on_chunk: Callable[[int, list[dict[str, Any]]], None] | None = None,
+    **kwargs: Any,
+):
+    """:func:`wheelflat_rs.sweep` on the engine: the same runs and rows, as a DataFrame.
+
+    The rows are in the order of the local sweep (contact slowest, then ``vary``, speed
+    fastest), with the local sweep's columns plus ``run_id`` and ``run_index``. The track,
+    vehicle, flat and keywords (a contact ``table=`` among them) are sent to each worker once.
+    A flat that cannot be pickled is sent as its irregularity sampled where ``simulate`` samples
+    it (:class:`SampledFlat`). See :func:`execute` for the other arguments (``workers`` is its
+    ``max_workers``).
+    """
+    contacts = [contact] if isinstance(contact, str) else list(contact)
+    vary = dict(vary or {})
+    objects: dict[str, Any] = {}
+    grid: dict[str, list[Any]] = {"contact": contacts}
+    for name, values in vary.items():
+        if name in ("contact", "speed_kmh"):
+            raise ValueError(f"invalid vary: {name!r} has its own argument")
+        col = []
+        for v in values:
+            if _is_plain(v):
+                col.append(v)
+            else:
+                key = f"{name}:{_identify(v, f'vary[{name!r}]', store)}"
+                objects[key] = v
+                col.append(key)
+        grid[name] = col
+    grid["speed_kmh"] = [float(v) for v in speeds_kmh]
+    local = scheduler in (None, "threads")
+    spec = _SweepSpec(
+        track,
+        vehicle,
+        flat if local else _portable_flat(flat, kwargs),
+        dict(kwargs),
+        objects,
+    )
+    fp = _SweepSpec(track, vehicle, _portable_flat(flat, kwargs), dict(kwargs), {})
+    context = _identify(fp, "the track, vehicle, flat and keywords", store)
+    runs = [
+        Run(r.run_id, r.index, r.params, ("sweep",)) for r in grid_runs({}, grid, context=context)
+    ]
+    if hasattr(track, "model"):
+        track.model()  # build the modes once here (threads share them; checks the track early)
+    df = execute(
+        runs,
+        _sweep_run,
+        scheduler=scheduler,
+        store=store,
+        shared={"sweep": spec},
+        chunk_size=chunk_size,
+        max_workers=workers,
+        on_error=on_error,
+        on_chunk=on_chunk,
+        progress=progress,
+    )
+    # The local sweep's column order: the track's name first, then the parameters, the outputs.
+    first = ["run_id", "run_index", "track", *grid]
+    return df[[c for c in first if c in df.columns] + [c for c in df.columns if c not in first]]
+
+
+def _identify(obj: Any, what: str, store: Any) -> str:
+    """A content hash of ``obj``; without a store (nothing to resume) any unique name will do."""
+    try:
+        return content_key(_fingerprint(obj))
+    except Exception as exc:
+        if store is not None:
+            raise TypeError(
+                f"{what} cannot be pickled, so runs cannot be identified for a store: {exc}"
+            ) from exc
+        return uuid.uuid4().hex
+
+
+def _fingerprint(obj: Any) -> Any:
+    """A picklable stand-in of ``obj`` whose pickle identifies its content."""
+    params = getattr(obj, "params", None)
+    if callable(params):
+        return (type(obj).__qualname__, params())
+    return obj
+
+
+# ---------------------------------------------------------------------------------------------
 # Studies
 
 
@@ -559,6 +763,7 @@ def run_study(
     runs = study.runs()
     shared: dict[str, Any] = {}
     if run_fn is None:
+        _study_runner.check_study(study)
         run_fn = _study_runner.simulate_run
         runs, shared = _study_runner.attach_tables(runs)
     kwargs.setdefault("chunk_size", study.chunk_size)

@@ -107,7 +107,8 @@ class Rail:
 
 @dataclass
 class Sleeper:
-    """Sleeper: ``model="flexible"`` (free-free Timoshenko modes up to ``max_frequency`` Hz) or
+    """Sleeper: ``model="flexible"`` (free-free Timoshenko modes up to ``max_frequency`` Hz, plus
+    two static-correction modes for the rail-seat loads unless ``static_correction=False``) or
     ``"rigid"`` (heave and pitch only)."""
 
     model: str = "flexible"
@@ -121,6 +122,7 @@ class Sleeper:
     damping_ratio: float = 0.03
     max_frequency: float = 3000.0
     n_elements: int = 160
+    static_correction: bool = True
 
     def __post_init__(self) -> None:
         if self.model not in ("flexible", "rigid"):
@@ -142,6 +144,11 @@ class Sleeper:
             ),
             ("damping_ratio",),
         )
+        if not isinstance(self.static_correction, bool):
+            raise ValueError(
+                f"invalid sleeper.static_correction: got {self.static_correction!r}, "
+                "expected true or false"
+            )
         if not isinstance(self.n_elements, int) or not 8 <= self.n_elements <= 2000:
             raise ValueError(
                 f"invalid sleeper.n_elements: got {self.n_elements!r}, expected an int in [8, 2000]"
@@ -241,8 +248,9 @@ class Track:
             raise ValueError(f"{source}: not valid TOML: {e}") from None
         for key in data:
             if key not in _SECTIONS | _TOP:
-                raise ValueError(f"{source}: unknown key {key!r} (expected one of "
-                                 f"{sorted(_SECTIONS | _TOP)})")
+                raise ValueError(
+                    f"{source}: unknown key {key!r} (expected one of {sorted(_SECTIONS | _TOP)})"
+                )
 
         def section(name: str, allowed: Iterable[str]) -> dict[str, Any]:
             sec = data.get(name, {})
@@ -526,8 +534,14 @@ def _mirror(pos: np.ndarray, *cols: np.ndarray) -> tuple[np.ndarray, ...]:
 
 
 def _contact_spec(
-    contact: str, table: Any, table_method: str | None, k_hertz: float | None, wheel_radius: float,
-    rail_radius: float, E: float, nu: float,
+    contact: str,
+    table: Any,
+    table_method: str | None,
+    k_hertz: float | None,
+    wheel_radius: float,
+    rail_radius: float,
+    E: float,
+    nu: float,
 ) -> dict[str, Any]:
     if contact == "hertz":
         if k_hertz is None:
@@ -609,9 +623,7 @@ def _sample_flat(flat: Any, n: int, wheel_radius: float) -> tuple[np.ndarray, np
     s = np.linspace(-0.5 * length, 0.5 * length, n)
     r = np.asarray(flat.irregularity(s), dtype=float).ravel()
     if r.shape != s.shape:
-        raise ValueError(
-            f"invalid flat.irregularity: returned shape {r.shape}, expected {s.shape}"
-        )
+        raise ValueError(f"invalid flat.irregularity: returned shape {r.shape}, expected {s.shape}")
     if not np.all(np.isfinite(r)):
         raise ValueError("invalid flat.irregularity: returned NaN or infinity")
     return s, r
@@ -627,6 +639,89 @@ def _speed(speed: float | None, speed_kmh: float | None) -> float:
             f"{' m/s' if speed is not None else ' km/h'}, expected a finite speed > 0"
         )
     return v
+
+
+def _prepare(
+    track: Track,
+    vehicle: Vehicle | None,
+    flat: Any,
+    speed: float | None = None,
+    *,
+    speed_kmh: float | None = None,
+    contact: str = "hertz",
+    table: Any = None,
+    table_method: str | None = None,
+    integrator: str = "rk45",
+    rtol: float = 1e-6,
+    atol: float = 1e-10,
+    max_step: float = 1e-4,
+    step: float | None = None,
+    flat_wheel: int | str = 0,
+    flat_position: float | None = None,
+    time_before: float = 0.002,
+    time_after: float = 0.025,
+    output_step: float = 1e-5,
+    irregularity_samples: int = 2001,
+    k_hertz: float | None = None,
+    wheel_radius: float | None = None,
+    rail_radius: float = 0.3,
+    E: float = 210e9,
+    nu: float = 0.3,
+) -> tuple:
+    """Validated inputs of a run: (model, vehicle, contact spec, irregularity, wheel radius,
+    settings). Shared by :func:`simulate` and the benchmark's independent baseline."""
+    v = _speed(speed, speed_kmh)
+    if vehicle is None:
+        vehicle = Vehicle.default()
+    if flat_wheel in ("left", 0):
+        fw = 0
+    elif flat_wheel in ("right", 1):
+        fw = 1
+    else:
+        raise ValueError(f"invalid flat_wheel: got {flat_wheel!r}, expected 0/'left' or 1/'right'")
+    if wheel_radius is None:
+        wr = _get(flat, "wheel_radius") if flat is not None else None
+        wheel_radius = float(wr) if wr is not None else 0.5
+    _check("wheel_radius", wheel_radius, positive=True)
+    spec = _contact_spec(contact, table, table_method, k_hertz, wheel_radius, rail_radius, E, nu)
+    model = track.model()
+    if integrator == "rk4" and step is None:
+        wmax = (
+            2
+            * math.pi
+            * max(
+                float(np.max(model.rail_frequencies())), float(np.max(model.sleeper_frequencies()))
+            )
+        )
+        step = 0.5 / wmax
+    for name, val in (
+        ("rtol", rtol),
+        ("atol", atol),
+        ("max_step", max_step),
+        ("output_step", output_step),
+    ):
+        _check(name, val, positive=True)
+    _check("time_before", time_before, nonneg=True)
+    _check("time_after", time_after, nonneg=True)
+    if flat_position is not None:
+        _check("flat_position", flat_position)
+    settings = {
+        "speed": v,
+        "speed_kmh": v * 3.6,
+        "flat_wheel": fw,
+        "flat_position": None if flat_position is None else float(flat_position),
+        "time_before": float(time_before),
+        "time_after": float(time_after),
+        "output_step": float(output_step),
+        "integrator": integrator,
+        "rtol": float(rtol),
+        "atol": float(atol),
+        "max_step": float(max_step),
+        "step": float(step) if step is not None else 0.0,
+    }
+    irr = None if flat is None else _sample_flat(flat, irregularity_samples, wheel_radius)
+    irr_arg = None if irr is None else (irr[0].tolist(), irr[1].tolist())
+    return model, vehicle, spec, irr_arg, wheel_radius, settings, irr, flat
 
 
 def simulate(
@@ -667,53 +762,32 @@ def simulate(
     ``output_step`` s. The flat meets the rail at ``flat_position`` (m along the rail; default
     :meth:`Track.default_flat_position`).
     """
-    v = _speed(speed, speed_kmh)
-    if vehicle is None:
-        vehicle = Vehicle.default()
-    if flat_wheel in ("left", 0):
-        fw = 0
-    elif flat_wheel in ("right", 1):
-        fw = 1
-    else:
-        raise ValueError(f"invalid flat_wheel: got {flat_wheel!r}, expected 0/'left' or 1/'right'")
-    if wheel_radius is None:
-        wr = _get(flat, "wheel_radius") if flat is not None else None
-        wheel_radius = float(wr) if wr is not None else 0.5
-    _check("wheel_radius", wheel_radius, positive=True)
-    spec = _contact_spec(contact, table, table_method, k_hertz, wheel_radius, rail_radius, E, nu)
-    model = track.model()
-    if integrator == "rk4" and step is None:
-        wmax = 2 * math.pi * max(
-            float(np.max(model.rail_frequencies())), float(np.max(model.sleeper_frequencies()))
-        )
-        step = 0.5 / wmax
-    for name, val in (
-        ("rtol", rtol),
-        ("atol", atol),
-        ("max_step", max_step),
-        ("output_step", output_step),
-    ):
-        _check(name, val, positive=True)
-    _check("time_before", time_before, nonneg=True)
-    _check("time_after", time_after, nonneg=True)
-    if flat_position is not None:
-        _check("flat_position", flat_position)
-    settings = {
-        "speed": v,
-        "speed_kmh": v * 3.6,
-        "flat_wheel": fw,
-        "flat_position": None if flat_position is None else float(flat_position),
-        "time_before": float(time_before),
-        "time_after": float(time_after),
-        "output_step": float(output_step),
-        "integrator": integrator,
-        "rtol": float(rtol),
-        "atol": float(atol),
-        "max_step": float(max_step),
-        "step": float(step) if step is not None else 0.0,
-    }
-    irr = None if flat is None else _sample_flat(flat, irregularity_samples, wheel_radius)
-    irr_arg = None if irr is None else (irr[0].tolist(), irr[1].tolist())
+    model, vehicle, spec, irr_arg, wheel_radius, settings, irr, flat = _prepare(
+        track,
+        vehicle,
+        flat,
+        speed,
+        speed_kmh=speed_kmh,
+        contact=contact,
+        table=table,
+        table_method=table_method,
+        integrator=integrator,
+        rtol=rtol,
+        atol=atol,
+        max_step=max_step,
+        step=step,
+        flat_wheel=flat_wheel,
+        flat_position=flat_position,
+        time_before=time_before,
+        time_after=time_after,
+        output_step=output_step,
+        irregularity_samples=irregularity_samples,
+        k_hertz=k_hertz,
+        wheel_radius=wheel_radius,
+        rail_radius=rail_radius,
+        E=E,
+        nu=nu,
+    )
     out = _core.dyn_simulate(model, vehicle.to_dict(), spec, irr_arg, wheel_radius, settings)
     settings.update(
         contact=contact,
@@ -809,12 +883,20 @@ def sweep(
     vary: dict[str, Sequence[Any]] | None = None,
     workers: int | None = None,
     progress: bool | None = None,
+    scheduler: Any = None,
+    store: str | os.PathLike[str] | None = None,
     **kwargs: Any,
 ) -> SweepTable:
     """Runs :func:`simulate` over ``speeds_kmh`` (x every ``contact`` given, x every combination
     of the keyword values in ``vary``) on a thread pool (each run releases the GIL), with a
     progress bar on a terminal. Other keywords go to every run. Returns one row per run, in the
-    order of the arguments, whatever the number of workers."""
+    order of the arguments, whatever the number of workers.
+
+    With ``scheduler`` (``"threads"``, ``"processes"``, a ``dask.distributed.Client`` or a
+    scheduler address ``"tcp://host:8786"``) or ``store`` (a directory: results written as they
+    finish, an interrupted sweep resumed), the runs go through :mod:`wheelflat_rs.distributed`
+    instead and the result is a pandas DataFrame with the same rows (plus ``run_id`` and
+    ``run_index``); ``pip install wheelflat_rs[distributed]``."""
     speeds = [float(s) for s in np.asarray(speeds_kmh, dtype=float).ravel()]
     if not speeds:
         raise ValueError("invalid speeds_kmh: empty")
@@ -834,27 +916,27 @@ def sweep(
         workers = min(len(jobs), os.cpu_count() or 1)
     if not isinstance(workers, int) or workers < 1:
         raise ValueError(f"invalid workers: got {workers!r}, expected an int >= 1")
+    if scheduler is not None or store is not None:
+        from . import distributed
+
+        return distributed.sweep(
+            track,
+            vehicle,
+            flat,
+            speeds,
+            contact=contacts,
+            vary=vary,
+            workers=workers,
+            progress=progress,
+            scheduler=scheduler,
+            store=store,
+            **kwargs,
+        )
     track.model()  # build the shared modes once, before the threads start
 
     def run(job):
         c, extra, s = job
-        t0 = _time.perf_counter()
-        r = simulate(track, vehicle, flat, speed_kmh=s, contact=c, **{**kwargs, **extra})
-        dt = _time.perf_counter() - t0
-        fw = r.settings["flat_wheel"]
-        row = {"track": track.name, "contact": c, **extra, "speed_kmh": s}
-        row.update(
-            speed=r.settings["speed"],
-            peak_force=r.peak_force,
-            peak_time=r.peak_time,
-            static_force=float(r.static_force[fw]),
-            min_force=float(np.min(r.contact_force[fw])),
-            lost_contact=bool(any(w == fw for (w, _, _) in r.lost_contact)),
-            lost_contact_duration=r.lost_contact_duration,
-            rhs_evaluations=int(r.stats["rhs_evaluations"]),
-            wall_time=dt,
-        )
-        return row
+        return _sweep_row(track, vehicle, flat, c, extra, s, kwargs)
 
     rows: list[dict[str, Any]] = [None] * len(jobs)  # type: ignore[list-item]
     with Progress(len(jobs), desc="sweep", enabled=progress) as bar:
@@ -871,3 +953,32 @@ def sweep(
                     rows[futs[fut]] = fut.result()
                     bar.update()
     return SweepTable(rows)
+
+
+def _sweep_row(
+    track: Track,
+    vehicle: Vehicle | None,
+    flat: Any,
+    contact: str,
+    extra: dict[str, Any],
+    speed_kmh: float,
+    kwargs: dict[str, Any],
+) -> dict[str, Any]:
+    """One sweep run: its parameters and outputs (shared by the local and distributed sweeps)."""
+    t0 = _time.perf_counter()
+    r = simulate(track, vehicle, flat, speed_kmh=speed_kmh, contact=contact, **{**kwargs, **extra})
+    dt = _time.perf_counter() - t0
+    fw = r.settings["flat_wheel"]
+    row = {"track": track.name, "contact": contact, **extra, "speed_kmh": speed_kmh}
+    row.update(
+        speed=r.settings["speed"],
+        peak_force=r.peak_force,
+        peak_time=r.peak_time,
+        static_force=float(r.static_force[fw]),
+        min_force=float(np.min(r.contact_force[fw])),
+        lost_contact=bool(any(w == fw for (w, _, _) in r.lost_contact)),
+        lost_contact_duration=r.lost_contact_duration,
+        rhs_evaluations=int(r.stats["rhs_evaluations"]),
+        wall_time=dt,
+    )
+    return row
