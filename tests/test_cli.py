@@ -207,3 +207,53 @@ def test_console_script_entry_point_no_traceback(tmp_path):
     )
     assert r.returncode == 2
     assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+
+
+def test_sweep_study_file_runs_through_the_study_engine(capsys, tmp_path):
+    pytest.importorskip("pandas")
+    pytest.importorskip("pyarrow")
+    study = tmp_path / "study.toml"
+    study.write_text(
+        "[study]\n"
+        'name = "cli"\n'
+        "[fixed]\n"
+        'contact = "hertz"\n'
+        'track.preset = "case_a"\n'
+        'flat.type = "fresh"\n'
+        "flat.length = 0.05\n"
+        "[grid]\n"
+        "speed_kmh = [30.0, 60.0]\n"
+    )
+    store = tmp_path / "store"
+    table = tmp_path / "rows.csv"
+    rc, stdout, err = run(
+        capsys, "sweep", "--study", str(study), "--out", str(store), "--csv", str(table)
+    )
+    assert rc == 0, err
+    assert "2 runs" in stdout
+    rows = _read_csv(table)
+    assert sorted(float(r["speed_kmh"]) for r in rows) == [30.0, 60.0]
+    assert any(store.iterdir())
+    # the same runs through 'sweep --speeds' give the same peaks
+    out = tmp_path / "sweep.csv"
+    rc, _, err = run(capsys, "sweep", "--speeds", "30,60", "--out", str(out), "--jobs", "1")
+    assert rc == 0, err
+    direct = {float(r["speed_kmh"]): float(r["peak_force"]) for r in _read_csv(out)}
+    for r in rows:
+        assert float(r["peak_force"]) == direct[float(r["speed_kmh"])]
+
+
+def test_sweep_study_bad_file_is_one_line_error(capsys, tmp_path):
+    study = tmp_path / "study.toml"
+    study.write_text("[fixed]\nwarp_speed = 9\n[grid]\nspeed_kmh = [30.0]\n")
+    rc, _, err = run(capsys, "sweep", "--study", str(study))
+    _assert_one_line_error(rc, err)
+    rc, _, err = run(capsys, "sweep", "--study", str(tmp_path / "missing.toml"))
+    _assert_one_line_error(rc, err)
+
+
+def _read_csv(path):
+    import csv
+
+    with open(path, encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
