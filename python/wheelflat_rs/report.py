@@ -207,33 +207,55 @@ def differences(summary: dict[str, Any]) -> list[str]:
     out: list[str] = []
     per = {k: v for k, v in sf.items() if isinstance(v, dict)}
     if per:
-        worst_key = max(per, key=lambda k: abs(per[k]["max_abs_error_pct"]))
-        worst = per[worst_key]
-        e = worst["max_abs_error_pct"]
-        if abs(e) <= 30.0:
+        top_key = max(per, key=lambda k: per[k]["max_error_pct"])
+        top = per[top_key]
+        e = top["max_error_pct"]
+        if e <= 30.0:
             out.append(
-                f"The paper finds deviations of the Hertz peak that can exceed 30 %; with our "
-                f"reconstructed parameters the largest is {e:+.1f} % ({worst_key} at "
-                f"{worst['speed_max_abs_error_kmh']:g} km/h)."
+                "The paper finds that Hertz can overestimate the peak force by more than 30 %; "
+                f"with our reconstructed parameters it overestimates it by at most {e:+.1f} % "
+                f"({top_key} at {top['speed_max_error_kmh']:g} km/h)."
             )
         else:
             out.append(
-                f"Like the paper (deviations that can exceed 30 %), our largest deviation is "
-                f"{e:+.1f} % ({worst_key} at {worst['speed_max_abs_error_kmh']:g} km/h)."
+                "As in the paper (Hertz overestimates the peak by more than 30 % in some "
+                f"cases), the largest overestimate here is {e:+.1f} % ({top_key} at "
+                f"{top['speed_max_error_kmh']:g} km/h)."
             )
-        lower = {
-            k: v["speeds_hertz_lower_kmh"] for k, v in per.items() if v["speeds_hertz_lower_kmh"]
-        }
-        paper_lower = {"rounded/A"}
-        if set(lower) != paper_lower:
-            desc = (
-                "; ".join(f"{k} at {_speeds(v)}" for k, v in lower.items())
-                if lower
-                else "none of them"
+        for key, v in per.items():
+            lower = v["speeds_hertz_lower_kmh"]
+            if not lower:
+                continue
+            paper = (
+                "the paper reports such an interval, with the non-Hertzian peak only slightly "
+                "higher, for this case alone"
+                if key == "rounded/A"
+                else "the paper reports this only for the rounded flat on Case A, and only slightly"
             )
+            text = (
+                f"Hertz underestimates the peak for {key} at {_speeds(lower)}, by up to "
+                f"{v['min_error_pct']:.1f} % ({v['speed_min_error_kmh']:g} km/h)"
+            )
+            pos = v.get("hertz_lower_position_mm")
+            ratio = v.get("hertz_lower_approach_ratio")
+            if pos is not None:
+                text += (
+                    f"; there the non-Hertzian peak occurs with the flat centre "
+                    f"{_range(pos, 'mm')} from the contact point"
+                )
+                if ratio is not None:
+                    text += (
+                        f", where the tabulated approach at 100 kN is {_range(ratio, '', 100)} %"
+                        " of the Hertz value (a stiffer contact than Hertz, Fig. 5)"
+                    )
+            out.append(f"{text}; {paper}.")
+        ra = per.get("rounded/A")
+        if ra is not None and not ra["speeds_hertz_lower_kmh"]:
             out.append(
-                "In the paper only the rounded flat on Case A has speeds where the non-Hertzian "
-                f"peak is higher than the Hertz one; here: {desc}."
+                "The paper finds an interval of speeds where the non-Hertzian peak of the rounded "
+                "flat on Case A is slightly higher than the Hertz one; here Hertz is higher at "
+                f"every speed for rounded/A (smallest difference {ra['min_error_pct']:+.1f} % at "
+                f"{ra['speed_min_error_kmh']:g} km/h)."
             )
         for kind, paper_v in (("fresh", 40.0), ("rounded", 70.0)):
             got = {
@@ -251,6 +273,16 @@ def differences(summary: dict[str, Any]) -> list[str]:
         if not c["holds"]:
             out.append(f"Not reproduced: {c['paper']} (measured: {c['measured']}).")
     return out
+
+
+def _range(v: list[float], unit: str, scale: float = 1.0) -> str:
+    lo, hi = v[0] * scale, v[1] * scale
+    u = f" {unit}" if unit else ""
+    if abs(hi - lo) < 0.05 * max(abs(lo), abs(hi), 1e-12):
+        return f"{lo:+.1f}{u}" if unit == "mm" else f"{lo:.0f}{u}"
+    if unit == "mm":
+        return f"between {lo:+.1f} and {hi:+.1f}{u}"
+    return f"{lo:.0f} to {hi:.0f}{u}"
 
 
 def _speeds(v: list[float]) -> str:

@@ -325,19 +325,22 @@ def _run_parallel(
 
 
 def kalker_available() -> bool:
-    """Whether this build's :func:`wheelflat_rs.simulate` accepts ``contact="kalker"``."""
+    """Whether this build's :func:`wheelflat_rs.simulate` offers ``contact="kalker"`` (the
+    in-loop Kalker solve, configured by its ``kalker_*`` keywords)."""
+    import inspect
+
     from . import dynamics
 
     probe = getattr(dynamics, "kalker_available", None)
     if callable(probe):
         return bool(probe())
-    try:
-        dynamics._contact_spec("kalker", None, None, 1e10, 0.5, 0.3, 210e9, 0.3)
-    except ValueError as e:
-        return "not available" not in str(e)
-    except Exception:
-        return False
-    return True
+    params = inspect.signature(dynamics.simulate).parameters
+    return any(name.startswith("kalker") for name in params)
+
+
+def position_at(result: Any, t: float) -> float:
+    """Flat position ``s`` (m) at time ``t`` of a run."""
+    return float(np.interp(t, np.asarray(result.time), np.asarray(result.flat_position)))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -414,7 +417,10 @@ def table_findings(tables: dict[str, Any], hertz_approach_100kn: float) -> dict[
 
 
 def sweep_findings(
-    peaks: dict[tuple[str, str, str], np.ndarray], speeds: np.ndarray
+    peaks: dict[tuple[str, str, str], np.ndarray],
+    speeds: np.ndarray,
+    s_peak: dict[tuple[str, str, str], np.ndarray] | None = None,
+    tables: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Largest errors per flat and case and where Hertz under- or overestimates (eq. 11)."""
     out: dict[str, Any] = {}
@@ -442,9 +448,27 @@ def sweep_findings(
                 "peak_table_max_kn": float(np.max(nh) / 1e3),
                 "peak_hertz_max_kn": float(np.max(h) / 1e3),
             }
-            k = peaks.get((case, kind, "kalker"))
-            if k is not None:
-                out[f"{kind}/{case}"]["kalker"] = True
+            if s_peak is not None and (case, kind, "table") in s_peak:
+                sp = s_peak[(case, kind, "table")]
+                entry = out[f"{kind}/{case}"]
+                entry["flat_position_at_peak_mm"] = [float(x * 1e3) for x in sp]
+                if under.size:
+                    sel = sp[eps < 0]
+                    entry["hertz_lower_position_mm"] = [
+                        float(np.min(sel) * 1e3),
+                        float(np.max(sel) * 1e3),
+                    ]
+                    if tables is not None and kind in tables:
+                        from .plotting import approach_at_force
+
+                        t = tables[kind]
+                        d = approach_at_force(t, 100e3)
+                        far = d[np.argmax(np.abs(t.positions))]
+                        ratio = np.interp(sel, t.positions, d) / far
+                        entry["hertz_lower_approach_ratio"] = [
+                            float(np.min(ratio)),
+                            float(np.max(ratio)),
+                        ]
     out["overall_fraction_hertz_higher"] = n_over / n_all if n_all else float("nan")
     return out
 
@@ -772,13 +796,16 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
             for v in speeds
         ]
         results = _run_parallel(jobs, run, workers, "speed sweep", progress)
-        peaks: dict[tuple[str, str, str], np.ndarray] = {}
-        lost: dict[tuple[str, str, str], np.ndarray] = {}
+        peaks: dict[tuple[str, str, str], Any] = {}
+        lost: dict[tuple[str, str, str], Any] = {}
+        s_peak: dict[tuple[str, str, str], Any] = {}
         for (c, k, m, _v), r in zip(jobs, results, strict=True):
-            peaks.setdefault((c, k, m), []).append(r.peak_force)  # type: ignore[arg-type]
-            lost.setdefault((c, k, m), []).append(r.lost_contact_duration)  # type: ignore[arg-type]
+            peaks.setdefault((c, k, m), []).append(r.peak_force)
+            lost.setdefault((c, k, m), []).append(r.lost_contact_duration)
+            s_peak.setdefault((c, k, m), []).append(position_at(r, r.peak_time))
         peaks = {key: np.asarray(v) for key, v in peaks.items()}
         lost = {key: np.asarray(v) for key, v in lost.items()}
+        s_peak = {key: np.asarray(v) for key, v in s_peak.items()}
         summary["sim_wall_time_median_s"] = float(np.median([r.wall_time for r in results]))
         h["detail"] = f"{len(jobs)} runs"
 
@@ -793,10 +820,14 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
             ]
             results = _run_parallel(jobs, run, workers, "kalker sweep", progress)
             for (c, k, m, _v), r in zip(jobs, results, strict=True):
-                peaks.setdefault((c, k, m), []).append(r.peak_force)  # type: ignore[arg-type]
+                peaks.setdefault((c, k, m), []).append(r.peak_force)
+                lost.setdefault((c, k, m), []).append(r.lost_contact_duration)
+                s_peak.setdefault((c, k, m), []).append(position_at(r, r.peak_time))
             for key in list(peaks):
                 if key[2] == "kalker":
                     peaks[key] = np.asarray(peaks[key])
+                    lost[key] = np.asarray(lost[key])
+                    s_peak[key] = np.asarray(s_peak[key])
             h["detail"] = f"{len(jobs)} runs"
 
     with st.step("sweep figures (Figs. 9, 10)") as h:
@@ -811,12 +842,21 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
         rows = []
         for (c, k, m), v in peaks.items():
             sp = kalker_speeds if m == "kalker" else speeds
-            ls = lost.get((c, k, m))
+            ls = lost[(c, k, m)]
+            sk = s_peak[(c, k, m)]
             for i, (sv, pv) in enumerate(zip(sp, v, strict=True)):
-                rows.append((c, k, m, sv, pv / 1e3, "" if ls is None else ls[i] * 1e3))
+                rows.append((c, k, m, sv, pv / 1e3, ls[i] * 1e3, sk[i] * 1e3))
         write_csv(
             st.data / "fig09_peak_force.csv",
-            ["case", "flat", "contact", "speed_kmh", "peak_force_kN", "lost_contact_ms"],
+            [
+                "case",
+                "flat",
+                "contact",
+                "speed_kmh",
+                "peak_force_kN",
+                "lost_contact_ms",
+                "flat_position_at_peak_mm",
+            ],
             rows,
         )
         rows = []
@@ -849,7 +889,7 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
         if use_kalker:
             header += ["peak_kalker_kN", "error_hertz_vs_kalker_pct", "error_table_vs_kalker_pct"]
         write_csv(st.data / "fig10_relative_error.csv", header, rows)
-        summary["sweep_findings"] = sweep_findings(peaks, speeds)
+        summary["sweep_findings"] = sweep_findings(peaks, speeds, s_peak, tables)
         if use_kalker:
             kd = {}
             for c in CASES:
