@@ -35,7 +35,8 @@ def _config(out, **kw):
     base = dict(
         out=out,
         quick=True,
-        with_kalker=False,
+        with_kalker=None,
+        kalker_speeds_kmh=[70.0],
         jobs=2,
         speeds_kmh=SPEEDS,
         positions=np.linspace(-0.06, 0.06, 41),
@@ -198,3 +199,18 @@ def test_bad_settings_fail_before_anything_is_written(tmp_path):
     with pytest.raises(ValueError, match="forces"):
         reproduce(_config(tmp_path / "o", forces=[1e5]))
     assert list(tmp_path.iterdir()) == []
+
+
+def test_kalker_curve_when_the_build_has_it(run):
+    _, out, summary = run
+    if not rp.kalker_available():
+        assert not summary["settings"]["kalker"]
+        assert "not available in this build" in (out / "report.md").read_text()
+        return
+    rows = _rows(out / "data" / "fig10_relative_error.csv")
+    at70 = [r for r in rows if float(r["speed_kmh"]) == 70.0]
+    assert len(at70) == 4
+    for r in at70:
+        fk, ft = float(r["peak_kalker_kN"]), float(r["peak_table_kN"])
+        assert float(r["error_table_vs_kalker_pct"]) == pytest.approx((ft - fk) / fk * 100)
+    assert "in-loop Kalker" in (out / "report.md").read_text()

@@ -265,7 +265,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         default=None,
         help="add the in-loop Kalker contact as a third curve in Figs. 9 and 10, at every "
-        "10 km/h (default: on when this build has it)",
+        "10 km/h, every 40 km/h with --quick (default: on when this build has it)",
     )
     p.add_argument(
         "--no-kalker", dest="with_kalker", action="store_false", help="leave the Kalker curve out"

@@ -28,6 +28,7 @@ PARAMETER_STATUS: dict[str, str] = {
     "sleeper.model": "numerical",
     "sleeper.max_frequency": "numerical",
     "sleeper.n_elements": "numerical",
+    "sleeper.static_correction": "numerical",
     "vehicle.gravity": "standard",
     "vehicle.contact_half_spacing": "standard",
 }

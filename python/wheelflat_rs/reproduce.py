@@ -67,7 +67,8 @@ class ReproduceConfig:
     """Settings of a reproduction run. Lengths in m, forces in N, speeds in km/h.
 
     ``quick`` selects the coarser defaults (speed step 10 km/h, smaller tables); any of
-    ``speeds_kmh``, ``positions``, ``forces`` given explicitly wins over both. ``with_kalker``:
+    ``speeds_kmh``, ``kalker_speeds_kmh`` (default: every 10 km/h, quick: every 40 km/h),
+    ``positions``, ``forces`` given explicitly wins over both. ``with_kalker``:
     True adds the in-loop Kalker contact to Figs. 9 and 10 (an error if this build cannot), False
     leaves it out, None adds it when available. ``jobs``: parallel simulations (default: the
     number of CPUs). ``cache_dir``: where contact tables are looked up and stored (default: the
@@ -93,6 +94,8 @@ class ReproduceConfig:
     def resolved(self) -> dict[str, Any]:
         """The effective settings (defaults filled in)."""
         step = 10.0 if self.quick else 5.0
+        # the in-loop Kalker runs cost several Hertz runs each: a coarser speed step
+        kstep = 40.0 if self.quick else 10.0
         speeds = (
             list(self.speeds_kmh)
             if self.speeds_kmh is not None
@@ -101,7 +104,7 @@ class ReproduceConfig:
         ksp = (
             list(self.kalker_speeds_kmh)
             if self.kalker_speeds_kmh is not None
-            else [s for s in speeds if abs(s / 10.0 - round(s / 10.0)) < 1e-9]
+            else [s for s in speeds if abs(s / kstep - round(s / kstep)) < 1e-9]
         )
         if self.positions is not None:
             positions = list(self.positions)
