@@ -257,3 +257,75 @@ def _read_csv(path):
 
     with open(path, encoding="utf-8") as fh:
         return list(csv.DictReader(fh))
+
+
+@pytest.fixture(scope="module")
+def small_table(tmp_path_factory):
+    d = tmp_path_factory.mktemp("table")
+    argv = [
+        "table",
+        "--flat",
+        "fresh",
+        "--positions=-45:45:5",
+        "--forces",
+        "50,100,200",
+        "--out",
+        str(d / "t.npz"),
+        "--csv",
+        str(d / "t.csv"),
+        "--plot",
+        str(d / "t.png"),
+    ]
+    assert main(argv) == 0
+    return d
+
+
+def test_table_command_writes_a_loadable_table(small_table, capsys):
+    from wheelflat_rs import ContactTable, FreshFlat, RoundedFlat, hertz
+
+    t = ContactTable.load(small_table / "t.npz", flat=FreshFlat(length=0.05))
+    assert t.positions.size == 19 and t.forces.size == 3
+    # far from the flat the table is Hertz
+    far = np.abs(t.positions) >= 0.04
+    assert np.allclose(t.approach[far, 1], hertz(100e3).approach, rtol=5e-3)
+    rows = _read_csv(small_table / "t.csv")
+    assert len(rows) == 19 * 3
+    assert (small_table / "t.png").stat().st_size > 5000
+    # a table of another flat is refused, as a one-line error
+    with pytest.raises(ValueError, match="different flat"):
+        ContactTable.load(small_table / "t.npz", flat=RoundedFlat(depth=0.000625))
+
+
+def test_simulate_with_a_table_file(small_table, capsys, tmp_path):
+    out = tmp_path / "r.npz"
+    rc, stdout, err = run(
+        capsys,
+        "simulate",
+        "--speed",
+        "100",
+        "--contact",
+        "table",
+        "--table",
+        str(small_table / "t.npz"),
+        "--out",
+        str(out),
+    )
+    assert rc == 0, err
+    with np.load(out) as z:
+        f = z["contact_force"][0]
+    assert f.max() > 150e3
+    # a table computed for another flat is refused with one line
+    rc, _, err = run(
+        capsys,
+        "simulate",
+        "--speed",
+        "100",
+        "--flat",
+        "rounded",
+        "--contact",
+        "table",
+        "--table",
+        str(small_table / "t.npz"),
+    )
+    _assert_one_line_error(rc, err)
+    assert "different flat" in err
