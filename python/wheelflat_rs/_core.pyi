@@ -115,9 +115,9 @@ def flat_contact(
 
 # --- dynamics (crates/wheelflat-py/src/dynamics.rs) ---
 
-from typing import Any
+from typing import Any  # noqa: E402, F811
 
-import numpy as np
+import numpy as np  # noqa: E402, F811
 
 class DynTrackModel:
     """The modal track built from a parameter dict (see wheelflat_rs.dynamics.Track.to_dict)."""
