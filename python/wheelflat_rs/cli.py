@@ -203,8 +203,8 @@ def _add_sim(p: argparse.ArgumentParser) -> None:
         "--table-method",
         default="fit",
         choices=["fit", "interpolate"],
-        help="use the table through its eq. 10 power-law fit (the paper's method) or by direct "
-        "interpolation of the tabulated approaches",
+        help="use the table through its eq. 10 power-law fit (the paper's method; ln K and a "
+        "interpolated between positions) or by direct interpolation of the tabulated approaches",
     )
     p.add_argument(
         "--integrator",
@@ -502,6 +502,16 @@ def _load_or_build_table(flat, args) -> Any:
     return _build_table(flat, ns)
 
 
+def _table_kwargs(flat, args) -> dict[str, Any]:
+    from .reproduce import LogFitTable
+
+    table = _load_or_build_table(flat, args)
+    if args.table_method == "fit":
+        # ln K and a interpolated between positions, as in 'wheelflat reproduce'
+        return {"table": LogFitTable(table), "table_method": "fit"}
+    return {"table": table, "table_method": "interpolate"}
+
+
 def _say(msg: str) -> None:
     sys.stderr.write(f"wheelflat: {msg}\n")
     sys.stderr.flush()
@@ -626,8 +636,7 @@ def cmd_simulate(args) -> int:
     flat = make_flat(args)
     kw = _sim_kwargs(args)
     if contact == "table":
-        kw["table"] = _load_or_build_table(flat, args)
-        kw["table_method"] = args.table_method
+        kw.update(_table_kwargs(flat, args))
     r = simulate(track, None, flat, speed=speed, contact=contact, **kw)
     if args.out:
         fw = r.settings["flat_wheel"]
@@ -702,8 +711,7 @@ def cmd_sweep(args) -> int:
     flat = make_flat(args)
     kw = _sim_kwargs(args)
     if "table" in contacts:
-        kw["table"] = _load_or_build_table(flat, args)
-        kw["table_method"] = args.table_method
+        kw.update(_table_kwargs(flat, args))
     rows = sweep(track, None, flat, speeds, contact=contacts, workers=args.jobs, **kw)
     text = rows.to_csv(args.out) if args.out else rows.to_csv()
     if not args.out:

@@ -346,7 +346,9 @@ def _parameters(summary: dict[str, Any]) -> list[str]:
         f"{len(st['positions'])} flat positions from {1e3 * st['positions'][0]:g} to "
         f"{1e3 * st['positions'][-1]:g} mm and {len(st['forces'])} forces from "
         f"{st['forces'][0] / 1e3:g} to {st['forces'][-1] / 1e3:g} kN (geometric spacing; the "
-        "fit of eq. 10 extrapolates beyond the largest force); time integration by adaptive "
+        "fit of eq. 10 extrapolates beyond the largest force; between table positions ln K "
+        "and a are interpolated linearly, i.e. ln F at a fixed approach, because K's unit "
+        "N/m^a changes with a); time integration by adaptive "
         "Dormand-Prince RK45 with the simulate() defaults; the flat is on the left wheel.",
     ]
     return lines

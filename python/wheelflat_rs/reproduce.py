@@ -303,6 +303,33 @@ def get_table(
     return table, name, reused
 
 
+class LogFitTable:
+    """The eq. 10 fit of a contact table as the dynamics reads it (``positions`` and ``fit()``
+    returning ``(K, a)``), with ``ln K`` and ``a`` interpolated linearly between the table's
+    positions and resampled every ``step`` m (the table's own positions kept).
+
+    Interpolating ``ln K`` and ``a`` interpolates ``ln F`` linearly at a fixed approach, a
+    geometric mean of the neighbouring positions' forces. Interpolating ``K`` itself is not
+    meaningful where ``a`` changes (its unit, N/m^a, changes with it): next to the centred fresh
+    flat, where ``a`` falls from about 1.6 to 1 and ``K`` by two decades within 1 mm, linear
+    ``K`` gives forces several times larger than at either neighbouring position, and with them
+    spurious impact peaks. The dense resampling makes the dynamics' linear interpolation between
+    samples follow the logarithmic one.
+    """
+
+    def __init__(self, table: Any, step: float = 5e-5) -> None:
+        ft = table.fit()
+        p = np.asarray(ft.positions, dtype=float)
+        n = int(round((p[-1] - p[0]) / step)) + 1
+        self.positions = np.union1d(np.linspace(p[0], p[-1], max(n, 2)), p)
+        self.K = np.exp(np.interp(self.positions, p, np.log(ft.K)))
+        self.a = np.interp(self.positions, p, ft.a)
+        self.source = table
+
+    def fit(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.K, self.a
+
+
 def _run_parallel(
     jobs: list[tuple[Any, ...]], fn: Callable[..., Any], workers: int, desc: str, progress
 ) -> list[Any]:
@@ -392,14 +419,18 @@ def history_agreement(
 
 def table_findings(tables: dict[str, Any], hertz_approach_100kn: float) -> dict[str, Any]:
     """Fitted exponents and softness of the tables: the paper's Section 5 statements."""
+    from .contact import hertz as hertz_solution
     from .plotting import approach_at_force
 
     out: dict[str, Any] = {}
     for kind, t in tables.items():
         ft = t.fit()
         support = float(t.flat_params.get("length") or 0.0)
-        # far from the flat: positions beyond its support by at least 5 mm
-        far = np.abs(t.positions) >= 0.5 * support + 0.005
+        # far from the flat: its support stays out of the largest Hertz contact of the table
+        # (semi-axis along x at the largest force, with a 20 % margin)
+        fp = t.flat_params
+        a_max = hertz_solution(float(t.forces[-1]), fp["wheel_radius"], fp["rail_radius"]).a
+        far = np.abs(t.positions) >= 0.5 * support + 1.2 * a_max
         i0 = int(np.argmin(np.abs(t.positions)))
         d100 = approach_at_force(t, 100e3)
         ratio = d100 / hertz_approach_100kn
@@ -719,6 +750,7 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
     # -- simulations ------------------------------------------------------------------------
     tracks = make_tracks()
     vehicle = Vehicle.default()
+    dyn_tables = {k: LogFitTable(t) for k, t in tables.items()}
     summary["tracks"] = {c: t.to_toml() for c, t in tracks.items()}
     summary["vehicle"] = vehicle.to_dict()
     summary["flat_rail_position"] = {c: t.default_flat_position() for c, t in tracks.items()}
@@ -730,7 +762,7 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
         t0 = time.perf_counter()
         kw: dict[str, Any] = {}
         if contact == "table":
-            kw["table"] = tables[kind]
+            kw["table"] = dyn_tables[kind]
         r = simulate(tracks[case], vehicle, flats[kind], speed_kmh=v, contact=contact, **kw)
         r.wall_time = time.perf_counter() - t0  # type: ignore[attr-defined]
         return r
