@@ -245,9 +245,16 @@ def differences(summary: dict[str, Any]) -> list[str]:
                     f"{_range(pos, 'mm')} from the contact point"
                 )
                 if ratio is not None:
+                    kind_of = (
+                        "stiffer"
+                        if ratio[1] < 1.0
+                        else "softer"
+                        if ratio[0] > 1.0
+                        else "partly stiffer, partly softer"
+                    )
                     text += (
                         f", where the tabulated approach at 100 kN is {_range(ratio, '', 100)} %"
-                        " of the Hertz value (a stiffer contact than Hertz, Fig. 5)"
+                        f" of the Hertz value (a {kind_of} contact than Hertz, Fig. 5)"
                     )
             out.append(f"{text}; {paper}.")
         ra = per.get("rounded/A")
