@@ -253,3 +253,87 @@ def test_study_track_file_relative_to_the_study(tmp_path, vehicle):
     assert df["peak_force"][0] == r.peak_force
     r_a = wf.simulate(wf.Track.case_a(), vehicle, CosineDip(3e-4, 0.05), speed_kmh=60.0, **FAST)
     assert df["peak_force"][0] != r_a.peak_force
+
+
+def _toml_blocks(text):
+    import re
+
+    return re.findall(r"```toml\n(.*?)```", text, flags=re.S)
+
+
+@pytest.mark.parametrize("source", ["docs", "module"])
+def test_documented_example_studies_are_valid(tmp_path, source):
+    """The example studies of the docs and of the module docstring name real parameters."""
+    from pathlib import Path
+
+    from wheelflat_rs import _study_runner
+    from wheelflat_rs import study as st
+
+    if source == "docs":
+        text = (Path(__file__).parent.parent / "docs" / "distributed.md").read_text()
+        blocks = _toml_blocks(text)
+    else:
+        doc = st.__doc__
+        blocks = [textwrap.dedent(doc[doc.index("    [study]") : doc.index("Every run gets")])]
+    assert blocks
+    for block in blocks:
+        path = tmp_path / "example.toml"
+        path.write_text(block)
+        study = st.load_study(path)
+        assert len(study) > 1
+        _study_runner.check_study(study)
+
+
+def test_geometry_flats_travel_as_rebuild_recipes():
+    import pickle
+
+    xi = np.linspace(-0.02, 0.02, 41)
+    flats = [
+        wf.FreshFlat(length=0.05),
+        wf.FreshFlat(depth=3e-4, wheel_radius=0.46, lateral=False),
+        wf.RoundedFlat(depth=6.25e-4),
+        wf.IntermediateFlat(depth=6.25e-4, length=0.06),
+        wf.CosineFlat(3e-4, 0.05, rail_radius=0.25),
+        wf.SampledPerimeter(xi, 0.5 - np.sqrt(0.25 - xi**2) + 1e-5),
+    ]
+    for flat in flats:
+        with pytest.raises(TypeError):
+            pickle.dumps(flat)  # why a recipe is needed at all
+        recipe = wd._portable_flat(flat, {})
+        assert isinstance(recipe, wd.Deferred)
+        rebuilt = wd._resolve(pickle.loads(pickle.dumps(recipe)))
+        assert type(rebuilt) is type(flat) and rebuilt.params() == flat.params()
+        s = np.linspace(-flat.length / 2, flat.length / 2, 2001)
+        assert np.array_equal(rebuilt.irregularity(s), flat.irregularity(s))
+
+
+def test_monte_carlo_study_with_the_real_model(tmp_path, vehicle):
+    path = tmp_path / "mc.toml"
+    path.write_text(
+        textwrap.dedent(
+            """
+            [fixed]
+            flat.type = "fresh"
+            flat.length = 0.05
+            speed_kmh = 60.0
+            simulate.time_before = 0.001
+            simulate.time_after = 0.004
+
+            [monte_carlo]
+            samples = 3
+            seed = 5
+            track.railpad.stiffness = { dist = "lognormal", median = 1.2e8, sigma = 0.3 }
+            vehicle.static_load = { dist = "uniform", low = 8e4, high = 1.2e5 }
+            """
+        )
+    )
+    df = run_study_file(path, scheduler="processes", max_workers=2)
+    assert list(df["sample"]) == [0, 1, 2]
+    assert df["track.railpad.stiffness"].nunique() == 3
+    for _, row in df.iterrows():
+        tr = wf.Track.case_a()
+        tr.railpad.stiffness = row["track.railpad.stiffness"]
+        ve = wf.Vehicle(static_load=row["vehicle.static_load"])
+        r = wf.simulate(tr, ve, wf.FreshFlat(length=0.05), speed_kmh=60.0, **FAST)
+        assert row["peak_force"] == r.peak_force
+        assert row["static_force"] == pytest.approx(row["vehicle.static_load"], rel=1e-6)
