@@ -240,3 +240,33 @@ def test_log_fit_table_interpolates_ln_force_between_positions():
     # interpolating K itself would leave that range: the reason for the logarithm
     k_lin, a_lin = 0.5 * (K[1] + K[2]), 0.5 * (a[1] + a[2])
     assert k_lin * d**a_lin > 2 * max(f0, f1)
+
+
+def test_table_cache_by_content_hash(tmp_path):
+    from wheelflat_rs import FreshFlat
+
+    flat = FreshFlat(length=0.05)
+    pos, forces = [-0.04, 0.0, 0.04], [50e3, 100e3]
+    cache = tmp_path / "cache"
+    t1, name, reused = rp.get_table(
+        flat, pos, forces, (50, 50), cache_dirs=[cache], store_dir=cache
+    )
+    assert not reused and (cache / name).is_file()
+    t2, name2, reused = rp.get_table(
+        flat, pos, forces, (50, 50), cache_dirs=[cache], store_dir=None
+    )
+    assert reused and name2 == name
+    assert np.array_equal(t1.approach, t2.approach)
+    # anything that changes the table changes its name
+    _, other, _ = rp.get_table(
+        flat, pos, [50e3, 120e3], (50, 50), cache_dirs=[cache], store_dir=None
+    )
+    assert other != name
+    _, other, _ = rp.get_table(
+        FreshFlat(length=0.04), pos, forces, (50, 50), cache_dirs=[cache], store_dir=None
+    )
+    assert other != name
+    # a damaged file under the right name is recomputed, not used
+    (cache / name).write_bytes(b"not a table")
+    t3, _, reused = rp.get_table(flat, pos, forces, (50, 50), cache_dirs=[cache], store_dir=None)
+    assert not reused and np.array_equal(t3.approach, t1.approach)
