@@ -217,31 +217,6 @@ def test_kalker_curve_when_the_build_has_it(run):
     assert "in-loop Kalker" in (out / "report.md").read_text()
 
 
-def test_log_fit_table_interpolates_ln_force_between_positions():
-    from types import SimpleNamespace
-
-    pos = np.array([-1e-3, 0.0, 1e-3])
-    K = np.array([1e12, 5e9, 1e12])  # a falls from 1.65 to 1 at the centre
-    a = np.array([1.65, 1.0, 1.65])
-    fit = SimpleNamespace(positions=pos, K=K, a=a)
-    t = rp.LogFitTable(SimpleNamespace(fit=lambda: fit), step=1e-4)
-    k2, a2 = t.fit()
-    assert t.positions.size == 21
-    for p, kk, aa in zip(pos, K, a, strict=True):
-        i = int(np.argmin(np.abs(t.positions - p)))
-        assert k2[i] == pytest.approx(kk) and a2[i] == pytest.approx(aa)
-    d = 50e-6
-    i = int(np.argmin(np.abs(t.positions - 0.5e-3)))
-    f_mid = k2[i] * d ** a2[i]
-    f0, f1 = K[1] * d ** a[1], K[2] * d ** a[2]
-    # the geometric mean of the neighbours' forces at the same approach, so between them
-    assert f_mid == pytest.approx(np.sqrt(f0 * f1), rel=1e-9)
-    assert min(f0, f1) <= f_mid <= max(f0, f1)
-    # interpolating K itself would leave that range: the reason for the logarithm
-    k_lin, a_lin = 0.5 * (K[1] + K[2]), 0.5 * (a[1] + a[2])
-    assert k_lin * d**a_lin > 2 * max(f0, f1)
-
-
 def test_table_cache_by_content_hash(tmp_path):
     from wheelflat_rs import FreshFlat
 

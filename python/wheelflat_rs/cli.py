@@ -516,13 +516,7 @@ def _load_or_build_table(flat, args) -> Any:
 
 
 def _table_kwargs(flat, args) -> dict[str, Any]:
-    from .reproduce import LogFitTable
-
-    table = _load_or_build_table(flat, args)
-    if args.table_method == "fit":
-        # ln K and a interpolated between positions, as in 'wheelflat reproduce'
-        return {"table": LogFitTable(table), "table_method": "fit"}
-    return {"table": table, "table_method": "interpolate"}
+    return {"table": _load_or_build_table(flat, args), "table_method": args.table_method}
 
 
 def _say(msg: str) -> None:

@@ -303,33 +303,6 @@ def get_table(
     return table, name, reused
 
 
-class LogFitTable:
-    """The eq. 10 fit of a contact table as the dynamics reads it (``positions`` and ``fit()``
-    returning ``(K, a)``), with ``ln K`` and ``a`` interpolated linearly between the table's
-    positions and resampled every ``step`` m (the table's own positions kept).
-
-    Interpolating ``ln K`` and ``a`` interpolates ``ln F`` linearly at a fixed approach, a
-    geometric mean of the neighbouring positions' forces. Interpolating ``K`` itself is not
-    meaningful where ``a`` changes (its unit, N/m^a, changes with it): next to the centred fresh
-    flat, where ``a`` falls from about 1.6 to 1 and ``K`` by two decades within 1 mm, linear
-    ``K`` gives forces several times larger than at either neighbouring position, and with them
-    spurious impact peaks. The dense resampling makes the dynamics' linear interpolation between
-    samples follow the logarithmic one.
-    """
-
-    def __init__(self, table: Any, step: float = 5e-5) -> None:
-        ft = table.fit()
-        p = np.asarray(ft.positions, dtype=float)
-        n = int(round((p[-1] - p[0]) / step)) + 1
-        self.positions = np.union1d(np.linspace(p[0], p[-1], max(n, 2)), p)
-        self.K = np.exp(np.interp(self.positions, p, np.log(ft.K)))
-        self.a = np.interp(self.positions, p, ft.a)
-        self.source = table
-
-    def fit(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.K, self.a
-
-
 def _run_parallel(
     jobs: list[tuple[Any, ...]], fn: Callable[..., Any], workers: int, desc: str, progress
 ) -> list[Any]:
@@ -750,7 +723,6 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
     # -- simulations ------------------------------------------------------------------------
     tracks = make_tracks()
     vehicle = Vehicle.default()
-    dyn_tables = {k: LogFitTable(t) for k, t in tables.items()}
     summary["tracks"] = {c: t.to_toml() for c, t in tracks.items()}
     summary["vehicle"] = vehicle.to_dict()
     summary["flat_rail_position"] = {c: t.default_flat_position() for c, t in tracks.items()}
@@ -762,7 +734,7 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
         t0 = time.perf_counter()
         kw: dict[str, Any] = {}
         if contact == "table":
-            kw["table"] = dyn_tables[kind]
+            kw["table"] = tables[kind]
         r = simulate(tracks[case], vehicle, flats[kind], speed_kmh=v, contact=contact, **kw)
         r.wall_time = time.perf_counter() - t0  # type: ignore[attr-defined]
         return r
