@@ -36,7 +36,7 @@ def _config(out, **kw):
         out=out,
         quick=True,
         with_kalker=None,
-        kalker_speeds_kmh=[70.0],
+        kalker_speeds_kmh=[40.0],
         jobs=2,
         speeds_kmh=SPEEDS,
         positions=np.linspace(-0.06, 0.06, 41),
@@ -209,11 +209,17 @@ def test_kalker_curve_when_the_build_has_it(run):
         assert "not available in this build" in (out / "report.md").read_text()
         return
     rows = _rows(out / "data" / "fig10_relative_error.csv")
-    at70 = [r for r in rows if float(r["speed_kmh"]) == 70.0]
-    assert len(at70) == 4
-    for r in at70:
+    at40 = [r for r in rows if float(r["speed_kmh"]) == 40.0]
+    assert len(at40) == 4
+    failed = {(f["case"], f["flat"]) for f in summary["kalker_failures"]}
+    for r in at40:
         fk, ft = float(r["peak_kalker_kN"]), float(r["peak_table_kN"])
+        if (r["case"], r["flat"]) in failed:
+            assert np.isnan(fk)
+            continue
         assert float(r["error_table_vs_kalker_pct"]) == pytest.approx((ft - fk) / fk * 100)
+        # the table-and-fit shortcut and the exact in-loop solve: the same physics
+        assert abs(ft - fk) / fk < 0.2
     assert "in-loop Kalker" in (out / "report.md").read_text()
 
 

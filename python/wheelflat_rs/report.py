@@ -150,13 +150,25 @@ def _key_numbers(summary: dict[str, Any]) -> list[str]:
             "How far the paper's table-and-fit shortcut is from the in-loop Kalker solve (peak "
             "force, (F_table - F_Kalker) / F_Kalker):",
             "",
-            "| flat / case | largest difference | at speed |",
-            "|---|---|---|",
+            "| flat / case | table vs Kalker, largest | at speed | Hertz vs Kalker, largest | "
+            "at speed | Kalker runs |",
+            "|---|---|---|---|---|---|",
         ]
         for key, v in kf.items():
             lines.append(
-                f"| {key} | {v['max_abs_table_vs_kalker_pct']:+.2f} % | {v['speed_kmh']:g} km/h |"
+                f"| {key} | {v['max_abs_table_vs_kalker_pct']:+.2f} % | {v['speed_kmh']:g} km/h | "
+                f"{v['max_abs_hertz_vs_kalker_pct']:+.1f} % | {v['speed_hertz_kmh']:g} km/h | "
+                f"{v['runs']} |"
             )
+    fails = summary.get("kalker_failures") or []
+    if fails:
+        lines += [
+            "",
+            f"{len(fails)} of the in-loop Kalker runs failed and are missing from Figs. 9 and 10 "
+            "("
+            + ", ".join(f"{f['flat']}/{f['case']} at {f['speed_kmh']:g} km/h" for f in fails)
+            + f"); the first error: {fails[0]['error']}",
+        ]
     tf = summary["table_findings"]
     hz = summary["hertz"]
     lines += [

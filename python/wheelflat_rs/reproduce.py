@@ -135,6 +135,13 @@ class ReproduceConfig:
             if v.size and (not np.all(np.isfinite(v)) or np.any(v <= 0)):
                 bad = v[~(np.isfinite(v) & (v > 0))][0]
                 raise ValueError(f"invalid {name}: got {bad!r} km/h, expected speeds > 0")
+        sp = np.asarray(r["speeds_kmh"])
+        for v in r["kalker_speeds_kmh"]:
+            if not np.any(np.isclose(sp, v, rtol=0, atol=1e-9)):
+                raise ValueError(
+                    f"invalid kalker_speeds_kmh: got {v!r} km/h, expected one of the sweep's "
+                    "speeds (the Kalker peaks are compared with the Hertz and table ones there)"
+                )
         f = np.asarray(r["forces"])
         if f.size < 2 or np.any(f <= 0) or np.any(np.diff(f) <= 0):
             raise ValueError(
@@ -825,17 +832,33 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
                 for k in ("fresh", "rounded")
                 for v in kalker_speeds
             ]
-            results = _run_parallel(jobs, run, workers, "kalker sweep", progress)
-            for (c, k, m, _v), r in zip(jobs, results, strict=True):
+
+            def run_or_fail(case: str, kind: str, contact: str, v: float):
+                # a failed in-loop solve loses one point of the third curve, not the study
+                try:
+                    return run(case, kind, contact, v)
+                except _core.WheelflatError as e:
+                    return e
+
+            results = _run_parallel(jobs, run_or_fail, workers, "kalker sweep", progress)
+            failures = []
+            for (c, k, m, v), r in zip(jobs, results, strict=True):
+                if isinstance(r, Exception):
+                    failures.append({"case": c, "flat": k, "speed_kmh": v, "error": _one_line(r)})
+                    peaks.setdefault((c, k, m), []).append(float("nan"))
+                    lost.setdefault((c, k, m), []).append(float("nan"))
+                    s_peak.setdefault((c, k, m), []).append(float("nan"))
+                    continue
                 peaks.setdefault((c, k, m), []).append(r.peak_force)
                 lost.setdefault((c, k, m), []).append(r.lost_contact_duration)
                 s_peak.setdefault((c, k, m), []).append(position_at(r, r.peak_time))
+            summary["kalker_failures"] = failures
             for key in list(peaks):
                 if key[2] == "kalker":
                     peaks[key] = np.asarray(peaks[key])
                     lost[key] = np.asarray(lost[key])
                     s_peak[key] = np.asarray(s_peak[key])
-            h["detail"] = f"{len(jobs)} runs"
+            h["detail"] = f"{len(jobs)} runs" + (f", {len(failures)} failed" if failures else "")
 
     with st.step("sweep figures (Figs. 9, 10)") as h:
         _save(
@@ -906,14 +929,27 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
                         continue
                     idx = [int(np.argmin(np.abs(speeds - v))) for v in kalker_speeds]
                     e = relative_error(peaks[(c, k, "table")][idx], kal)
+                    eh = relative_error(peaks[(c, k, "hertz")][idx], kal)
+                    ok = np.isfinite(e)
+                    if not np.any(ok):
+                        continue
+                    i = int(np.nanargmax(np.abs(e)))
+                    j = int(np.nanargmax(np.abs(eh)))
                     kd[f"{k}/{c}"] = {
-                        "max_abs_table_vs_kalker_pct": float(e[int(np.argmax(np.abs(e)))]),
-                        "speed_kmh": float(kalker_speeds[int(np.argmax(np.abs(e)))]),
+                        "max_abs_table_vs_kalker_pct": float(e[i]),
+                        "speed_kmh": float(kalker_speeds[i]),
+                        "max_abs_hertz_vs_kalker_pct": float(eh[j]),
+                        "speed_hertz_kmh": float(kalker_speeds[j]),
+                        "runs": int(np.sum(ok)),
                     }
             summary["kalker_findings"] = kd
         summary["peaks_kN"] = {f"{k}/{c}/{m}": (v / 1e3).tolist() for (c, k, m), v in peaks.items()}
         h["detail"] = "2 figures"
     summary["checks"] = checks(summary)
+
+
+def _one_line(e: BaseException) -> str:
+    return " ".join((str(e) or e.__class__.__name__).split())
 
 
 def _mat() -> dict[str, float]:
