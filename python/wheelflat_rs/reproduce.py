@@ -555,7 +555,7 @@ def reproduce(config: ReproduceConfig | None = None) -> dict[str, Any]:
         st.summary["total_seconds"] = total
         st.summary["steps"] = [asdict(s) for s in st.steps]
         with open(tmp / "summary.json", "w", encoding="utf-8") as fh:
-            json.dump(st.summary, fh, indent=2, sort_keys=True, default=_json_default)
+            json.dump(_finite(st.summary), fh, indent=2, sort_keys=True, default=_json_default)
         from .report import write_report
 
         # the report is the last file: a directory with a report.md is complete
@@ -567,6 +567,17 @@ def reproduce(config: ReproduceConfig | None = None) -> dict[str, Any]:
         raise
     st.log(f"done in {total:.1f} s: {out / 'report.md'}")
     return st.summary
+
+
+def _finite(o: Any) -> Any:
+    """``o`` with NaN and infinities as None (strict JSON has no NaN; a failed run is null)."""
+    if isinstance(o, dict):
+        return {k: _finite(v) for k, v in o.items()}
+    if isinstance(o, list | tuple):
+        return [_finite(v) for v in o]
+    if isinstance(o, float | np.floating) and not math.isfinite(float(o)):
+        return None
+    return o
 
 
 def _json_default(o: Any) -> Any:
