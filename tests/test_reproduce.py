@@ -251,3 +251,24 @@ def test_table_cache_by_content_hash(tmp_path):
     (cache / name).write_bytes(b"not a table")
     t3, _, reused = rp.get_table(flat, pos, forces, (50, 50), cache_dirs=[cache], store_dir=None)
     assert not reused and np.array_equal(t3.approach, t1.approach)
+
+
+def test_reproduce_command_end_to_end(tmp_path, capsys):
+    from wheelflat_rs.cli import main
+
+    out = tmp_path / "wheelflat-out"
+    argv = ["reproduce", "--quick", "--speeds", "50,100", "--no-kalker", "--out", str(out)]
+    assert main([*argv, "--jobs", "2"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out.strip() == str(out / "report.md")
+    # progress and step times on stderr
+    assert "contact tables" in captured.err and "done in" in captured.err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["settings"]["speeds_kmh"] == [50.0, 100.0]
+    assert summary["settings"]["quick"] and not summary["settings"]["kalker"]
+    assert not any(t["reused"] for t in summary["tables"].values())
+    # the same command again reuses the tables from the previous output
+    assert main([*argv, "--quiet"]) == 0
+    again = json.loads((out / "summary.json").read_text())
+    assert all(t["reused"] for t in again["tables"].values())
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["wheelflat-out"]
