@@ -394,6 +394,15 @@ def render_report(summary: dict[str, Any]) -> str:
             else "not available in this build, so Figs. 9 and 10 show Hertz and the table only"
         )
         lines += [f"The in-loop Kalker contact (a third curve in Figs. 9 and 10) was {why}.", ""]
+    checks = summary.get("checks", {})
+    held = sum(1 for c in checks.values() if c["holds"])
+    frac = summary["sweep_findings"].get("overall_fraction_hertz_higher", float("nan"))
+    lines += [
+        f"**In short:** {held} of the {len(checks)} qualitative findings of the paper checked "
+        "below hold on this run's data. The Hertz peak force is higher than the non-Hertzian "
+        f"one at {100 * frac:.0f} % of the (speed, flat, case) points.",
+        "",
+    ]
     diffs = differences(summary)
     lines += ["## Where this run differs from the paper", ""]
     if diffs:
