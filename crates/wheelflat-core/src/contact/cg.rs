@@ -100,6 +100,68 @@ fn approach_of(load: Load, h: &[f64], u: &[f64], p: &[f64]) -> f64 {
     }
 }
 
+/// One pass over the deformed gap `h + u`: its sum, extremes on the contact set `p > 0` and its
+/// minimum off the set, from which the approach estimate and the complementarity residual
+/// (`max(|g|)` on the set, `max(-g, 0)` off it, `g = h + u - delta`) follow without another pass.
+struct GapStats {
+    sum: f64,
+    count: usize,
+    max_in: f64,
+    min_in: f64,
+    min_out: f64,
+}
+
+impl GapStats {
+    fn of(h: &[f64], u: &[f64], p: &[f64]) -> GapStats {
+        let mut g = GapStats {
+            sum: 0.0,
+            count: 0,
+            max_in: f64::NEG_INFINITY,
+            min_in: f64::INFINITY,
+            min_out: f64::INFINITY,
+        };
+        for ((&hj, &uj), &pj) in h.iter().zip(u).zip(p) {
+            let v = hj + uj;
+            if pj > 0.0 {
+                g.sum += v;
+                g.count += 1;
+                g.max_in = g.max_in.max(v);
+                g.min_in = g.min_in.min(v);
+            } else {
+                g.min_out = g.min_out.min(v);
+            }
+        }
+        g
+    }
+
+    /// As [`approach_of`].
+    fn approach(&self, load: Load) -> f64 {
+        match load {
+            Load::Approach(d) => d,
+            Load::Force(_) if self.count > 0 => self.sum / self.count as f64,
+            Load::Force(_) => f64::NAN,
+        }
+    }
+
+    /// As [`complementarity`] at [`Self::approach`] (up to rounding of `h + u - delta`).
+    fn complementarity(&self, load: Load, h_min: f64) -> f64 {
+        let delta = self.approach(load);
+        let mut worst = 0.0_f64;
+        if self.count > 0 {
+            worst = worst.max(self.max_in - delta).max(delta - self.min_in);
+        }
+        if self.min_out.is_finite() {
+            worst = worst.max(delta - self.min_out);
+        }
+        let scale = delta - h_min;
+        if scale > 0.0 && worst.is_finite() {
+            worst / scale
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
 /// Solves the normal problem; returns `(pressure, approach, iterations)`.
 pub(crate) fn solve(
     kernel: &Kernel,
@@ -155,41 +217,40 @@ pub(crate) fn solve(
         Load::Approach(_) => {}
     }
     let dlimit = direct_limit(n);
+    let force = matches!(load, Load::Force(_));
     let mut g_old: f64 = 1.0;
     let mut restart = true;
     t.fill(0.0);
     let mut last = f64::INFINITY;
+    let mut stats = GapStats::of(h, u, &p);
     for it in 1..=opts.max_iter {
-        let delta = approach_of(load, h, u, &p);
+        let delta = stats.approach(load);
         // Gradient on the contact set, preconditioned, and the new conjugate direction.
-        let mut nc = 0usize;
         for j in 0..n {
-            r[j] = if p[j] > 0.0 {
-                nc += 1;
-                h[j] + u[j] - delta
-            } else {
-                0.0
-            };
+            r[j] = if p[j] > 0.0 { h[j] + u[j] - delta } else { 0.0 };
         }
         kernel.precondition(r, z, conv);
-        let mut zbar = 0.0;
-        for j in 0..n {
-            if p[j] > 0.0 {
-                zbar += z[j];
-            } else {
-                z[j] = 0.0;
-            }
-        }
         // For a prescribed force the direction keeps the total force: zero mean on the set.
-        if matches!(load, Load::Force(_)) {
-            zbar /= nc.max(1) as f64;
+        let zbar = if force {
+            let mut s = 0.0;
             for j in 0..n {
                 if p[j] > 0.0 {
-                    z[j] -= zbar;
+                    s += z[j];
                 }
             }
+            s / stats.count.max(1) as f64
+        } else {
+            0.0
+        };
+        // r'z and r't_old in one pass; r't of the new direction follows from them.
+        let (mut rz, mut rto) = (0.0, 0.0);
+        for j in 0..n {
+            if p[j] > 0.0 {
+                z[j] -= zbar;
+                rz += r[j] * z[j];
+                rto += r[j] * t[j];
+            }
         }
-        let rz: f64 = r.iter().zip(z.iter()).map(|(a, b)| a * b).sum();
         let beta = if restart || g_old.is_nan() || g_old <= 0.0 {
             0.0
         } else {
@@ -197,35 +258,26 @@ pub(crate) fn solve(
         };
         g_old = rz;
         let gg = rz;
-        let mut rt = 0.0;
+        let rt = rz + beta * rto;
         for j in 0..n {
-            if p[j] > 0.0 {
-                t[j] = z[j] + beta * t[j];
-                rt += r[j] * t[j];
-            } else {
-                t[j] = 0.0;
-            }
+            t[j] = if p[j] > 0.0 { z[j] + beta * t[j] } else { 0.0 };
         }
         kernel.apply(t, w, conv);
-        let wbar = match load {
-            Load::Force(_) => {
-                let (mut s, mut c) = (0.0, 0usize);
-                for j in 0..n {
-                    if p[j] > 0.0 {
-                        s += w[j];
-                        c += 1;
-                    }
-                }
-                s / c.max(1) as f64
-            }
-            Load::Approach(_) => 0.0,
-        };
-        let mut den = 0.0;
+        // t'(w - wbar) over the set, wbar the mean of w there (force kept), in one pass.
+        let (mut sw, mut swt, mut st) = (0.0, 0.0, 0.0);
         for j in 0..n {
             if p[j] > 0.0 {
-                den += (w[j] - wbar) * t[j];
+                sw += w[j];
+                swt += w[j] * t[j];
+                st += t[j];
             }
         }
+        let wbar = if force {
+            sw / stats.count.max(1) as f64
+        } else {
+            0.0
+        };
+        let mut den = swt - wbar * st;
         if !(den > 0.0 && rt.is_finite()) {
             if gg == 0.0 {
                 // Exact solution on the set already; let the check below decide.
@@ -241,6 +293,7 @@ pub(crate) fn solve(
         // Step, projection onto p >= 0, and entry of elements with negative gap.
         corr.clear();
         let mut entered = false;
+        let mut psum = 0.0;
         for j in 0..n {
             if p[j] > 0.0 {
                 let v = p[j] - tau * t[j];
@@ -262,25 +315,33 @@ pub(crate) fn solve(
                     }
                 }
             }
+            psum += p[j];
         }
         restart = entered;
-        if corr.len() <= dlimit {
-            for (uj, &wj) in u.iter_mut().zip(w.iter()) {
-                *uj -= tau * wj;
+        // Scale to the prescribed force: u_new = s (u - tau w + A d) = s u - s tau w + A (s d).
+        let s = match load {
+            Load::Force(f) => {
+                if psum.is_nan() || psum <= 0.0 {
+                    return Err(not_converged(it, last, opts.tol));
+                }
+                f / (area * psum)
             }
+            Load::Approach(_) => 1.0,
+        };
+        if corr.len() <= dlimit {
+            let st = s * tau;
+            for j in 0..n {
+                u[j] = s * u[j] - st * w[j];
+                p[j] *= s;
+            }
+            corr.iter_mut().for_each(|c| c.1 *= s);
             kernel.add_sparse(corr, u);
         } else {
+            p.iter_mut().for_each(|v| *v *= s);
             kernel.apply(&p, u, conv);
         }
-        if let Load::Force(f) = load {
-            let sum: f64 = p.iter().sum();
-            if sum.is_nan() || sum <= 0.0 {
-                return Err(not_converged(it, last, opts.tol));
-            }
-            rescale(&mut p, u, f / (area * sum));
-        }
-        let delta = approach_of(load, h, u, &p);
-        last = complementarity(h, u, &p, delta, h_min);
+        stats = GapStats::of(h, u, &p);
+        last = stats.complementarity(load, h_min);
         if last <= opts.tol {
             kernel.apply(&p, u, conv);
             let delta = approach_of(load, h, u, &p);
@@ -288,6 +349,7 @@ pub(crate) fn solve(
             if last <= opts.tol {
                 return Ok((p, delta, it));
             }
+            stats = GapStats::of(h, u, &p);
         }
     }
     Err(not_converged(opts.max_iter, last, opts.tol))
