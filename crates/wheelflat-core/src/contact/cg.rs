@@ -100,6 +100,36 @@ fn approach_of(load: Load, h: &[f64], u: &[f64], p: &[f64]) -> f64 {
     }
 }
 
+/// `K` sums of `f(j)` over `j < n` in four interleaved lanes, combined in a fixed order: the same
+/// bits on every run and thread count, without the latency chain of one running sum (the loops of
+/// an iteration are otherwise bound by floating-point add latency).
+#[inline(always)]
+fn sums<const K: usize>(n: usize, mut f: impl FnMut(usize) -> [f64; K]) -> [f64; K] {
+    let mut acc = [[0.0; K]; 4];
+    let mut j = 0;
+    while j + 4 <= n {
+        for (l, a) in acc.iter_mut().enumerate() {
+            let v = f(j + l);
+            for k in 0..K {
+                a[k] += v[k];
+            }
+        }
+        j += 4;
+    }
+    while j < n {
+        let v = f(j);
+        for k in 0..K {
+            acc[0][k] += v[k];
+        }
+        j += 1;
+    }
+    let mut out = [0.0; K];
+    for (k, o) in out.iter_mut().enumerate() {
+        *o = (acc[0][k] + acc[1][k]) + (acc[2][k] + acc[3][k]);
+    }
+    out
+}
+
 /// One pass over the deformed gap `h + u`: its sum, extremes on the contact set `p > 0` and its
 /// minimum off the set, from which the approach estimate and the complementarity residual
 /// (`max(|g|)` on the set, `max(-g, 0)` off it, `g = h + u - delta`) follow without another pass.
@@ -113,25 +143,27 @@ struct GapStats {
 
 impl GapStats {
     fn of(h: &[f64], u: &[f64], p: &[f64]) -> GapStats {
-        let mut g = GapStats {
-            sum: 0.0,
-            count: 0,
-            max_in: f64::NEG_INFINITY,
-            min_in: f64::INFINITY,
-            min_out: f64::INFINITY,
-        };
-        for ((&hj, &uj), &pj) in h.iter().zip(u).zip(p) {
-            let v = hj + uj;
-            if pj > 0.0 {
-                g.sum += v;
-                g.count += 1;
-                g.max_in = g.max_in.max(v);
-                g.min_in = g.min_in.min(v);
+        let (mut max_in, mut min_in, mut min_out) =
+            (f64::NEG_INFINITY, f64::INFINITY, f64::INFINITY);
+        // Extremes do not depend on the order; the sums go through `sums`.
+        let [sum, count] = sums(h.len(), |j| {
+            let v = h[j] + u[j];
+            if p[j] > 0.0 {
+                max_in = max_in.max(v);
+                min_in = min_in.min(v);
+                [v, 1.0]
             } else {
-                g.min_out = g.min_out.min(v);
+                min_out = min_out.min(v);
+                [0.0, 0.0]
             }
+        });
+        GapStats {
+            sum,
+            count: count as usize,
+            max_in,
+            min_in,
+            min_out,
         }
-        g
     }
 
     /// As [`approach_of`].
@@ -232,25 +264,20 @@ pub(crate) fn solve(
         kernel.precondition(r, z, conv);
         // For a prescribed force the direction keeps the total force: zero mean on the set.
         let zbar = if force {
-            let mut s = 0.0;
-            for j in 0..n {
-                if p[j] > 0.0 {
-                    s += z[j];
-                }
-            }
+            let [s] = sums(n, |j| [if p[j] > 0.0 { z[j] } else { 0.0 }]);
             s / stats.count.max(1) as f64
         } else {
             0.0
         };
         // r'z and r't_old in one pass; r't of the new direction follows from them.
-        let (mut rz, mut rto) = (0.0, 0.0);
-        for j in 0..n {
+        let [rz, rto] = sums(n, |j| {
             if p[j] > 0.0 {
                 z[j] -= zbar;
-                rz += r[j] * z[j];
-                rto += r[j] * t[j];
+                [r[j] * z[j], r[j] * t[j]]
+            } else {
+                [0.0, 0.0]
             }
-        }
+        });
         let beta = if restart || g_old.is_nan() || g_old <= 0.0 {
             0.0
         } else {
@@ -264,14 +291,13 @@ pub(crate) fn solve(
         }
         kernel.apply(t, w, conv);
         // t'(w - wbar) over the set, wbar the mean of w there (force kept), in one pass.
-        let (mut sw, mut swt, mut st) = (0.0, 0.0, 0.0);
-        for j in 0..n {
+        let [sw, swt, st] = sums(n, |j| {
             if p[j] > 0.0 {
-                sw += w[j];
-                swt += w[j] * t[j];
-                st += t[j];
+                [w[j], w[j] * t[j], t[j]]
+            } else {
+                [0.0, 0.0, 0.0]
             }
-        }
+        });
         let wbar = if force {
             sw / stats.count.max(1) as f64
         } else {
@@ -293,7 +319,6 @@ pub(crate) fn solve(
         // Step, projection onto p >= 0, and entry of elements with negative gap.
         corr.clear();
         let mut entered = false;
-        let mut psum = 0.0;
         for j in 0..n {
             if p[j] > 0.0 {
                 let v = p[j] - tau * t[j];
@@ -315,8 +340,8 @@ pub(crate) fn solve(
                     }
                 }
             }
-            psum += p[j];
         }
+        let [psum] = sums(n, |j| [p[j]]);
         restart = entered;
         // Scale to the prescribed force: u_new = s (u - tau w + A d) = s u - s tau w + A (s d).
         let s = match load {
