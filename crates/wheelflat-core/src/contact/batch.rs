@@ -1,7 +1,9 @@
 //! Many independent normal contact problems in parallel (rayon).
 //!
 //! One [`Kernel`] (Love coefficients, FFT plans, kernel spectrum) is built per distinct grid and
-//! shared read-only; each worker thread keeps its own work buffers per grid. A problem's result
+//! shared read-only; each worker task keeps its own solver (work buffers) per grid, reused for every
+//! problem of that grid it runs, and its transforms stay on its own thread (the problems are the
+//! parallel work; no nested splitting of large transforms). A problem's result
 //! depends only on its own data (buffers are fully overwritten before they are read, and every
 //! reduction runs in a fixed order inside one thread), so the output is bit-for-bit that of solving
 //! the problems one by one, whatever the number of threads.
@@ -70,7 +72,7 @@ pub fn solve_normal_batch(
                 };
                 let solver = solvers
                     .entry(key)
-                    .or_insert_with(|| NormalSolver::from_kernel(Arc::clone(kernel)));
+                    .or_insert_with(|| NormalSolver::from_kernel_serial(Arc::clone(kernel)));
                 solver.solve(&prob.gap, prob.load, opts, prob.initial_pressure.as_deref())
             },
         )

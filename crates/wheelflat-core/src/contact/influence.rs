@@ -139,6 +139,9 @@ struct CircScratch {
     spec: Vec<Complex<f64>>,
     rscratch: Vec<Complex<f64>>,
     cscratch: Vec<Complex<f64>>,
+    /// Never split the transforms over threads (set inside parallel batches: the problems are
+    /// the parallel work there, and nested splitting only adds synchronisation).
+    serial: bool,
 }
 
 impl Circulant {
@@ -200,6 +203,7 @@ impl Circulant {
             spec: vec![Complex::default(); nc * self.mx],
             rscratch: vec![Complex::default(); self.rscratch_len()],
             cscratch: vec![Complex::default(); self.cscratch_len()],
+            serial: false,
         }
     }
 
@@ -213,8 +217,8 @@ impl Circulant {
             .max(self.inv.get_inplace_scratch_len())
     }
 
-    fn threads(&self) -> bool {
-        self.parallel && rayon::current_num_threads() > 1
+    fn threads(&self, s: &CircScratch) -> bool {
+        self.parallel && !s.serial && rayon::current_num_threads() > 1
     }
 
     /// Row FFTs of the `nx x ny` field `p` and transposition into `s.spec` (zero-padded to mx).
@@ -233,8 +237,9 @@ impl Circulant {
                 // Lengths are fixed by construction, so the transform cannot fail.
                 let _ = self.r2c.process_with_scratch(rr, dst, rs);
             };
+        let threads = self.threads(s);
         let rows = &mut s.rows[..nx * nc];
-        if self.threads() {
+        if threads {
             let rlen = self.rscratch_len();
             rows.par_chunks_mut(nc).enumerate().for_each_init(
                 || (vec![0.0; my], vec![Complex::default(); rlen]),
@@ -260,7 +265,7 @@ impl Circulant {
                 cols[k * mx + nx..(k + 1) * mx].fill(Complex::default());
             }
         };
-        if self.threads() {
+        if threads {
             s.spec
                 .par_chunks_mut(TILE * mx)
                 .enumerate()
@@ -276,6 +281,7 @@ impl Circulant {
         let (nx, ny, mx, my) = (self.nx, self.ny, self.mx, self.my);
         let nc = my / 2 + 1;
         self.forward(p, s);
+        let threads = self.threads(s);
         let column = |c: usize, col: &mut [Complex<f64>], cs: &mut [Complex<f64>]| {
             self.fwd.process_with_scratch(col, cs);
             for (z, &k) in col.iter_mut().zip(&self.spectrum[c * mx..(c + 1) * mx]) {
@@ -283,7 +289,7 @@ impl Circulant {
             }
             self.inv.process_with_scratch(col, cs);
         };
-        if self.threads() {
+        if threads {
             let clen = self.cscratch_len();
             s.spec.par_chunks_mut(mx).enumerate().for_each_init(
                 || vec![Complex::default(); clen],
@@ -322,7 +328,7 @@ impl Circulant {
             }
         };
         let rows = &mut s.rows[..nx * nc];
-        if self.threads() {
+        if threads {
             let rlen = self.rscratch_len();
             rows.par_chunks_mut(TILE * nc)
                 .zip(out.par_chunks_mut(TILE * ny))
@@ -408,6 +414,14 @@ impl Kernel {
             conv: self.conv.scratch(),
             precond: self.precond.scratch(),
         }
+    }
+
+    /// Work buffers whose transforms always run on the calling thread.
+    pub(crate) fn serial_scratch(&self) -> ConvScratch {
+        let mut s = self.scratch();
+        s.conv.serial = true;
+        s.precond.serial = true;
+        s
     }
 
     /// `out = A p` (deflections in m for pressures in Pa), both of length `nx * ny`.

@@ -154,6 +154,14 @@ impl NormalSolver {
         NormalSolver { kernel, conv, cg }
     }
 
+    /// As [`Self::from_kernel`], with every transform on the calling thread (for solvers that
+    /// are themselves run in parallel; the result has the same bits either way).
+    pub(crate) fn from_kernel_serial(kernel: Arc<Kernel>) -> Self {
+        let conv = kernel.serial_scratch();
+        let cg = cg::CgBuffers::new(kernel.grid.len());
+        NormalSolver { kernel, conv, cg }
+    }
+
     /// The grid of this solver.
     pub fn grid(&self) -> Grid {
         self.kernel.grid
