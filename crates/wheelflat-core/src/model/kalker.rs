@@ -183,6 +183,14 @@ impl ContactLaw for KalkerContact {
         self.hertz.approach(f, s)
     }
 
+    fn accuracy(&self, s: f64) -> f64 {
+        if s.is_nan() || s.abs() > self.near {
+            0.0
+        } else {
+            self.opts.solve.tol
+        }
+    }
+
     fn failure(&self) -> Option<Error> {
         self.state.lock().ok().and_then(|s| s.error.clone())
     }

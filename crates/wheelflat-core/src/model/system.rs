@@ -16,6 +16,16 @@
 //! centre meets the rail at `x_f`: `s = x_f - x_c` is the position of the flat centre relative to
 //! the contact point (positive while the flat is still ahead of it).
 //!
+//! Truncated rail modes: the rail under the wheel also deflects by the quasi-static response of
+//! the truncated modes, `g_res(x_c) F` (`RailModes::residual_flexibility`, the residual
+//! flexibility at the moving contact point, with the closed-form simply supported Timoshenko
+//! flexibility). It acts as a massless compliance in series with the contact law: with the
+//! modal compression `d0 = w_wheel - w_rail,modal - r`, the contact compression solves
+//! `delta + g_res F(delta) = d0`, and the reported rail displacement is `w_rail,modal + g_res F`.
+//! The mutual residual terms between the contact and the railpads are left out (their share of
+//! the static deflection is of the order of 0.1 % for the default track, estimated from the
+//! residual flexibility between the contact and the nearest sleepers).
+//!
 //! The right-hand side allocates nothing: all work vectors live in the struct.
 
 use super::contact::ContactLaw;
@@ -40,6 +50,92 @@ pub struct ContactPoint {
     pub rail: f64,
     /// Irregularity `r(s)` (m).
     pub irregularity: f64,
+}
+
+/// Last solution of the series contact of one wheel: compression, force, local slope.
+#[derive(Clone, Copy, Debug, Default)]
+struct SeriesMemo {
+    delta: f64,
+    force: f64,
+    slope: f64,
+}
+
+/// Contact law in series with the rail's residual flexibility `g >= 0` at the contact: solves
+/// `delta + g F(delta) = d0` for the contact compression `delta` and returns `(F, delta)`.
+///
+/// Predictor: the previous solution's tangent `F ~ F_p + k_p (delta - delta_p)` (the state moves
+/// little between evaluations), else the power-law slope `1.5 F / delta` at `d0`; then secant
+/// steps through the last two evaluations, kept inside the bracket `[0, d0]` where the residual
+/// changes sign (bisection when a step would leave it), so any monotone law converges. The stop
+/// is at `max(1e-13, law accuracy) d0` on the compression: closed-form laws converge to rounding
+/// (the static solve differentiates the contact numerically), laws that are iterative solutions
+/// themselves (the in-loop Kalker solve, each evaluation a solve) stop at their own accuracy.
+fn series_contact(
+    law: &dyn ContactLaw,
+    d0: f64,
+    s: f64,
+    g: f64,
+    memo: &mut SeriesMemo,
+) -> (f64, f64) {
+    if d0 <= 0.0 {
+        return (0.0, d0);
+    }
+    if g <= 0.0 {
+        return (law.force(d0, s), d0);
+    }
+    let (mut lo, mut hi) = (0.0, d0);
+    let tol = law.accuracy(s).max(1e-13) * d0;
+    let (mut d, mut k_prev) = if memo.force > 0.0 && memo.slope > 0.0 {
+        let k = memo.slope;
+        (
+            (d0 - g * memo.force + g * k * memo.delta) / (1.0 + g * k),
+            k,
+        )
+    } else {
+        let f0 = law.force(d0, s);
+        if !f0.is_finite() || f0 <= 0.0 {
+            return (f0, d0);
+        }
+        let k = 1.5 * f0 / d0;
+        (d0 / (1.0 + g * k), k)
+    };
+    if !(d > lo && d < hi) {
+        d = 0.5 * d0;
+    }
+    let mut prev: Option<(f64, f64)> = None;
+    for _ in 0..60 {
+        let f = law.force(d, s);
+        if !f.is_finite() {
+            return (f, d);
+        }
+        let r = d + g * f - d0;
+        let k = match prev {
+            Some((dp, fp)) if (d - dp).abs() > 1e-13 * d0 => ((f - fp) / (d - dp)).max(0.0),
+            _ => k_prev,
+        };
+        if r.abs() <= tol {
+            *memo = SeriesMemo {
+                delta: d,
+                force: f,
+                slope: if f > 0.0 { k } else { 0.0 },
+            };
+            return (f, d);
+        }
+        if r > 0.0 {
+            hi = d;
+        } else {
+            lo = d;
+        }
+        let mut dn = d - r / (1.0 + g * k);
+        if !(dn > lo && dn < hi) {
+            dn = 0.5 * (lo + hi);
+        }
+        prev = Some((d, f));
+        k_prev = k;
+        d = dn;
+    }
+    *memo = SeriesMemo::default();
+    (law.force(d, s), d)
 }
 
 #[inline]
@@ -89,6 +185,69 @@ fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
+/// The rail mode values at the sleepers, folded onto the first `n_bays` sine harmonics.
+///
+/// Sleeper `j` sits at `x_j = (j + 1/2) L / N` (`N = n_bays`), so with `theta_j = pi (j + 1/2) / N`
+/// the mode values are `W_m sin(m theta_j)`, and `2 N theta_j = (2 j + 1) pi` gives the aliasing
+/// identities `sin((m + 2N) theta_j) = -sin(m theta_j)` and `sin((2N - m) theta_j) =
+/// sin(m theta_j)`. Every mode therefore samples as `sign_m sin(i_m theta_j)` with
+/// `i_m in 1..=N`: `u(x_j) = sum_i S_ji Q_i`, `Q_i = sum_{m: i_m = i} sign_m W_m q_m`, and the
+/// modal pad loads are `f_m = sign_m W_m (S^T P)_{i_m}`. With 127 modes on 40 bays this replaces
+/// the 40 x 127 products by 40 x 40 ones (the physics is unchanged: an exact identity).
+#[derive(Clone, Debug)]
+struct SleeperFold {
+    /// Folded index `i_m - 1` of each mode.
+    index: Vec<usize>,
+    /// `sign_m W_m`.
+    weight: Vec<f64>,
+    /// Number of folded harmonics used (`max i_m`).
+    nf: usize,
+    /// `S_ji = sin((i + 1) theta_j)`, row-major `[j * nf + i]`.
+    s: Vec<f64>,
+}
+
+impl SleeperFold {
+    fn new(rail: &crate::track::RailModes, ns: usize) -> Self {
+        let n2 = 2 * ns;
+        let mut index = Vec::with_capacity(rail.len());
+        let mut weight = Vec::with_capacity(rail.len());
+        for (k, a) in rail.amplitude.iter().enumerate() {
+            let m = k + 1;
+            let mut r = m % (2 * n2);
+            let mut sign = 1.0;
+            if r >= n2 {
+                r -= n2;
+                sign = -1.0;
+            }
+            if r > ns {
+                r = n2 - r;
+            }
+            if r == 0 {
+                // m a multiple of 2N: the mode vanishes at every sleeper.
+                index.push(0);
+                weight.push(0.0);
+            } else {
+                index.push(r - 1);
+                weight.push(sign * a);
+            }
+        }
+        let nf = index.iter().map(|i| i + 1).max().unwrap_or(0);
+        let mut s = vec![0.0; ns * nf];
+        for j in 0..ns {
+            let th = std::f64::consts::PI * (j as f64 + 0.5) / ns as f64;
+            for i in 0..nf {
+                s[j * nf + i] = ((i + 1) as f64 * th).sin();
+            }
+        }
+        SleeperFold {
+            index,
+            weight,
+            nf,
+            s,
+        }
+    }
+}
+
 /// The coupled vehicle-track ODE.
 pub struct CoupledModel {
     pub(crate) track: Arc<TrackModel>,
@@ -115,6 +274,20 @@ pub struct CoupledModel {
     phi_c: Vec<f64>,
     qd_rail: Vec<f64>,
     qd_sl: Vec<f64>,
+    /// Folded rail-at-sleeper map (see [`SleeperFold`]).
+    fold: SleeperFold,
+    /// Both support laws linear: the fused right-hand side applies.
+    linear_supports: bool,
+    /// Work vectors of the fused path: folded rail coordinates `[rail][i]`, their transposed
+    /// products, and one sleeper's combined coordinates.
+    fq: Vec<f64>,
+    fg: Vec<f64>,
+    zs: Vec<f64>,
+    zb: Vec<f64>,
+    /// Last series-contact solution per wheel (predictor of the next one).
+    memo: [SeriesMemo; 2],
+    /// Last contact evaluation per wheel: inputs `(d0, s, g_res)` bitwise, force, compression.
+    last: [Option<([u64; 3], f64, f64)>; 2],
     /// Linear contact `k_ref delta` in place of the law (static solve only).
     static_k_ref: Option<f64>,
 }
@@ -164,6 +337,8 @@ impl CoupledModel {
             .collect();
         let ballast: Vec<f64> = sl.ballast.iter().flatten().copied().collect();
         let n_ballast = sl.ballast.len();
+        let fold = SleeperFold::new(&track.rail, ns);
+        let linear_supports = track.params.railpad.is_linear() && track.params.ballast.is_linear();
         Ok(CoupledModel {
             track,
             vehicle,
@@ -187,6 +362,14 @@ impl CoupledModel {
             phi_c: vec![0.0; nr],
             qd_rail: vec![0.0; 2 * nr],
             qd_sl: vec![0.0; ns * nm],
+            fold,
+            linear_supports,
+            fq: vec![0.0; 2 * ns],
+            fg: vec![0.0; 2 * ns],
+            zs: vec![0.0; nm],
+            zb: vec![0.0; nm],
+            memo: [SeriesMemo::default(); 2],
+            last: [None; 2],
             static_k_ref: None,
         })
     }
@@ -218,6 +401,10 @@ impl CoupledModel {
         let (_, _, _, _, vw, _) = self.offsets();
         let xc = self.contact_position(t);
         self.track.rail.shapes_at(xc, &mut self.phi_c);
+        let g_res = self
+            .track
+            .rail
+            .residual_flexibility(&self.track.params.rail, xc, &self.phi_c);
         let s = self.x_flat - xc;
         let mut out = [ContactPoint::default(); 2];
         for (r, o) in out.iter_mut().enumerate() {
@@ -230,16 +417,35 @@ impl CoupledModel {
                 (Some(ir), true) => (ir.eval(s), s),
                 _ => (0.0, f64::INFINITY),
             };
-            let delta = ww - wr - irr;
-            let force = match self.static_k_ref {
-                Some(k) => k * delta,
-                None => self.law.force(delta, s_r),
+            let d0 = ww - wr - irr;
+            let (force, delta) = match self.static_k_ref {
+                Some(k) => (k * d0 / (1.0 + k * g_res), d0 / (1.0 + k * g_res)),
+                None => {
+                    // The same inputs recur (the FSAL stage is the accepted state the run
+                    // records): reuse the last result rather than solve again (exact).
+                    let key = [d0.to_bits(), s_r.to_bits(), g_res.to_bits()];
+                    match self.last[r] {
+                        Some((k, f, d)) if k == key => (f, d),
+                        _ => {
+                            let (f, d) = series_contact(
+                                self.law.as_ref(),
+                                d0,
+                                s_r,
+                                g_res,
+                                &mut self.memo[r],
+                            );
+                            self.last[r] = Some((key, f, d));
+                            (f, d)
+                        }
+                    }
+                }
             };
             *o = ContactPoint {
                 force,
                 approach: delta,
                 wheel: ww,
-                rail: wr,
+                // The modal deflection plus the quasi-static one of the truncated modes.
+                rail: wr + g_res * force,
                 irregularity: irr,
             };
         }
@@ -387,13 +593,18 @@ impl CoupledModel {
                 .map(|(a, b)| a * b)
                 .sum()
         };
+        // Residual flexibility of the truncated rail modes under each wheel (its own rail only).
+        let g_res = self
+            .track
+            .rail
+            .residual_flexibility(&self.track.params.rail, xc, &phi_c);
         let mut gmat = [[0.0; 2]; 2];
         for c in 0..2 {
             let mut f = [0.0; 2];
             f[c] = 1.0;
             let (q, _) = self.track.static_response(&phi_c, f)?;
             for (r, row) in gmat.iter_mut().enumerate() {
-                row[c] = rail_at(&q, r);
+                row[c] = rail_at(&q, r) + if r == c { g_res } else { 0.0 };
             }
         }
         let veh = &self.vehicle;
@@ -553,6 +764,95 @@ impl CoupledModel {
         }
         unreachable!("loop returns")
     }
+    /// Railpad and ballast forces point by point (any force law).
+    fn supports_pointwise(&mut self, y: &[f64], dy: &mut [f64]) {
+        let (_, rp, sq, sp, _, _) = self.offsets();
+        let (nr, nm) = (self.nr, self.nm);
+        let pad = self.track.params.railpad;
+        let bp = self.track.ballast_point;
+        for j in 0..self.ns {
+            let phi = &self.track.rail_at_sleepers[j * nr..(j + 1) * nr];
+            let qs = &y[sq + j * nm..sq + (j + 1) * nm];
+            let qds = &self.qd_sl[j * nm..(j + 1) * nm];
+            for r in 0..2 {
+                let (ur, vr) = dot2(
+                    phi,
+                    &y[r * nr..(r + 1) * nr],
+                    &self.qd_rail[r * nr..(r + 1) * nr],
+                );
+                let seat = &self.seat[r * nm..(r + 1) * nm];
+                let (us, vs) = dot2(seat, qs, qds);
+                let p = pad.force(ur - us, vr - vs);
+                axpy(-p, phi, &mut dy[rp + r * nr..rp + (r + 1) * nr]);
+                axpy(p, seat, &mut dy[sp + j * nm..sp + (j + 1) * nm]);
+            }
+            for b in 0..self.n_ballast {
+                let psi = &self.ballast[b * nm..(b + 1) * nm];
+                let (ub, vb) = dot2(psi, qs, qds);
+                let f = bp.force(ub, vb);
+                axpy(-f, psi, &mut dy[sp + j * nm..sp + (j + 1) * nm]);
+            }
+        }
+    }
+
+    /// Railpad and ballast forces for linear laws, exact rewrite of [`Self::supports_pointwise`]:
+    /// `P = k_p (u_r - u_s) + c_p (v_r - v_s)` is a linear functional of `z = k_p q + c_p q'`
+    /// (one product per point instead of two), and the rail side runs on the folded harmonics.
+    fn supports_linear(&mut self, y: &[f64], dy: &mut [f64]) {
+        let (_, rp, sq, sp, _, _) = self.offsets();
+        let (nr, nm, ns) = (self.nr, self.nm, self.ns);
+        let pad = self.track.params.railpad;
+        let bp = self.track.ballast_point;
+        let (kp, cp, kb, cb) = (pad.stiffness, pad.damping, bp.stiffness, bp.damping);
+        let fold = &self.fold;
+        let nf = fold.nf;
+        // Folded combined rail coordinates.
+        self.fq.fill(0.0);
+        for r in 0..2 {
+            let fq = &mut self.fq[r * nf..(r + 1) * nf];
+            let q = &y[r * nr..(r + 1) * nr];
+            let qd = &self.qd_rail[r * nr..(r + 1) * nr];
+            for (((&i, &w), &a), &b) in fold.index.iter().zip(&fold.weight).zip(q).zip(qd) {
+                fq[i] += w * (kp * a + cp * b);
+            }
+        }
+        self.fg.fill(0.0);
+        let (fq0, fq1) = self.fq[..2 * nf].split_at(nf);
+        let (fg0, fg1) = self.fg[..2 * nf].split_at_mut(nf);
+        let (seat0, seat1) = self.seat.split_at(nm);
+        for j in 0..ns {
+            let srow = &fold.s[j * nf..(j + 1) * nf];
+            // k_p u_r + c_p v_r at the seat of each rail.
+            let (zr0, zr1) = dot2(srow, fq0, fq1);
+            let qs = &y[sq + j * nm..sq + (j + 1) * nm];
+            let qds = &self.qd_sl[j * nm..(j + 1) * nm];
+            for (((zs, zb), &a), &b) in self.zs.iter_mut().zip(self.zb.iter_mut()).zip(qs).zip(qds)
+            {
+                *zs = kp * a + cp * b;
+                *zb = kb * a + cb * b;
+            }
+            let (zs0, zs1) = dot2(&self.zs, seat0, seat1);
+            let (p0, p1) = (zr0 - zs0, zr1 - zs1);
+            axpy(p0, srow, fg0);
+            axpy(p1, srow, fg1);
+            let acc = &mut dy[sp + j * nm..sp + (j + 1) * nm];
+            for ((a, &s0), &s1) in acc.iter_mut().zip(seat0).zip(seat1) {
+                *a += p0 * s0 + p1 * s1;
+            }
+            for psi in self.ballast.chunks_exact(nm) {
+                let f = dot(psi, &self.zb);
+                axpy(-f, psi, acc);
+            }
+        }
+        // Unfold the pad loads onto the rail modes: f_m = -sign_m W_m (S^T P)_{i_m}.
+        for r in 0..2 {
+            let fg = &self.fg[r * nf..(r + 1) * nf];
+            let out = &mut dy[rp + r * nr..rp + (r + 1) * nr];
+            for ((o, &i), &w) in out.iter_mut().zip(&fold.index).zip(&fold.weight) {
+                *o -= w * fg[i];
+            }
+        }
+    }
 }
 
 impl OdeSystem for CoupledModel {
@@ -579,30 +879,10 @@ impl OdeSystem for CoupledModel {
                 dy[sp + i] = -self.sl_w2[k] * y[sq + i];
             }
         }
-        let pad = self.track.params.railpad;
-        let bp = self.track.ballast_point;
-        for j in 0..self.ns {
-            let phi = &self.track.rail_at_sleepers[j * nr..(j + 1) * nr];
-            let qs = &y[sq + j * nm..sq + (j + 1) * nm];
-            let qds = &self.qd_sl[j * nm..(j + 1) * nm];
-            for r in 0..2 {
-                let (ur, vr) = dot2(
-                    phi,
-                    &y[r * nr..(r + 1) * nr],
-                    &self.qd_rail[r * nr..(r + 1) * nr],
-                );
-                let seat = &self.seat[r * nm..(r + 1) * nm];
-                let (us, vs) = dot2(seat, qs, qds);
-                let p = pad.force(ur - us, vr - vs);
-                axpy(-p, phi, &mut dy[rp + r * nr..rp + (r + 1) * nr]);
-                axpy(p, seat, &mut dy[sp + j * nm..sp + (j + 1) * nm]);
-            }
-            for b in 0..self.n_ballast {
-                let psi = &self.ballast[b * nm..(b + 1) * nm];
-                let (ub, vb) = dot2(psi, qs, qds);
-                let f = bp.force(ub, vb);
-                axpy(-f, psi, &mut dy[sp + j * nm..sp + (j + 1) * nm]);
-            }
+        if self.linear_supports {
+            self.supports_linear(y, dy);
+        } else {
+            self.supports_pointwise(y, dy);
         }
         let cp = self.contact(t, y);
         let forces = [cp[0].force, cp[1].force];
@@ -619,6 +899,70 @@ impl OdeSystem for CoupledModel {
             a -= veh.minv_bt[i * 2] * forces[0] + veh.minv_bt[i * 2 + 1] * forces[1];
             dy[vw + i] = y[vv + i];
             dy[vv + i] = a;
+        }
+    }
+}
+
+#[cfg(test)]
+mod fused_tests {
+    use super::*;
+    use crate::model::contact::{combined_modulus, hertz_constant, Hertz};
+    use crate::track::TrackParams;
+    use crate::vehicle::VehicleParams;
+
+    fn model(params: &TrackParams) -> CoupledModel {
+        let track = Arc::new(TrackModel::new(params).expect("track"));
+        let es = combined_modulus(210e9, 0.3, 210e9, 0.3).expect("E*");
+        let law: Arc<dyn ContactLaw> =
+            Arc::new(Hertz::new(hertz_constant(0.5, 0.3, es).expect("kh")).expect("law"));
+        let veh = VehicleParams::default().build().expect("veh");
+        let x0 = 0.5 * params.length() + 0.1;
+        CoupledModel::new(track, veh, law, None, 0, x0, 10.0, x0 + 0.2).expect("model")
+    }
+
+    /// The folded map reproduces the rail mode values at the sleepers, and the fused linear
+    /// right-hand side equals the point-by-point one on an arbitrary state; with more modes than
+    /// twice the bays (every aliasing branch) and fewer modes than bays.
+    #[test]
+    fn fused_supports_equal_pointwise() {
+        let mut short = TrackParams::case_a();
+        short.n_bays = 8;
+        let mut coarse = TrackParams::case_b();
+        coarse.rail_max_frequency = 300.0;
+        for p in [TrackParams::case_a(), short, coarse] {
+            let mut m = model(&p);
+            let (nr, ns, nf) = (m.nr, m.ns, m.fold.nf);
+            for j in 0..ns {
+                for k in 0..nr {
+                    let v = m.fold.weight[k] * m.fold.s[j * nf + m.fold.index[k]];
+                    let e = m.track.rail_at_sleepers[j * nr + k];
+                    assert!((v - e).abs() < 1e-12 * m.track.rail.amplitude[k], "{j} {k}");
+                }
+            }
+            let n = m.dim();
+            // Deterministic pseudo-random state scaled like a loaded track.
+            let mut seed = 12345u64;
+            let y: Vec<f64> = (0..n)
+                .map(|_| {
+                    seed = seed
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e-3
+                })
+                .collect();
+            let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+            m.rhs(0.001, &y, &mut a);
+            m.linear_supports = false;
+            m.rhs(0.001, &y, &mut b);
+            let scale = b.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            for i in 0..n {
+                assert!(
+                    (a[i] - b[i]).abs() <= 1e-11 * scale,
+                    "{i}: {} {}",
+                    a[i],
+                    b[i]
+                );
+            }
         }
     }
 }
