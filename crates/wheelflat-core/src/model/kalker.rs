@@ -16,6 +16,13 @@
 //! when the contact fills less than half of it in either direction (resolution), or when the gap
 //! has a basin below `delta` entirely outside it (the flat touching in a second place).
 //!
+//! The recorded output samples are evaluated at dense-output times that jump back within each
+//! step: they keep their own pressures ([`ContactLaw::set_context`]) on the shared fitted PCA, so
+//! the stepping's warm start is not disturbed and the samples, which advance monotonically,
+//! warm-start from each other. The PCA itself is shared (a refit by either context serves both,
+//! its pressures the start of both): separate PCAs would double the refits and solve the
+//! recorded samples on a different discretisation from the steps around them.
+//!
 //! A failed solve makes the force NaN and is reported by [`ContactLaw::failure`], which the
 //! driver returns as the run's error.
 
@@ -25,16 +32,19 @@ use crate::error::{check_non_negative, Error, Result};
 use crate::geometry::{FlatContactOptions, FlatContactSolver, Pca, WheelFlat};
 use std::sync::Mutex;
 
+/// The fitted PCA shared by the evaluation contexts, with each context's last pressures.
 struct Warm {
     pca: Pca,
     solver: NormalSolver,
-    pressure: Vec<f64>,
-    approach: f64,
+    /// Last pressure field and approach per context (both set to the fitted solution at a refit).
+    pressure: [Vec<f64>; 2],
+    approach: [f64; 2],
 }
 
 struct State {
     solver: FlatContactSolver,
     warm: Option<Warm>,
+    context: usize,
     gap: Vec<f64>,
     init: Vec<f64>,
     solves: usize,
@@ -50,6 +60,7 @@ impl State {
         delta: f64,
         opts: &FlatContactOptions,
     ) -> Result<f64> {
+        let c = self.context;
         if let Some(w) = self.warm.as_mut() {
             let pw = w.pca.window();
             let elsewhere = flat
@@ -61,8 +72,8 @@ impl State {
                 self.gap.resize(n, 0.0);
                 self.init.resize(n, 0.0);
                 flat.gap_into(s, &w.pca, &mut self.gap)?;
-                let scale = (delta / w.approach).max(0.0).sqrt();
-                for (i, p) in self.init.iter_mut().zip(&w.pressure) {
+                let scale = (delta / w.approach[c]).max(0.0).sqrt();
+                for (i, p) in self.init.iter_mut().zip(&w.pressure[c]) {
                     *i = p * scale;
                 }
                 match w.solver.solve(
@@ -88,8 +99,8 @@ impl State {
                             && 2 * (i1 - i0 + 1) >= nx
                             && 2 * (j1 - j0 + 1) >= ny;
                         if filled {
-                            w.pressure = sol.pressure;
-                            w.approach = delta;
+                            w.pressure[c] = sol.pressure;
+                            w.approach[c] = delta;
                             return Ok(sol.force);
                         }
                     }
@@ -99,15 +110,15 @@ impl State {
             }
         }
         self.refits += 1;
-        let c = self.solver.solve_approach(flat, s, delta, None)?;
-        let grid = Grid::new(c.pca.nx, c.pca.ny, c.pca.dx, c.pca.dy)?;
+        let fit = self.solver.solve_approach(flat, s, delta, None)?;
+        let grid = Grid::new(fit.pca.nx, fit.pca.ny, fit.pca.dx, fit.pca.dy)?;
         self.warm = Some(Warm {
-            pca: c.pca,
+            pca: fit.pca,
             solver: NormalSolver::new(grid, opts.e_star)?,
-            pressure: c.pressure,
-            approach: delta,
+            pressure: [fit.pressure.clone(), fit.pressure],
+            approach: [delta; 2],
         });
-        Ok(c.force)
+        Ok(fit.force)
     }
 }
 
@@ -135,6 +146,7 @@ impl KalkerContact {
             state: Mutex::new(State {
                 solver: FlatContactSolver::new(opts)?,
                 warm: None,
+                context: 0,
                 gap: vec![],
                 init: vec![],
                 solves: 0,
@@ -188,6 +200,12 @@ impl ContactLaw for KalkerContact {
             0.0
         } else {
             self.opts.solve.tol
+        }
+    }
+
+    fn set_context(&self, context: usize) {
+        if let Ok(mut st) = self.state.lock() {
+            st.context = context.min(1);
         }
     }
 

@@ -28,7 +28,7 @@
 //!
 //! The right-hand side allocates nothing: all work vectors live in the struct.
 
-use super::contact::ContactLaw;
+use super::contact::{ContactLaw, CONTEXT_SAMPLE, CONTEXT_STEP};
 use super::irregularity::SampledIrregularity;
 use crate::error::{Error, Result};
 use crate::integrate::OdeSystem;
@@ -52,24 +52,42 @@ pub struct ContactPoint {
     pub irregularity: f64,
 }
 
-/// Last solution of the series contact of one wheel: compression, force, local slope.
+/// Last solution of the series contact of one wheel: compression, force, the local exponent
+/// `k delta / F` of the law's tangent `k`, and the flat position where that tangent was measured.
 #[derive(Clone, Copy, Debug, Default)]
 struct SeriesMemo {
     delta: f64,
     force: f64,
-    slope: f64,
+    exponent: f64,
+    slope_at: f64,
+    /// Flat position of this solution, and `dF/ds` at fixed compression estimated from the
+    /// previous solution (0 when unknown).
+    s: f64,
+    ds_slope: f64,
 }
+
+/// Distance in `s` (m) over which a measured tangent of an iterative law is reused for the
+/// linearised correction (the local exponent changes over the flat's length, 50 mm for the fresh
+/// flat of the benchmarks, and by a few per cent per millimetre at most).
+const SLOPE_SPAN: f64 = 5e-4;
 
 /// Contact law in series with the rail's residual flexibility `g >= 0` at the contact: solves
 /// `delta + g F(delta) = d0` for the contact compression `delta` and returns `(F, delta)`.
 ///
 /// Predictor: the previous solution's tangent `F ~ F_p + k_p (delta - delta_p)` (the state moves
-/// little between evaluations), else the power-law slope `1.5 F / delta` at `d0`; then secant
-/// steps through the last two evaluations, kept inside the bracket `[0, d0]` where the residual
-/// changes sign (bisection when a step would leave it), so any monotone law converges. The stop
-/// is at `max(1e-13, law accuracy) d0` on the compression: closed-form laws converge to rounding
-/// (the static solve differentiates the contact numerically), laws that are iterative solutions
-/// themselves (the in-loop Kalker solve, each evaluation a solve) stop at their own accuracy.
+/// little between evaluations; `k_p` kept as the local exponent `k delta / F`, which varies less
+/// than `k`), else the power-law slope `1.5 F / delta` at `d0`; then secant steps through the last
+/// two evaluations, kept inside the bracket `[0, d0]` where the residual changes sign (bisection
+/// when a step would leave it), so any monotone law converges.
+///
+/// Closed-form laws stop at `1e-13 d0` on the residual (rounding: the static solve differentiates
+/// the contact numerically). For laws that are iterative solutions themselves (the in-loop Kalker
+/// solve, each evaluation a solve; accuracy `eps`, 1e-8 by default) the last evaluation is
+/// corrected by one linearised Newton step, `delta = d - r / (1 + g k)`, `F = F(d) + k (delta - d)`
+/// (which satisfies the series equation exactly), and accepted once `|r| <= 1e4 eps d0` with a
+/// tangent `k` measured within [`SLOPE_SPAN`] of `s`: the force error is then about
+/// `a (dk / k) |r| / d0` plus the second-order term `(r / d0)^2`, below 1e-6 of the force for a
+/// tangent within 1 %, so one solve per evaluation usually suffices.
 fn series_contact(
     law: &dyn ContactLaw,
     d0: f64,
@@ -84,13 +102,18 @@ fn series_contact(
         return (law.force(d0, s), d0);
     }
     let (mut lo, mut hi) = (0.0, d0);
-    let tol = law.accuracy(s).max(1e-13) * d0;
-    let (mut d, mut k_prev) = if memo.force > 0.0 && memo.slope > 0.0 {
-        let k = memo.slope;
-        (
-            (d0 - g * memo.force + g * k * memo.delta) / (1.0 + g * k),
-            k,
-        )
+    let eps = law.accuracy(s);
+    let iterative = eps > 0.0;
+    let tol = if iterative {
+        (1e4 * eps).max(1e-13)
+    } else {
+        1e-13
+    } * d0;
+    let from_memo = memo.force > 0.0 && memo.exponent > 0.0 && memo.delta > 0.0;
+    let (mut d, mut k_prev) = if from_memo {
+        let k = memo.exponent * memo.force / memo.delta;
+        let fs = memo.force + memo.ds_slope * (s - memo.s);
+        ((d0 - g * fs + g * k * memo.delta) / (1.0 + g * k), k)
     } else {
         let f0 = law.force(d0, s);
         if !f0.is_finite() || f0 <= 0.0 {
@@ -102,22 +125,50 @@ fn series_contact(
     if !(d > lo && d < hi) {
         d = 0.5 * d0;
     }
+    // Where the tangent in use was measured (NaN: never).
+    let mut slope_at = if from_memo { memo.slope_at } else { f64::NAN };
     let mut prev: Option<(f64, f64)> = None;
-    for _ in 0..60 {
+    for it in 0..60 {
         let f = law.force(d, s);
         if !f.is_finite() {
             return (f, d);
         }
         let r = d + g * f - d0;
         let k = match prev {
-            Some((dp, fp)) if (d - dp).abs() > 1e-13 * d0 => ((f - fp) / (d - dp)).max(0.0),
+            Some((dp, fp)) if (d - dp).abs() > 1e-13 * d0 => {
+                slope_at = s;
+                ((f - fp) / (d - dp)).max(0.0)
+            }
+            // The memorised exponent carried to the new point.
+            _ if it == 0 && from_memo && d > 0.0 => memo.exponent * f / d,
             _ => k_prev,
         };
-        if r.abs() <= tol {
-            *memo = SeriesMemo {
-                delta: d,
-                force: f,
-                slope: if f > 0.0 { k } else { 0.0 },
+        let slope_near = (s - slope_at).abs() <= SLOPE_SPAN;
+        if (!iterative && r.abs() <= tol) || (iterative && slope_near && r.abs() <= tol) {
+            let (d, f) = if iterative {
+                let dc = -r / (1.0 + g * k);
+                (d + dc, f + k * dc)
+            } else {
+                (d, f)
+            };
+            *memo = if f > 0.0 && k > 0.0 {
+                // dF/ds from the change since the last solution, net of the compression's part.
+                let ds = s - memo.s;
+                let ds_slope = if memo.force > 0.0 && ds.abs() > 1e-7 {
+                    (f - memo.force - k * (d - memo.delta)) / ds
+                } else {
+                    0.0
+                };
+                SeriesMemo {
+                    delta: d,
+                    force: f,
+                    exponent: k * d / f,
+                    slope_at,
+                    s,
+                    ds_slope,
+                }
+            } else {
+                SeriesMemo::default()
             };
             return (f, d);
         }
@@ -248,6 +299,9 @@ impl SleeperFold {
     }
 }
 
+/// A contact evaluation: its inputs `(d0, s, g_res)` bitwise, force, compression.
+type LastEval = ([u64; 3], f64, f64);
+
 /// The coupled vehicle-track ODE.
 pub struct CoupledModel {
     pub(crate) track: Arc<TrackModel>,
@@ -284,10 +338,13 @@ pub struct CoupledModel {
     fg: Vec<f64>,
     zs: Vec<f64>,
     zb: Vec<f64>,
-    /// Last series-contact solution per wheel (predictor of the next one).
-    memo: [SeriesMemo; 2],
-    /// Last contact evaluation per wheel: inputs `(d0, s, g_res)` bitwise, force, compression.
-    last: [Option<([u64; 3], f64, f64)>; 2],
+    /// Evaluation context (stepping or sampling, see [`ContactLaw::set_context`]).
+    context: usize,
+    /// Last series-contact solution per context and wheel (predictor of the next one).
+    memo: [[SeriesMemo; 2]; 2],
+    /// Last contact evaluation per context and wheel: inputs `(d0, s, g_res)` bitwise, force,
+    /// compression.
+    last: [[Option<LastEval>; 2]; 2],
     /// Linear contact `k_ref delta` in place of the law (static solve only).
     static_k_ref: Option<f64>,
 }
@@ -368,8 +425,9 @@ impl CoupledModel {
             fg: vec![0.0; 2 * ns],
             zs: vec![0.0; nm],
             zb: vec![0.0; nm],
-            memo: [SeriesMemo::default(); 2],
-            last: [None; 2],
+            context: CONTEXT_STEP,
+            memo: [[SeriesMemo::default(); 2]; 2],
+            last: [[None; 2]; 2],
             static_k_ref: None,
         })
     }
@@ -424,7 +482,7 @@ impl CoupledModel {
                     // The same inputs recur (the FSAL stage is the accepted state the run
                     // records): reuse the last result rather than solve again (exact).
                     let key = [d0.to_bits(), s_r.to_bits(), g_res.to_bits()];
-                    match self.last[r] {
+                    match self.last[self.context][r] {
                         Some((k, f, d)) if k == key => (f, d),
                         _ => {
                             let (f, d) = series_contact(
@@ -432,9 +490,9 @@ impl CoupledModel {
                                 d0,
                                 s_r,
                                 g_res,
-                                &mut self.memo[r],
+                                &mut self.memo[self.context][r],
                             );
-                            self.last[r] = Some((key, f, d));
+                            self.last[self.context][r] = Some((key, f, d));
                             (f, d)
                         }
                     }
@@ -450,6 +508,17 @@ impl CoupledModel {
             };
         }
         out
+    }
+
+    /// [`Self::contact`] for a recorded output sample: evaluated in the sampling context, so
+    /// that the warm starts of the stepping (contact law and series predictor) are untouched.
+    pub fn sample_contact(&mut self, t: f64, y: &[f64]) -> [ContactPoint; 2] {
+        self.context = CONTEXT_SAMPLE;
+        self.law.set_context(CONTEXT_SAMPLE);
+        let c = self.contact(t, y);
+        self.law.set_context(CONTEXT_STEP);
+        self.context = CONTEXT_STEP;
+        c
     }
 
     /// Highest kept angular frequency (rad/s).
