@@ -255,7 +255,33 @@ pub(crate) fn solve(
     t.fill(0.0);
     let mut last = f64::INFINITY;
     let mut stats = GapStats::of(h, u, &p);
+    let mut reseeded = false;
     for it in 1..=opts.max_iter {
+        if stats.count == 0 {
+            // Every pressure was projected out (a warm start far from the solution can do that
+            // under a prescribed approach): with an empty set the step is zero and nothing can
+            // enter again, so start once more from the shape of the overlap.
+            let Load::Approach(d) = load else {
+                return Err(not_converged(it, last, opts.tol));
+            };
+            if reseeded {
+                return Err(not_converged(it, last, opts.tol));
+            }
+            reseeded = true;
+            shape_guess(h, h_min + 0.5 * (d - h_min), &mut p);
+            kernel.apply(&p, u, conv);
+            let num: f64 = p.iter().zip(h).map(|(&pj, &hj)| pj * (d - hj)).sum();
+            let den: f64 = p.iter().zip(u.iter()).map(|(&pj, &uj)| pj * uj).sum();
+            rescale(&mut p, u, (num / den).max(0.0));
+            if num <= 0.0 {
+                shape_guess(h, h_min, &mut p);
+                kernel.apply(&p, u, conv);
+            }
+            t.fill(0.0);
+            restart = true;
+            stats = GapStats::of(h, u, &p);
+            continue;
+        }
         let delta = stats.approach(load);
         // Gradient on the contact set, preconditioned, and the new conjugate direction.
         for j in 0..n {

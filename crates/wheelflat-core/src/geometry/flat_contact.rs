@@ -269,12 +269,21 @@ impl FlatContactSolver {
                 if has_warm { Some(&init) } else { None },
             )?;
             let pressure: Vec<f64> = sol.pressure.iter().map(|&p| p / lambda).collect();
-            let contact = contact_box(&pca, &pressure).ok_or_else(|| Error::NotConverged {
-                solver: "flat contact (no element in contact)".into(),
-                iterations: sol.iterations,
-                residual: f64::INFINITY,
-                tol: opts.tol,
-            })?;
+            let contact = match (contact_box(&pca, &pressure), load) {
+                (Some(c), _) => c,
+                // A prescribed approach below the gap at every element centre: at this PCA's
+                // resolution the bodies do not touch, and the force is zero (the solver's own
+                // answer, not a failure).
+                (None, Load::Approach(_)) if sol.force == 0.0 => pca.window(),
+                (None, _) => {
+                    return Err(Error::NotConverged {
+                        solver: "flat contact (no element in contact)".into(),
+                        iterations: sol.iterations,
+                        residual: f64::INFINITY,
+                        tol: opts.tol,
+                    })
+                }
+            };
             Ok(FlatContact {
                 position: s,
                 approach: sol.approach,
@@ -409,6 +418,11 @@ impl FlatContactSolver {
                     last_err = Some(Error::PcaTooSmall { detail });
                 }
                 Err(e) => return Err(e),
+                Ok(mut sol) if sol.force == 0.0 => {
+                    // No contact at this approach: nothing to fit the PCA to.
+                    sol.solves = solves;
+                    return Ok(sol);
+                }
                 Ok(mut sol) => {
                     let pca_w = sol.pca.window();
                     let mut target = self.fitted(&sol.contact, &sol.pca, boost);
