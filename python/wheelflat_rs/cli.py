@@ -648,16 +648,19 @@ def cmd_simulate(args) -> int:
     if args.out:
         fw = r.settings["flat_wheel"]
         if args.out.endswith(".npz"):
-            np.savez(
-                args.out,
-                time=r.time,
-                contact_force=r.contact_force,
-                approach=r.approach,
-                wheel_displacement=r.wheel_displacement,
-                rail_displacement=r.rail_displacement,
-                flat_position=r.flat_position,
-                irregularity=r.irregularity,
-            )
+            from ._files import atomic_open
+
+            with atomic_open(args.out, "wb") as fh:
+                np.savez(
+                    fh,
+                    time=r.time,
+                    contact_force=r.contact_force,
+                    approach=r.approach,
+                    wheel_displacement=r.wheel_displacement,
+                    rail_displacement=r.rail_displacement,
+                    flat_position=r.flat_position,
+                    irregularity=r.irregularity,
+                )
         else:
             from .reproduce import write_csv
 

@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from ._files import atomic_open
 from ._progress import Progress
 
 __all__ = [
@@ -883,7 +884,7 @@ class SweepTable:
             w.writerow(r)
         text = buf.getvalue()
         if path is not None:
-            with open(path, "w", encoding="utf-8", newline="") as fh:
+            with atomic_open(path, "w", encoding="utf-8", newline="") as fh:
                 fh.write(text)
         return text
 

@@ -233,7 +233,9 @@ def write_histories_csv(
     """Long-format CSV of force histories: one row per (run, time sample)."""
     import csv
 
-    with open(path, "w", encoding="utf-8", newline="") as fh:
+    from ._files import atomic_open
+
+    with atomic_open(path, "w", encoding="utf-8", newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(
             [

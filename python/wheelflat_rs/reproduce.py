@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from ._files import atomic_open
 from ._progress import Progress
 
 __all__ = ["ReproduceConfig", "reproduce", "MARKER", "OutputError"]
@@ -215,7 +216,7 @@ class _Log:
 
 def write_csv(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
     """Writes a CSV file (numbers with full precision)."""
-    with open(path, "w", encoding="utf-8", newline="") as fh:
+    with atomic_open(path, "w", encoding="utf-8", newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(header)
         for r in rows:

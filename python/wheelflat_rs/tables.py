@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from ._files import atomic_open
 from ._progress import Progress
 
 __all__ = ["ContactTable", "FlatContact", "TableFit", "contact_table", "flat_contact"]
@@ -226,22 +227,27 @@ class ContactTable:
     # -- storage ------------------------------------------------------------------------------
 
     def save(self, path: str | os.PathLike) -> None:
-        """Writes the table as ``.npz`` (arrays + a JSON metadata record; no pickles)."""
-        np.savez(
-            path,
-            positions=self.positions,
-            forces=self.forces,
-            approach=self.approach,
-            contact_area=self.contact_area,
-            peak_pressure=self.peak_pressure,
-            pca_dx=self.pca_dx,
-            pca_dy=self.pca_dy,
-            pca_x0=self.pca_x0,
-            pca_y0=self.pca_y0,
-            iterations=self.iterations,
-            solves=self.solves,
-            metadata=np.array(json.dumps(self.metadata, sort_keys=True)),
-        )
+        """Writes the table as ``.npz`` (arrays + a JSON metadata record; no pickles). As with
+        ``np.savez``, ``.npz`` is appended to a path without it."""
+        target = os.fspath(path)
+        if not target.endswith(".npz"):
+            target += ".npz"
+        with atomic_open(target, "wb") as fh:
+            np.savez(
+                fh,
+                positions=self.positions,
+                forces=self.forces,
+                approach=self.approach,
+                contact_area=self.contact_area,
+                peak_pressure=self.peak_pressure,
+                pca_dx=self.pca_dx,
+                pca_dy=self.pca_dy,
+                pca_x0=self.pca_x0,
+                pca_y0=self.pca_y0,
+                iterations=self.iterations,
+                solves=self.solves,
+                metadata=np.array(json.dumps(self.metadata, sort_keys=True)),
+            )
 
     @classmethod
     def load(
