@@ -19,6 +19,10 @@
 //! `u = A p` of the new iterate is updated as `s (u - tau w) + A d`, where `d` holds the few
 //! elements changed by the projection onto `p >= 0` (summed directly when few, else `u` is
 //! recomputed by FFT). `u` is recomputed exactly before convergence is accepted.
+//!
+//! A series compliance `c` (see [`super::NormalSolver::solve_series`]) adds `c sum p` to every
+//! deflection: the operator becomes `A + c 1 1'`, still symmetric positive definite, and every
+//! product with it is the convolution plus that uniform term.
 
 use super::influence::{ConvScratch, Kernel};
 use super::norm::hertz_level;
@@ -194,16 +198,50 @@ impl GapStats {
     }
 }
 
-/// Solves the normal problem; returns `(pressure, approach, iterations)`.
+/// The operator of the solve: Love's coefficients plus the uniform series term `c`.
+struct Operator<'a> {
+    kernel: &'a Kernel,
+    c: f64,
+}
+
+impl Operator<'_> {
+    /// `out = (A + c 1 1') p`.
+    fn apply(&self, p: &[f64], out: &mut [f64], conv: &mut ConvScratch) {
+        self.kernel.apply(p, out, conv);
+        if self.c != 0.0 {
+            let [sp] = sums(p.len(), |j| [p[j]]);
+            let add = self.c * sp;
+            out.iter_mut().for_each(|v| *v += add);
+        }
+    }
+
+    /// `out += (A + c 1 1') d` for sparse `d`.
+    fn add_sparse(&self, d: &[(usize, f64)], out: &mut [f64]) {
+        self.kernel.add_sparse(d, out);
+        if self.c != 0.0 {
+            let add = self.c * d.iter().map(|e| e.1).sum::<f64>();
+            out.iter_mut().for_each(|v| *v += add);
+        }
+    }
+}
+
+/// Solves the normal problem with the series compliance `compliance` (m/Pa, added to every
+/// influence coefficient; 0 for the plain problem); returns `(pressure, approach, iterations)`.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn solve(
     kernel: &Kernel,
     conv: &mut ConvScratch,
     buf: &mut CgBuffers,
     h: &[f64],
     load: Load,
+    compliance: f64,
     opts: &SolveOptions,
     init: Option<&[f64]>,
 ) -> Result<(Vec<f64>, f64, usize)> {
+    let op = Operator {
+        kernel,
+        c: compliance,
+    };
     let n = h.len();
     let area = kernel.grid.element_area();
     let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
@@ -226,7 +264,7 @@ pub(crate) fn solve(
         ),
         (Load::Approach(d), None) => shape_guess(h, h_min + 0.5 * (d - h_min), &mut p),
     }
-    kernel.apply(&p, u, conv);
+    op.apply(&p, u, conv);
     let rescale = |p: &mut [f64], u: &mut [f64], s: f64| {
         p.iter_mut().for_each(|v| *v *= s);
         u.iter_mut().for_each(|v| *v *= s);
@@ -243,7 +281,7 @@ pub(crate) fn solve(
             rescale(&mut p, u, (num / den).max(0.0));
             if num <= 0.0 {
                 shape_guess(h, h_min, &mut p);
-                kernel.apply(&p, u, conv);
+                op.apply(&p, u, conv);
             }
         }
         Load::Approach(_) => {}
@@ -269,13 +307,13 @@ pub(crate) fn solve(
             }
             reseeded = true;
             shape_guess(h, h_min + 0.5 * (d - h_min), &mut p);
-            kernel.apply(&p, u, conv);
+            op.apply(&p, u, conv);
             let num: f64 = p.iter().zip(h).map(|(&pj, &hj)| pj * (d - hj)).sum();
             let den: f64 = p.iter().zip(u.iter()).map(|(&pj, &uj)| pj * uj).sum();
             rescale(&mut p, u, (num / den).max(0.0));
             if num <= 0.0 {
                 shape_guess(h, h_min, &mut p);
-                kernel.apply(&p, u, conv);
+                op.apply(&p, u, conv);
             }
             t.fill(0.0);
             restart = true;
@@ -315,7 +353,7 @@ pub(crate) fn solve(
         for j in 0..n {
             t[j] = if p[j] > 0.0 { z[j] + beta * t[j] } else { 0.0 };
         }
-        kernel.apply(t, w, conv);
+        op.apply(t, w, conv);
         // t'(w - wbar) over the set, wbar the mean of w there (force kept), in one pass.
         let [sw, swt, st] = sums(n, |j| {
             if p[j] > 0.0 {
@@ -386,15 +424,15 @@ pub(crate) fn solve(
                 p[j] *= s;
             }
             corr.iter_mut().for_each(|c| c.1 *= s);
-            kernel.add_sparse(corr, u);
+            op.add_sparse(corr, u);
         } else {
             p.iter_mut().for_each(|v| *v *= s);
-            kernel.apply(&p, u, conv);
+            op.apply(&p, u, conv);
         }
         stats = GapStats::of(h, u, &p);
         last = stats.complementarity(load, h_min);
         if last <= opts.tol {
-            kernel.apply(&p, u, conv);
+            op.apply(&p, u, conv);
             let delta = approach_of(load, h, u, &p);
             last = complementarity(h, u, &p, delta, h_min);
             if last <= opts.tol {

@@ -181,7 +181,51 @@ impl NormalSolver {
         opts: &SolveOptions,
         initial_pressure: Option<&[f64]>,
     ) -> Result<NormalSolution> {
+        self.solve_with_compliance(gap, load, 0.0, opts, initial_pressure)
+    }
+
+    /// The contact in series with a massless spring of compliance `compliance` (m/N, >= 0):
+    /// the bodies are pressed together by `total_approach` (m), shared between the spring,
+    /// `compliance F`, and the contact's own approach `delta = total_approach - compliance F`.
+    /// On the contact set `h - total_approach + A p + compliance S sum p = 0`: the spring is a
+    /// uniform term `compliance S` added to every influence coefficient, so one solve gives the
+    /// series equilibrium (no iteration on the split). The solution's `approach` is the
+    /// contact's own `delta`, and it satisfies the plain problem at that approach.
+    pub fn solve_series(
+        &mut self,
+        gap: &[f64],
+        total_approach: f64,
+        compliance: f64,
+        opts: &SolveOptions,
+        initial_pressure: Option<&[f64]>,
+    ) -> Result<NormalSolution> {
+        if !(compliance.is_finite() && compliance >= 0.0) {
+            return Err(Error::invalid(
+                "compliance",
+                compliance,
+                "a finite series compliance >= 0 (m/N)",
+            ));
+        }
+        self.solve_with_compliance(
+            gap,
+            Load::Approach(total_approach),
+            compliance,
+            opts,
+            initial_pressure,
+        )
+    }
+
+    fn solve_with_compliance(
+        &mut self,
+        gap: &[f64],
+        load: Load,
+        compliance: f64,
+        opts: &SolveOptions,
+        initial_pressure: Option<&[f64]>,
+    ) -> Result<NormalSolution> {
         let grid = self.kernel.grid;
+        // Per unit pressure of every element (F = S sum p).
+        let c = compliance * grid.element_area();
         let n = grid.len();
         if gap.len() != n {
             return Err(Error::invalid(
@@ -237,13 +281,14 @@ impl NormalSolver {
             }
         }
         let (pressure, approach, iterations) = match method {
-            Method::Norm => norm::solve(&self.kernel, gap, load, opts, initial_pressure)?,
+            Method::Norm => norm::solve(&self.kernel, gap, load, c, opts, initial_pressure)?,
             _ => cg::solve(
                 &self.kernel,
                 &mut self.conv,
                 &mut self.cg,
                 gap,
                 load,
+                c,
                 opts,
                 initial_pressure,
             )?,
@@ -251,9 +296,15 @@ impl NormalSolver {
         let u = &mut self.cg.u;
         if method == Method::Norm {
             self.kernel.apply(&pressure, u, &mut self.conv);
-        } // else CG has left u = A p freshly convolved from its final pressures.
+            if c != 0.0 {
+                let add = c * pressure.iter().sum::<f64>();
+                u.iter_mut().for_each(|v| *v += add);
+            }
+        } // else CG has left u = (A + c 1 1') p freshly computed from its final pressures.
         let complementarity = complementarity(gap, u, &pressure, approach, h_min);
         let force = grid.element_area() * pressure.iter().sum::<f64>();
+        // The contact's own approach (the spring takes `compliance F` of the total).
+        let approach = approach - compliance * force;
         let force_balance = match load {
             Load::Force(f) => (force - f).abs() / f,
             Load::Approach(_) => 0.0,

@@ -88,11 +88,14 @@ fn not_converged(iterations: usize, residual: f64, tol: f64) -> Error {
     }
 }
 
-/// Solves the normal problem on the kernel's grid; returns `(pressure, approach, iterations)`.
+/// Solves the normal problem on the kernel's grid, with the series compliance `compliance`
+/// (m/Pa) added to every influence coefficient (0 for the plain problem); returns
+/// `(pressure, approach, iterations)`.
 pub(crate) fn solve(
     kernel: &Kernel,
     h: &[f64],
     load: Load,
+    compliance: f64,
     opts: &SolveOptions,
     init: Option<&[f64]>,
 ) -> Result<(Vec<f64>, f64, usize)> {
@@ -102,7 +105,7 @@ pub(crate) fn solve(
     let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
     let mut active = initial_set(kernel, h, load, init);
     let coeff = |r: usize, s: usize| -> f64 {
-        kernel.coeff[(r / ny).abs_diff(s / ny) * ny + (r % ny).abs_diff(s % ny)]
+        kernel.coeff[(r / ny).abs_diff(s / ny) * ny + (r % ny).abs_diff(s % ny)] + compliance
     };
     let mut p = vec![0.0; n];
     let mut last_violation = f64::INFINITY;

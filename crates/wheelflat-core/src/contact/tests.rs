@@ -231,3 +231,56 @@ fn batch_is_bitwise_one_by_one_on_any_thread_count() {
     }
     assert!(one[5].is_err());
 }
+
+/// The series solve splits the total approach exactly between the spring and the contact, and
+/// its contact is the plain solve's at the contact's own approach (an independent solve), for
+/// both methods; zero compliance is the plain approach-driven solve.
+#[test]
+fn series_compliance_splits_the_approach() {
+    let (gap, grid, h) = hertz_problem(24, 1e5, 1.0, 1.0 / 0.6, 1.4);
+    let d0 = 1.2 * h.approach;
+    // The residual rail flexibility of the dynamics is of the order of 1e-9 m/N: the spring
+    // takes a sizeable share of the approach.
+    let g = 0.3 * h.approach / 1e5;
+    for m in [Method::Cg, Method::Norm] {
+        let o = SolveOptions {
+            tol: 1e-11,
+            ..opts(m)
+        };
+        let mut solver = NormalSolver::new(grid, steel()).unwrap();
+        let s = solver.solve_series(&gap, d0, g, &o, None).unwrap();
+        assert!(s.force > 0.0 && s.approach < d0);
+        assert!(
+            (s.approach + g * s.force - d0).abs() < 1e-12 * d0,
+            "{m:?}: split {} + {} != {d0}",
+            s.approach,
+            g * s.force
+        );
+        let plain = solver
+            .solve(&gap, Load::Approach(s.approach), &o, None)
+            .unwrap();
+        assert!(
+            (plain.force - s.force).abs() < 1e-8 * s.force,
+            "{m:?}: {} vs {}",
+            plain.force,
+            s.force
+        );
+        let zero = solver.solve_series(&gap, d0, 0.0, &o, None).unwrap();
+        let direct = solver.solve(&gap, Load::Approach(d0), &o, None).unwrap();
+        assert_eq!(zero.pressure, direct.pressure, "{m:?}");
+        assert_eq!(zero.approach, direct.approach);
+        // A warm start from the solution converges at once to the same answer.
+        let again = solver
+            .solve_series(&gap, d0, g, &o, Some(&s.pressure))
+            .unwrap();
+        assert!((again.force - s.force).abs() < 1e-9 * s.force);
+        assert!(again.iterations <= 2, "{m:?}: {}", again.iterations);
+    }
+    let mut solver = NormalSolver::new(grid, steel()).unwrap();
+    for bad in [-1e-9, f64::NAN, f64::INFINITY] {
+        match solver.solve_series(&gap, d0, bad, &SolveOptions::default(), None) {
+            Err(Error::InvalidInput { param, .. }) => assert_eq!(param, "compliance"),
+            other => panic!("compliance {bad}: {other:?}"),
+        }
+    }
+}

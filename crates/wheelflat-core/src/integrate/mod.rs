@@ -26,6 +26,14 @@ pub trait OdeSystem {
     fn dim(&self) -> usize;
     /// Writes `f(t, y)` to `dydt`.
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]);
+    /// The ranges of state components that the `observe` callbacks of [`rk45`] read. Dense
+    /// output interpolates only these; the other components of the observed state hold the
+    /// values of the step's start. The default is the whole state.
+    fn observed_components(&self) -> Vec<std::ops::Range<usize>> {
+        #[allow(clippy::single_range_in_vec_init)] // one range: the whole state
+        let all = vec![0..self.dim()];
+        all
+    }
 }
 
 /// Counters of one integration.
@@ -210,9 +218,152 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
+/// `out = y + h (a_1 k_1 + ... + a_K k_K)` elementwise, the sum taken left to right. A function
+/// of its own so that the compiler knows `out` aliases none of the inputs and vectorises it, at
+/// the widest instruction set the CPU has (run-time dispatch; the same bits on every one).
+fn stage<const K: usize>(out: &mut [f64], y: &[f64], h: f64, a: [f64; K], k: [&[f64]; K]) {
+    struct Op<'a, const K: usize> {
+        out: &'a mut [f64],
+        y: &'a [f64],
+        h: f64,
+        a: [f64; K],
+        k: [&'a [f64]; K],
+    }
+    impl<const K: usize> pulp::WithSimd for Op<'_, K> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _simd: S) {
+            let Op { out, y, h, a, k } = self;
+            let n = out.len();
+            let y = &y[..n];
+            let k = k.map(|v| &v[..n]);
+            for i in 0..n {
+                let mut s = a[0] * k[0][i];
+                for j in 1..K {
+                    s += a[j] * k[j][i];
+                }
+                out[i] = y[i] + h * s;
+            }
+        }
+    }
+    pulp::Arch::new().dispatch(Op { out, y, h, a, k });
+}
+
+/// `sum_i (e_i / (atol_i + rtol max(|y_i|, |y_new,i|)))^2` with `e = h (c . k)`, in four
+/// interleaved lanes combined in a fixed order (vectorised, and the same bits on every run and
+/// instruction set).
+fn error_sum(
+    h: f64,
+    c: [f64; 6],
+    k: [&[f64]; 6],
+    atol: &[f64],
+    rtol: f64,
+    y: &[f64],
+    yn: &[f64],
+) -> f64 {
+    struct Op<'a> {
+        h: f64,
+        c: [f64; 6],
+        k: [&'a [f64]; 6],
+        atol: &'a [f64],
+        rtol: f64,
+        y: &'a [f64],
+        yn: &'a [f64],
+    }
+    #[inline(always)]
+    fn term(h: f64, c: &[f64; 6], k: &[&[f64]; 6], sc: f64, i: usize) -> f64 {
+        let e = h
+            * (c[0] * k[0][i]
+                + c[1] * k[1][i]
+                + c[2] * k[2][i]
+                + c[3] * k[3][i]
+                + c[4] * k[4][i]
+                + c[5] * k[5][i]);
+        let r = e / sc;
+        r * r
+    }
+    impl pulp::WithSimd for Op<'_> {
+        type Output = f64;
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _simd: S) -> f64 {
+            let Op {
+                h,
+                c,
+                k,
+                atol,
+                rtol,
+                y,
+                yn,
+            } = self;
+            let n = y.len();
+            let (atol, yn) = (&atol[..n], &yn[..n]);
+            let k = k.map(|v| &v[..n]);
+            let scale = |i: usize| atol[i] + rtol * y[i].abs().max(yn[i].abs());
+            let mut acc = [0.0f64; 4];
+            let mut i = 0;
+            while i + 4 <= n {
+                for (l, a) in acc.iter_mut().enumerate() {
+                    *a += term(h, &c, &k, scale(i + l), i + l);
+                }
+                i += 4;
+            }
+            for j in i..n {
+                acc[0] += term(h, &c, &k, scale(j), j);
+            }
+            (acc[0] + acc[1]) + (acc[2] + acc[3])
+        }
+    }
+    pulp::Arch::new().dispatch(Op {
+        h,
+        c,
+        k,
+        atol,
+        rtol,
+        y,
+        yn,
+    })
+}
+
+/// Coefficients of the continuous extension over one step, from `y`, `y_new` and the stages
+/// `k = [k1, k3, k4, k5, k6, k7]`.
+#[inline(never)]
+fn continuous_coeffs(c: [&mut [f64]; 4], y: &[f64], yn: &[f64], h: f64, k: [&[f64]; 6]) {
+    let [c1, c2, c3, c4] = c;
+    let n = c1.len();
+    let (c2, c3, c4, y, yn) = (&mut c2[..n], &mut c3[..n], &mut c4[..n], &y[..n], &yn[..n]);
+    let k = k.map(|v| &v[..n]);
+    for i in 0..n {
+        let ydiff = yn[i] - y[i];
+        let bspl = h * k[0][i] - ydiff;
+        c1[i] = ydiff;
+        c2[i] = bspl;
+        c3[i] = ydiff - h * k[5][i] - bspl;
+        c4[i] = h
+            * (D1 * k[0][i]
+                + D3 * k[1][i]
+                + D4 * k[2][i]
+                + D5 * k[3][i]
+                + D6 * k[4][i]
+                + D7 * k[5][i]);
+    }
+}
+
+/// The continuous extension at the fraction `th` of the step.
+#[inline(never)]
+fn dense_eval(out: &mut [f64], y: &[f64], c: [&[f64]; 4], th: f64) {
+    let n = out.len();
+    let y = &y[..n];
+    let [c1, c2, c3, c4] = c.map(|v| &v[..n]);
+    let th1 = 1.0 - th;
+    for i in 0..n {
+        out[i] = y[i] + th * (c1[i] + th1 * (c2[i] + th * (c3[i] + th1 * c4[i])));
+    }
+}
+
 /// Adaptive Dormand-Prince RK45 from `t0` to the last of `t_out`, reporting the dense-output
-/// state at each time of `t_out` through `observe(sys, index, t, y)`, and the state after each
-/// accepted step through `on_step(sys, t, y)`.
+/// state at each time of `t_out` through `observe(sys, index, t, y)` (interpolated on
+/// [`OdeSystem::observed_components`] only), and the state after each accepted step through
+/// `on_step(sys, t, y)`.
 pub fn rk45<S: OdeSystem>(
     sys: &mut S,
     t0: f64,
@@ -269,6 +420,16 @@ pub fn rk45<S: OdeSystem>(
     let mut ynew = vec![0.0; n];
     let mut dense = vec![0.0; n];
     let mut cont = vec![0.0; 4 * n];
+    let observed = sys.observed_components();
+    if let Some(r) = observed.iter().find(|r| r.start > r.end || r.end > n) {
+        return Err(Error::invalid(
+            "observed_components",
+            format!("{r:?}"),
+            format!("ranges inside 0..{n}"),
+        ));
+    }
+    // Whole-state output: `dense` is written completely each time.
+    let partial = !(observed.len() == 1 && observed[0] == (0..n));
     let mut t = t0;
     let mut next_out = 0usize;
     while next_out < t_out.len() && t_out[next_out] <= t0 {
@@ -316,41 +477,29 @@ pub fn rk45<S: OdeSystem>(
             &mut k7[..n],
         );
         let (yv, yt, yn) = (&y[..n], &mut yt[..n], &mut ynew[..n]);
-        for i in 0..n {
-            yt[i] = yv[i] + h * A21 * k1[i];
-        }
+        stage(yt, yv, h, [A21], [k1]);
         sys.rhs(t + C2 * h, yt, k2);
-        for i in 0..n {
-            yt[i] = yv[i] + h * (A31 * k1[i] + A32 * k2[i]);
-        }
+        stage(yt, yv, h, [A31, A32], [k1, k2]);
         sys.rhs(t + C3 * h, yt, k3);
-        for i in 0..n {
-            yt[i] = yv[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-        }
+        stage(yt, yv, h, [A41, A42, A43], [k1, k2, k3]);
         sys.rhs(t + C4 * h, yt, k4);
-        for i in 0..n {
-            yt[i] = yv[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-        }
+        stage(yt, yv, h, [A51, A52, A53, A54], [k1, k2, k3, k4]);
         sys.rhs(t + C5 * h, yt, k5);
-        for i in 0..n {
-            yt[i] =
-                yv[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-        }
+        stage(yt, yv, h, [A61, A62, A63, A64, A65], [k1, k2, k3, k4, k5]);
         sys.rhs(t + h, yt, k6);
-        for i in 0..n {
-            yn[i] =
-                yv[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
-        }
+        stage(yn, yv, h, [A71, A73, A74, A75, A76], [k1, k3, k4, k5, k6]);
         let t_new = if last { t_end } else { t + h };
         sys.rhs(t_new, yn, k7);
         stats.rhs_evaluations += 6;
-        let mut err2 = 0.0;
-        for i in 0..n {
-            let e =
-                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-            let sc = atol[i] + opts.rtol * yv[i].abs().max(yn[i].abs());
-            err2 += (e / sc) * (e / sc);
-        }
+        let err2 = error_sum(
+            h,
+            [E1, E3, E4, E5, E6, E7],
+            [k1, k3, k4, k5, k6, k7],
+            &atol,
+            opts.rtol,
+            yv,
+            yn,
+        );
         let err = (err2 / n as f64).sqrt();
         if !err.is_finite() {
             if !finite(yn) && h < 1e-12 {
@@ -370,33 +519,50 @@ pub fn rk45<S: OdeSystem>(
             stats.rejected_steps += 1;
             continue;
         }
-        // Accepted: dense output for every requested time inside (t, t_new].
+        // Accepted: dense output for every requested time inside (t, t_new], on the observed
+        // components (the others keep the step's start values).
         if next_out < t_out.len() && t_out[next_out] <= t_new {
             // The continuous extension's coefficients do not depend on the output time: form
             // them once per step (several output times usually fall in one step).
             let (c1, rest) = cont.split_at_mut(n);
             let (c2, rest) = rest.split_at_mut(n);
             let (c3, c4) = rest.split_at_mut(n);
-            for i in 0..n {
-                let ydiff = yn[i] - yv[i];
-                let bspl = h * k1[i] - ydiff;
-                c1[i] = ydiff;
-                c2[i] = bspl;
-                c3[i] = ydiff - h * k7[i] - bspl;
-                c4[i] = h
-                    * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+            for r in &observed {
+                let r = r.clone();
+                let ks = [k1, &*k3, &*k4, &*k5, &*k6, &*k7].map(|v| &v[r.clone()]);
+                continuous_coeffs(
+                    [
+                        &mut c1[r.clone()],
+                        &mut c2[r.clone()],
+                        &mut c3[r.clone()],
+                        &mut c4[r.clone()],
+                    ],
+                    &yv[r.clone()],
+                    &yn[r.clone()],
+                    h,
+                    ks,
+                );
+            }
+            if partial {
+                // Outside the observed ranges: the step's start.
+                dense[..n].copy_from_slice(yv);
             }
         }
         while next_out < t_out.len() && t_out[next_out] <= t_new {
             let to = t_out[next_out];
             let th = ((to - t) / h).clamp(0.0, 1.0);
-            let th1 = 1.0 - th;
             let (c1, rest) = cont.split_at(n);
             let (c2, rest) = rest.split_at(n);
             let (c3, c4) = rest.split_at(n);
             let dense = &mut dense[..n];
-            for i in 0..n {
-                dense[i] = yv[i] + th * (c1[i] + th1 * (c2[i] + th * (c3[i] + th1 * c4[i])));
+            for r in &observed {
+                let r = r.clone();
+                dense_eval(
+                    &mut dense[r.clone()],
+                    &yv[r.clone()],
+                    [&c1[r.clone()], &c2[r.clone()], &c3[r.clone()], &c4[r]],
+                    th,
+                );
             }
             observe(sys, next_out, to, dense);
             next_out += 1;
@@ -421,6 +587,7 @@ pub fn rk45<S: OdeSystem>(
 }
 
 #[cfg(test)]
+#[allow(clippy::single_range_in_vec_init)] // whole-state and one-component ranges
 mod tests {
     use super::*;
 
@@ -441,6 +608,97 @@ mod tests {
     fn exact(o: &Osc, t: f64) -> f64 {
         let wd = o.w * (1.0 - o.z * o.z).sqrt();
         (-o.z * o.w * t).exp() * ((wd * t).cos() + o.z * o.w / wd * (wd * t).sin())
+    }
+
+    /// Two uncoupled oscillators; `partial` observes the first one only.
+    struct TwoOsc {
+        partial: bool,
+    }
+    impl OdeSystem for TwoOsc {
+        fn dim(&self) -> usize {
+            4
+        }
+        fn rhs(&mut self, _t: f64, y: &[f64], d: &mut [f64]) {
+            d[0] = y[1];
+            d[1] = -4.0 * y[0] - 0.2 * y[1];
+            d[2] = y[3];
+            d[3] = -9.0 * y[2];
+        }
+        fn observed_components(&self) -> Vec<std::ops::Range<usize>> {
+            if self.partial {
+                vec![0..1, 1..2]
+            } else {
+                vec![0..4]
+            }
+        }
+    }
+
+    /// Dense output on the observed components only: the same bits there as whole-state output,
+    /// the step's start elsewhere; ranges outside the state are refused.
+    #[test]
+    fn dense_output_on_observed_components() {
+        let times: Vec<f64> = (1..=97).map(|i| 0.031 * i as f64).collect();
+        let opts = Rk45Options {
+            rtol: 1e-8,
+            atol: vec![1e-10],
+            ..Default::default()
+        };
+        let run = |partial: bool| {
+            let mut out = Vec::new();
+            let mut starts = vec![[0.0; 4]];
+            rk45(
+                &mut TwoOsc { partial },
+                0.0,
+                &[1.0, 0.0, 0.5, 0.0],
+                &times,
+                &opts,
+                |_, _, _, y| out.push([y[0], y[1], y[2], y[3]]),
+                |_, _, y| starts.push([y[0], y[1], y[2], y[3]]),
+            )
+            .expect("rk45");
+            out
+        };
+        let (full, part) = (run(false), run(true));
+        assert_eq!(full.len(), times.len());
+        for (f, p) in full.iter().zip(&part) {
+            assert_eq!(f[..2], p[..2]);
+        }
+        // Unobserved: a state the integration passed through at a step (not interpolated).
+        let exact3 = |t: f64| 0.5 * (3.0 * t).cos();
+        let interpolated = full
+            .iter()
+            .zip(&times)
+            .filter(|(f, &t)| (f[2] - exact3(t)).abs() < 1e-6)
+            .count();
+        let stale = part
+            .iter()
+            .zip(&times)
+            .filter(|(p, &t)| (p[2] - exact3(t)).abs() > 1e-3)
+            .count();
+        assert_eq!(interpolated, times.len());
+        assert!(stale > times.len() / 2, "{stale}");
+        struct Bad;
+        impl OdeSystem for Bad {
+            fn dim(&self) -> usize {
+                2
+            }
+            fn rhs(&mut self, _t: f64, _y: &[f64], d: &mut [f64]) {
+                d.fill(0.0);
+            }
+            fn observed_components(&self) -> Vec<std::ops::Range<usize>> {
+                vec![1..3]
+            }
+        }
+        let e = rk45(
+            &mut Bad,
+            0.0,
+            &[0.0; 2],
+            &[1.0],
+            &opts,
+            |_, _, _, _| {},
+            |_, _, _| {},
+        );
+        assert!(matches!(e, Err(Error::InvalidInput { .. })), "{e:?}");
     }
 
     #[test]

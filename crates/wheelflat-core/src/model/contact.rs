@@ -49,6 +49,14 @@ pub trait ContactLaw: Send + Sync {
     /// which jumps back in time within each step). Laws that keep a warm start keep one per
     /// context, so that sampling neither disturbs the stepping one nor starts from far away.
     fn set_context(&self, _context: usize) {}
+    /// The law in series with a massless spring of compliance `g` (m/N, > 0) under the total
+    /// compression `d0 > 0` (m): `(F, delta)` with `delta + g F = d0` and `F = F(delta, s)`, for
+    /// laws that solve the series problem directly (the in-loop Kalker solve, where the spring
+    /// is one more term of the influence coefficients). `None`: the caller iterates on
+    /// [`ContactLaw::force`] instead.
+    fn series_force(&self, _d0: f64, _s: f64, _g: f64) -> Option<(f64, f64)> {
+        None
+    }
     /// Compression for a force `f > 0` at `s` (used for initial guesses).
     fn approach(&self, f: f64, s: f64) -> f64 {
         // Bisection on the monotone law: robust for every implementation.

@@ -37,9 +37,11 @@ use std::sync::Mutex;
 struct Warm {
     pca: Pca,
     solver: NormalSolver,
-    /// Last pressure field and approach per context (both set to the fitted solution at a refit).
+    /// Last pressure field, approach and force per context (all set to the fitted solution at a
+    /// refit).
     pressure: [Vec<f64>; 2],
     approach: [f64; 2],
+    force: [f64; 2],
     /// Flat position of those pressures, and the context's solution before (for extrapolation).
     position: [f64; 2],
     pressure_prev: [Vec<f64>; 2],
@@ -58,6 +60,101 @@ struct State {
 }
 
 impl State {
+    /// The solve on the kept PCA, warm-started: for the compression `delta`, or with `series =
+    /// Some(g)` for the total compression `delta` shared with a series spring of compliance `g`.
+    /// `Ok(None)` when the PCA no longer fits (a refit is needed).
+    fn warm_solve(
+        &mut self,
+        flat: &WheelFlat,
+        s: f64,
+        delta: f64,
+        series: Option<f64>,
+        opts: &FlatContactOptions,
+    ) -> Result<Option<(f64, f64)>> {
+        let c = self.context;
+        let Some(w) = self.warm.as_mut() else {
+            return Ok(None);
+        };
+        let pw = w.pca.window();
+        // A basin of the gap below the contact's approach outside the PCA would carry contact
+        // the PCA cannot see. In series the approach is known after the solve only: checked
+        // at the estimate first (no solve wasted), and at the solution's approach after.
+        let elsewhere = |level: f64| -> Result<bool> {
+            Ok(flat
+                .sublevel_intervals(s, level)?
+                .iter()
+                .any(|(a, b)| *b < pw.x_min || *a > pw.x_max))
+        };
+        // The contact's own approach: given, or estimated from the last force through the spring
+        // (the total itself, an upper bound, when that estimate is not positive: after a loss of
+        // contact the last force says nothing).
+        let own = match series {
+            Some(g) if delta - g * w.force[c] > 0.0 => delta - g * w.force[c],
+            _ => delta,
+        };
+        if elsewhere(own)? {
+            return Ok(None);
+        }
+        let n = w.pca.len();
+        self.gap.resize(n, 0.0);
+        self.init.resize(n, 0.0);
+        flat.gap_into(s, &w.pca, &mut self.gap)?;
+        let scale = (own / w.approach[c]).max(0.0).sqrt();
+        // Linear extrapolation in s from the context's last two solutions (the field shifts as
+        // the flat passes), limited to twice their spacing.
+        let span = w.position[c] - w.position_prev[c];
+        let x = if span.abs() > 1e-9 {
+            ((s - w.position[c]) / span).clamp(0.0, 2.0)
+        } else {
+            0.0
+        };
+        for ((i, p), q) in self
+            .init
+            .iter_mut()
+            .zip(&w.pressure[c])
+            .zip(&w.pressure_prev[c])
+        {
+            *i = (p + x * (p - q)).max(0.0) * scale;
+        }
+        let res = match series {
+            Some(g) => w
+                .solver
+                .solve_series(&self.gap, delta, g, &opts.solve, Some(&self.init)),
+            None => w.solver.solve(
+                &self.gap,
+                Load::Approach(delta),
+                &opts.solve,
+                Some(&self.init),
+            ),
+        };
+        let sol = match res {
+            Ok(sol) => sol,
+            Err(Error::PcaTooSmall { .. }) => return Ok(None),
+            Err(e) => return Err(e),
+        };
+        let (nx, ny) = (w.pca.nx, w.pca.ny);
+        let (mut i0, mut i1, mut j0, mut j1) = (nx, 0, ny, 0);
+        for (k, p) in sol.pressure.iter().enumerate() {
+            if *p > 0.0 {
+                let (i, j) = (k / ny, k % ny);
+                i0 = i0.min(i);
+                i1 = i1.max(i);
+                j0 = j0.min(j);
+                j1 = j1.max(j);
+            }
+        }
+        let filled = i1 >= i0 && j1 >= j0 && 2 * (i1 - i0 + 1) >= nx && 2 * (j1 - j0 + 1) >= ny;
+        if !filled || (series.is_some() && sol.approach > own && elsewhere(sol.approach)?) {
+            return Ok(None);
+        }
+        w.pressure_prev[c] = std::mem::replace(&mut w.pressure[c], sol.pressure);
+        w.position_prev[c] = w.position[c];
+        w.position[c] = s;
+        w.approach[c] = sol.approach;
+        w.force[c] = sol.force;
+        Ok(Some((sol.force, sol.approach)))
+    }
+
     fn force(
         &mut self,
         flat: &WheelFlat,
@@ -65,70 +162,8 @@ impl State {
         delta: f64,
         opts: &FlatContactOptions,
     ) -> Result<f64> {
-        let c = self.context;
-        if let Some(w) = self.warm.as_mut() {
-            let pw = w.pca.window();
-            let elsewhere = flat
-                .sublevel_intervals(s, delta)?
-                .iter()
-                .any(|(a, b)| *b < pw.x_min || *a > pw.x_max);
-            if !elsewhere {
-                let n = w.pca.len();
-                self.gap.resize(n, 0.0);
-                self.init.resize(n, 0.0);
-                flat.gap_into(s, &w.pca, &mut self.gap)?;
-                let scale = (delta / w.approach[c]).max(0.0).sqrt();
-                // Linear extrapolation in s from the context's last two solutions (the field
-                // shifts as the flat passes), limited to twice their spacing.
-                let span = w.position[c] - w.position_prev[c];
-                let x = if span.abs() > 1e-9 {
-                    ((s - w.position[c]) / span).clamp(0.0, 2.0)
-                } else {
-                    0.0
-                };
-                for ((i, p), q) in self
-                    .init
-                    .iter_mut()
-                    .zip(&w.pressure[c])
-                    .zip(&w.pressure_prev[c])
-                {
-                    *i = (p + x * (p - q)).max(0.0) * scale;
-                }
-                match w.solver.solve(
-                    &self.gap,
-                    Load::Approach(delta),
-                    &opts.solve,
-                    Some(&self.init),
-                ) {
-                    Ok(sol) => {
-                        let (nx, ny) = (w.pca.nx, w.pca.ny);
-                        let (mut i0, mut i1, mut j0, mut j1) = (nx, 0, ny, 0);
-                        for (k, p) in sol.pressure.iter().enumerate() {
-                            if *p > 0.0 {
-                                let (i, j) = (k / ny, k % ny);
-                                i0 = i0.min(i);
-                                i1 = i1.max(i);
-                                j0 = j0.min(j);
-                                j1 = j1.max(j);
-                            }
-                        }
-                        let filled = i1 >= i0
-                            && j1 >= j0
-                            && 2 * (i1 - i0 + 1) >= nx
-                            && 2 * (j1 - j0 + 1) >= ny;
-                        if filled {
-                            w.pressure_prev[c] =
-                                std::mem::replace(&mut w.pressure[c], sol.pressure);
-                            w.position_prev[c] = w.position[c];
-                            w.position[c] = s;
-                            w.approach[c] = delta;
-                            return Ok(sol.force);
-                        }
-                    }
-                    Err(Error::PcaTooSmall { .. }) => {}
-                    Err(e) => return Err(e),
-                }
-            }
+        if let Some((f, _)) = self.warm_solve(flat, s, delta, None, opts)? {
+            return Ok(f);
         }
         self.refits += 1;
         let fit = self.solver.solve_approach(flat, s, delta, None)?;
@@ -138,6 +173,7 @@ impl State {
             solver: NormalSolver::new(grid, opts.e_star)?,
             pressure: [fit.pressure.clone(), fit.pressure.clone()],
             approach: [delta; 2],
+            force: [fit.force; 2],
             position: [s; 2],
             pressure_prev: [fit.pressure.clone(), fit.pressure],
             position_prev: [s; 2],
@@ -233,11 +269,126 @@ impl ContactLaw for KalkerContact {
         }
     }
 
+    /// One solve of the series problem on the kept PCA (the spring as a uniform influence
+    /// term); `None` (the caller iterates on [`ContactLaw::force`], which refits the PCA) when
+    /// there is no fitted PCA yet or it no longer fits the contact.
+    fn series_force(&self, d0: f64, s: f64, g: f64) -> Option<(f64, f64)> {
+        if d0 <= 0.0 || s.is_nan() || s.abs() > self.near {
+            return None;
+        }
+        let Ok(mut st) = self.state.lock() else {
+            return Some((f64::NAN, d0));
+        };
+        if st.error.is_some() {
+            return Some((f64::NAN, d0));
+        }
+        match st.warm_solve(&self.flat, s, d0, Some(g), &self.opts) {
+            Ok(Some(r)) => {
+                st.solves += 1;
+                Some(r)
+            }
+            Ok(None) => None,
+            Err(e) => {
+                st.solves += 1;
+                st.error = Some(e);
+                Some((f64::NAN, d0))
+            }
+        }
+    }
+
     fn failure(&self) -> Option<Error> {
         self.state.lock().ok().and_then(|s| s.error.clone())
     }
 
     fn evaluations(&self) -> (usize, usize) {
         (self.solves(), self.refits())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::FlatShape;
+
+    fn law() -> KalkerContact {
+        let flat = WheelFlat::new(
+            FlatShape::fresh_from_length(0.05, 0.5).expect("shape"),
+            0.5,
+            0.3,
+            true,
+        )
+        .expect("flat");
+        let opts = FlatContactOptions {
+            nx: 24,
+            ny: 24,
+            ..FlatContactOptions::default()
+        };
+        KalkerContact::new(flat, opts, 0.01).expect("law")
+    }
+
+    /// The one-solve series answer (spring folded into the influence coefficients) against the
+    /// series equation solved by bisection on the law's own force, on the flat and off it.
+    #[test]
+    fn series_solve_matches_the_iterated_split() {
+        let g = 2e-10; // m/N, the size of the rail's residual flexibility at the contact
+        for s in [0.02, 0.012, 0.004, 0.0, -0.009] {
+            let law = law();
+            // Fit the PCA first (the direct path needs one), then walk d0 up a little.
+            let d_fit = 60e-6;
+            assert!(law.force(d_fit, s) > 0.0);
+            for d0 in [62e-6, 66e-6, 70e-6] {
+                // None when the contact outgrew the kept PCA (near the flat's edges): the
+                // caller's plain evaluation refits it, after which the direct path serves.
+                let (f, d) = match law.series_force(d0, s, g) {
+                    Some(r) => r,
+                    None => {
+                        // As the dynamics' fallback: iterate on the plain law (refitting).
+                        let (mut lo, mut hi) = (0.0, d0);
+                        for _ in 0..50 {
+                            let mid = 0.5 * (lo + hi);
+                            if mid + g * law.force(mid, s) > d0 {
+                                hi = mid;
+                            } else {
+                                lo = mid;
+                            }
+                        }
+                        let Some(r) = law.series_force(d0, s, g) else {
+                            panic!("s {s} d0 {d0}: the refitted PCA does not fit");
+                        };
+                        r
+                    }
+                };
+                assert!((d + g * f - d0).abs() <= 1e-12 * d0, "{s} {d0}");
+                // Independent: bisection on delta + g F(delta) = d0 with the plain solves, on
+                // the same PCA (bracketed closely enough that it is never refitted).
+                let refits = law.refits();
+                let (mut lo, mut hi) = (0.95 * d, d0.min(1.05 * d));
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if mid + g * law.force(mid, s) > d0 {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                assert_eq!(law.refits(), refits, "s {s}: the PCA was refitted");
+                let db = 0.5 * (lo + hi);
+                assert!((db - d).abs() < 1e-8 * d0, "s {s} d0 {d0}: {d} vs {db}");
+                let fb = law.force(db, s);
+                assert!((fb - f).abs() < 1e-7 * f, "s {s} d0 {d0}: {f} vs {fb}");
+            }
+        }
+        // A small total compression right after a large force (the wheel lifting off): the
+        // spring estimate from the last force would be negative; the answer stays valid.
+        let lift = law();
+        assert!(lift.force(70e-6, 0.004) > 0.0);
+        let g_big = 1e-9;
+        if let Some((f, d)) = lift.series_force(2e-6, 0.004, g_big) {
+            assert!(f.is_finite() && f >= 0.0 && d > 0.0, "{f} {d}");
+            assert!((d + g_big * f - 2e-6).abs() < 1e-12 * 2e-6);
+        }
+        assert!(lift.failure().is_none(), "{:?}", lift.failure());
+        // Far from the flat the law leaves the series split to the caller (closed-form Hertz).
+        assert!(law().series_force(60e-6, 0.5, g).is_none());
     }
 }

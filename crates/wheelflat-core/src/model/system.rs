@@ -74,6 +74,10 @@ const SLOPE_SPAN: f64 = 5e-4;
 /// Contact law in series with the rail's residual flexibility `g >= 0` at the contact: solves
 /// `delta + g F(delta) = d0` for the contact compression `delta` and returns `(F, delta)`.
 ///
+/// Laws that solve the series problem themselves ([`ContactLaw::series_force`]: the in-loop
+/// Kalker solve, one solve with the spring as a uniform influence term) answer directly; the
+/// iteration below serves the others, and the Kalker law whenever its PCA must be refitted.
+///
 /// Predictor: the previous solution's tangent `F ~ F_p + k_p (delta - delta_p)` (the state moves
 /// little between evaluations; `k_p` kept as the local exponent `k delta / F`, which varies less
 /// than `k`), else the power-law slope `1.5 F / delta` at `d0`; then secant steps through the last
@@ -100,6 +104,28 @@ fn series_contact(
     }
     if g <= 0.0 {
         return (law.force(d0, s), d0);
+    }
+    if let Some((f, d)) = law.series_force(d0, s, g) {
+        // Solved directly; keep the memo as the predictor of a later iterated evaluation (its
+        // tangent from the last two direct solutions, when they differ enough to measure one).
+        let exponent = if memo.force > 0.0 && f > 0.0 && (d - memo.delta).abs() > 1e-6 * d {
+            ((f - memo.force) / (d - memo.delta) * d / f).clamp(0.5, 3.0)
+        } else {
+            memo.exponent
+        };
+        *memo = if f > 0.0 && f.is_finite() {
+            SeriesMemo {
+                delta: d,
+                force: f,
+                exponent,
+                slope_at: f64::NAN,
+                s,
+                ds_slope: 0.0,
+            }
+        } else {
+            SeriesMemo::default()
+        };
+        return (f, d);
     }
     let (mut lo, mut hi) = (0.0, d0);
     let eps = law.accuracy(s);
@@ -189,7 +215,7 @@ fn series_contact(
     (law.force(d, s), d)
 }
 
-#[inline]
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     // Four accumulators so the reduction vectorises; fixed order keeps results deterministic.
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
@@ -208,7 +234,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// `(a . b, a . c)` in one pass over `a`.
-#[inline]
+#[inline(always)]
 fn dot2(a: &[f64], b: &[f64], c: &[f64]) -> (f64, f64) {
     let (ca, cb, cc) = (a.chunks_exact(4), b.chunks_exact(4), c.chunks_exact(4));
     let (ra, rb, rc) = (ca.remainder(), cb.remainder(), cc.remainder());
@@ -229,10 +255,219 @@ fn dot2(a: &[f64], b: &[f64], c: &[f64]) -> (f64, f64) {
     (u, v)
 }
 
-#[inline]
+#[inline(always)]
 fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     for (yi, xi) in y.iter_mut().zip(x) {
         *yi += alpha * xi;
+    }
+}
+
+/// Phase-space modal terms of eq. 3 without the loads: `q' = -2 zeta w q + p` (also kept as
+/// the modal velocities `qd`) and `p' = -w^2 q`. A function of its own so that the compiler
+/// sees the output slices alias nothing and vectorises the loop (at the widest instruction set
+/// the CPU has: run-time dispatch).
+#[allow(clippy::too_many_arguments)]
+fn modal_terms(
+    arch: pulp::Arch,
+    q: &[f64],
+    p: &[f64],
+    two_zw: &[f64],
+    w2: &[f64],
+    qd: &mut [f64],
+    dq: &mut [f64],
+    dp: &mut [f64],
+) {
+    struct Op<'a> {
+        q: &'a [f64],
+        p: &'a [f64],
+        two_zw: &'a [f64],
+        w2: &'a [f64],
+        qd: &'a mut [f64],
+        dq: &'a mut [f64],
+        dp: &'a mut [f64],
+    }
+    impl pulp::WithSimd for Op<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _simd: S) {
+            let n = self.q.len();
+            let (q, p, two_zw, w2) = (self.q, &self.p[..n], &self.two_zw[..n], &self.w2[..n]);
+            let (qd, dq, dp) = (&mut self.qd[..n], &mut self.dq[..n], &mut self.dp[..n]);
+            for i in 0..n {
+                let v = -two_zw[i] * q[i] + p[i];
+                qd[i] = v;
+                dq[i] = v;
+                dp[i] = -w2[i] * q[i];
+            }
+        }
+    }
+    arch.dispatch(Op {
+        q,
+        p,
+        two_zw,
+        w2,
+        qd,
+        dq,
+        dp,
+    });
+}
+
+/// Work arrays of [`SupportPass`], sleeper index fastest (`[k * ns + j]` for mode `k` and
+/// sleeper `j`).
+#[derive(Clone, Debug)]
+struct LaneBuffers {
+    /// `k_pad q + c_pad q'` and `k_ballast q + c_ballast q'` of every sleeper mode.
+    zs: Vec<f64>,
+    zb: Vec<f64>,
+    /// Ballast point forces `[b * ns + j]`.
+    fb: Vec<f64>,
+}
+
+impl LaneBuffers {
+    fn new(ns: usize, nm: usize, nb: usize) -> Self {
+        LaneBuffers {
+            zs: vec![0.0; nm * ns],
+            zb: vec![0.0; nm * ns],
+            fb: vec![0.0; nb * ns],
+        }
+    }
+}
+
+/// The linear railpad and ballast loads of all sleepers at once (see
+/// [`CoupledModel::supports_linear`]), with the sleepers in the vector lanes: blocks of
+/// sleepers keep their pad and ballast forces in registers, and every inner loop runs over the
+/// block with unit stride and no reduction, so it vectorises at full width. One operation for the run-time SIMD dispatch (`with_simd` inlines it into the code
+/// compiled for the detected instruction set; the operations and their order are the same on
+/// every instruction set, so the bits are too).
+struct SupportPass<'a> {
+    ns: usize,
+    nm: usize,
+    /// Folded rail map `S` row-major (`[j * nf + i]`) and transposed (`[i * ns + j]`).
+    s: &'a [f64],
+    st: &'a [f64],
+    /// Folded combined rail coordinates of both rails (`nf` each).
+    fq: [&'a [f64]; 2],
+    /// Sleeper modal displacements and velocities, `[j * nm + k]`.
+    q: &'a [f64],
+    qd: &'a [f64],
+    /// `[k_pad, c_pad, k_ballast, c_ballast]` (ballast per point).
+    laws: [f64; 4],
+    /// Mode values at the two rail seats (`nm` each) and at the ballast points (`[b * nm + k]`).
+    seat: [&'a [f64]; 2],
+    ballast: &'a [f64],
+    buf: &'a mut LaneBuffers,
+    /// Folded pad loads on both rails (`nf` each), accumulated.
+    fg: [&'a mut [f64]; 2],
+    /// Sleeper modal loads `[j * nm + k]`, accumulated.
+    out: &'a mut [f64],
+}
+
+impl SupportPass<'_> {
+    /// The sleepers `j0..j0 + W`, with their accumulators in registers (`W` lanes).
+    #[inline(always)]
+    fn block<const W: usize>(&mut self, j0: usize) {
+        let (ns, nm) = (self.ns, self.nm);
+        let nf = self.fq[0].len();
+        let [seat0, seat1] = self.seat;
+        let ballast = self.ballast;
+        let nb = ballast.len() / nm.max(1);
+        let LaneBuffers { zs, zb, fb, .. } = &mut *self.buf;
+        // Pad forces: k_p (u_rail - u_seat) + c_p (v_rail - v_seat) at every sleeper.
+        let (mut p0, mut p1) = ([0.0; W], [0.0; W]);
+        for i in 0..nf {
+            let (a0, a1) = (self.fq[0][i], self.fq[1][i]);
+            let col = &self.st[i * ns + j0..i * ns + j0 + W];
+            for l in 0..W {
+                p0[l] += col[l] * a0;
+                p1[l] += col[l] * a1;
+            }
+        }
+        for k in 0..nm {
+            let (s0, s1) = (seat0[k], seat1[k]);
+            let z = &zs[k * ns + j0..k * ns + j0 + W];
+            for l in 0..W {
+                p0[l] -= s0 * z[l];
+                p1[l] -= s1 * z[l];
+            }
+        }
+        // Their folded loads on the rails, S' P.
+        let [fg0, fg1] = &mut self.fg;
+        for l in 0..W {
+            let row = &self.s[(j0 + l) * nf..(j0 + l + 1) * nf];
+            for i in 0..nf {
+                fg0[i] += row[i] * p0[l];
+                fg1[i] += row[i] * p1[l];
+            }
+        }
+        // Ballast point forces.
+        for b in 0..nb {
+            let mut f = [0.0; W];
+            for k in 0..nm {
+                let c = ballast[b * nm + k];
+                let z = &zb[k * ns + j0..k * ns + j0 + W];
+                for l in 0..W {
+                    f[l] += c * z[l];
+                }
+            }
+            fb[b * ns + j0..b * ns + j0 + W].copy_from_slice(&f);
+        }
+        // Sleeper modal loads: pads push up (+P), ballast holds down (-B).
+        for k in 0..nm {
+            let (s0, s1) = (seat0[k], seat1[k]);
+            let mut a = [0.0; W];
+            for l in 0..W {
+                a[l] = s0 * p0[l] + s1 * p1[l];
+            }
+            for b in 0..nb {
+                let c = ballast[b * nm + k];
+                let f = &fb[b * ns + j0..b * ns + j0 + W];
+                for l in 0..W {
+                    a[l] -= c * f[l];
+                }
+            }
+            for l in 0..W {
+                self.out[(j0 + l) * nm + k] += a[l];
+            }
+        }
+    }
+}
+
+impl pulp::WithSimd for SupportPass<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(mut self, _simd: S) {
+        let (ns, nm) = (self.ns, self.nm);
+        let [kp, cp, kb, cb] = self.laws;
+        {
+            let LaneBuffers { zs, zb, .. } = &mut *self.buf;
+            for j in 0..ns {
+                for k in 0..nm {
+                    let (a, b) = (self.q[j * nm + k], self.qd[j * nm + k]);
+                    zs[k * ns + j] = kp * a + cp * b;
+                    zb[k * ns + j] = kb * a + cb * b;
+                }
+            }
+        }
+        // Blocks of 16 sleepers (eight independent accumulator chains of four lanes hide the
+        // latency of the additions), then 8, 4 and single ones for the rest.
+        let mut j0 = 0;
+        while j0 + 16 <= ns {
+            self.block::<16>(j0);
+            j0 += 16;
+        }
+        if j0 + 8 <= ns {
+            self.block::<8>(j0);
+            j0 += 8;
+        }
+        if j0 + 4 <= ns {
+            self.block::<4>(j0);
+            j0 += 4;
+        }
+        while j0 < ns {
+            self.block::<1>(j0);
+            j0 += 1;
+        }
     }
 }
 
@@ -255,6 +490,8 @@ struct SleeperFold {
     nf: usize,
     /// `S_ji = sin((i + 1) theta_j)`, row-major `[j * nf + i]`.
     s: Vec<f64>,
+    /// `S` transposed, `[i * ns + j]`.
+    st: Vec<f64>,
 }
 
 impl SleeperFold {
@@ -290,11 +527,18 @@ impl SleeperFold {
                 s[j * nf + i] = ((i + 1) as f64 * th).sin();
             }
         }
+        let mut st = vec![0.0; ns * nf];
+        for j in 0..ns {
+            for i in 0..nf {
+                st[i * ns + j] = s[j * nf + i];
+            }
+        }
         SleeperFold {
             index,
             weight,
             nf,
             s,
+            st,
         }
     }
 }
@@ -318,8 +562,11 @@ pub struct CoupledModel {
     nv: usize,
     rail_w2: Vec<f64>,
     rail_2zw: Vec<f64>,
-    sl_w2: Vec<f64>,
     sl_2zw: Vec<f64>,
+    /// Squared sleeper mode frequencies and `2 zeta w`, repeated for every sleeper (one value
+    /// per sleeper state).
+    sl_w2_all: Vec<f64>,
+    sl_2zw_all: Vec<f64>,
     /// Flattened sleeper shapes: seats `[r * nm + k]`, ballast `[b * nm + k]`.
     seat: Vec<f64>,
     ballast: Vec<f64>,
@@ -332,12 +579,13 @@ pub struct CoupledModel {
     fold: SleeperFold,
     /// Both support laws linear: the fused right-hand side applies.
     linear_supports: bool,
+    /// The instruction set of the vectorised kernels (detected once).
+    arch: pulp::Arch,
     /// Work vectors of the fused path: folded rail coordinates `[rail][i]`, their transposed
-    /// products, and one sleeper's combined coordinates.
+    /// products, and the sleeper-lane arrays.
     fq: Vec<f64>,
     fg: Vec<f64>,
-    zs: Vec<f64>,
-    zb: Vec<f64>,
+    lanes: LaneBuffers,
     /// Evaluation context (stepping or sampling, see [`ContactLaw::set_context`]).
     context: usize,
     /// Last series-contact solution per context and wheel (predictor of the next one).
@@ -411,7 +659,8 @@ impl CoupledModel {
             nv,
             rail_w2,
             rail_2zw,
-            sl_w2,
+            sl_w2_all: sl_w2.repeat(ns),
+            sl_2zw_all: sl_2zw.repeat(ns),
             sl_2zw,
             seat,
             ballast,
@@ -421,10 +670,10 @@ impl CoupledModel {
             qd_sl: vec![0.0; ns * nm],
             fold,
             linear_supports,
+            arch: pulp::Arch::new(),
             fq: vec![0.0; 2 * ns],
             fg: vec![0.0; 2 * ns],
-            zs: vec![0.0; nm],
-            zb: vec![0.0; nm],
+            lanes: LaneBuffers::new(ns, nm, n_ballast),
             context: CONTEXT_STEP,
             memo: [[SeriesMemo::default(); 2]; 2],
             last: [[None; 2]; 2],
@@ -889,30 +1138,21 @@ impl CoupledModel {
         let (fq0, fq1) = self.fq[..2 * nf].split_at(nf);
         let (fg0, fg1) = self.fg[..2 * nf].split_at_mut(nf);
         let (seat0, seat1) = self.seat.split_at(nm);
-        for j in 0..ns {
-            let srow = &fold.s[j * nf..(j + 1) * nf];
-            // k_p u_r + c_p v_r at the seat of each rail.
-            let (zr0, zr1) = dot2(srow, fq0, fq1);
-            let qs = &y[sq + j * nm..sq + (j + 1) * nm];
-            let qds = &self.qd_sl[j * nm..(j + 1) * nm];
-            for (((zs, zb), &a), &b) in self.zs.iter_mut().zip(self.zb.iter_mut()).zip(qs).zip(qds)
-            {
-                *zs = kp * a + cp * b;
-                *zb = kb * a + cb * b;
-            }
-            let (zs0, zs1) = dot2(&self.zs, seat0, seat1);
-            let (p0, p1) = (zr0 - zs0, zr1 - zs1);
-            axpy(p0, srow, fg0);
-            axpy(p1, srow, fg1);
-            let acc = &mut dy[sp + j * nm..sp + (j + 1) * nm];
-            for ((a, &s0), &s1) in acc.iter_mut().zip(seat0).zip(seat1) {
-                *a += p0 * s0 + p1 * s1;
-            }
-            for psi in self.ballast.chunks_exact(nm) {
-                let f = dot(psi, &self.zb);
-                axpy(-f, psi, acc);
-            }
-        }
+        self.arch.dispatch(SupportPass {
+            ns,
+            nm,
+            s: &fold.s,
+            st: &fold.st,
+            fq: [fq0, fq1],
+            q: &y[sq..sq + ns * nm],
+            qd: &self.qd_sl,
+            laws: [kp, cp, kb, cb],
+            seat: [seat0, seat1],
+            ballast: &self.ballast,
+            buf: &mut self.lanes,
+            fg: [fg0, fg1],
+            out: &mut dy[sp..sp + ns * nm],
+        });
         // Unfold the pad loads onto the rail modes: f_m = -sign_m W_m (S^T P)_{i_m}.
         for r in 0..2 {
             let fg = &self.fg[r * nf..(r + 1) * nf];
@@ -929,24 +1169,43 @@ impl OdeSystem for CoupledModel {
         4 * self.nr + 2 * self.ns * self.nm + 2 * self.nv
     }
 
+    /// The recorded samples ([`CoupledModel::contact`]) read the rail modal displacements and
+    /// the vehicle displacements only.
+    fn observed_components(&self) -> Vec<std::ops::Range<usize>> {
+        let (_, rp, _, _, vw, vv) = self.offsets();
+        vec![0..rp, vw..vv]
+    }
+
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         let (_, rp, sq, sp, vw, vv) = self.offsets();
         let (nr, nm, nr2) = (self.nr, self.nm, 2 * self.nr);
         // Modal velocities and the undamped modal restoring terms.
-        for i in 0..nr2 {
-            let v = -self.rail_2zw[i] * y[i] + y[rp + i];
-            self.qd_rail[i] = v;
-            dy[i] = v;
-            dy[rp + i] = -self.rail_w2[i] * y[i];
+        let nsm = self.ns * nm;
+        {
+            let (dq, rest) = dy.split_at_mut(rp);
+            modal_terms(
+                self.arch,
+                &y[..nr2],
+                &y[rp..rp + nr2],
+                &self.rail_2zw,
+                &self.rail_w2,
+                &mut self.qd_rail,
+                dq,
+                &mut rest[..nr2],
+            );
         }
-        for j in 0..self.ns {
-            for k in 0..nm {
-                let i = j * nm + k;
-                let v = -self.sl_2zw[k] * y[sq + i] + y[sp + i];
-                self.qd_sl[i] = v;
-                dy[sq + i] = v;
-                dy[sp + i] = -self.sl_w2[k] * y[sq + i];
-            }
+        {
+            let (dq, dp) = dy[sq..sp + nsm].split_at_mut(nsm);
+            modal_terms(
+                self.arch,
+                &y[sq..sq + nsm],
+                &y[sp..sp + nsm],
+                &self.sl_2zw_all,
+                &self.sl_w2_all,
+                &mut self.qd_sl,
+                dq,
+                dp,
+            );
         }
         if self.linear_supports {
             self.supports_linear(y, dy);
@@ -998,7 +1257,10 @@ mod fused_tests {
         short.n_bays = 8;
         let mut coarse = TrackParams::case_b();
         coarse.rail_max_frequency = 300.0;
-        for p in [TrackParams::case_a(), short, coarse] {
+        // 23 sleepers: every block width of the lane-wise pass (16, 4, 1).
+        let mut odd = TrackParams::case_a();
+        odd.n_bays = 23;
+        for p in [TrackParams::case_a(), short, coarse, odd] {
             let mut m = model(&p);
             let (nr, ns, nf) = (m.nr, m.ns, m.fold.nf);
             for j in 0..ns {

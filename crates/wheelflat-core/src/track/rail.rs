@@ -188,11 +188,19 @@ impl RailModes {
     /// `g_res(x) = g(x, x) - sum_m phi_m(x)^2 / w_m^2`; `phi_x` are the kept mode values at `x`.
     /// It also holds the static share of the upper (rotation) branch, which the modes leave out.
     pub fn residual_flexibility(&self, section: &RailSection, x: f64, phi_x: &[f64]) -> f64 {
-        let kept: f64 = phi_x
-            .iter()
-            .zip(&self.omega)
-            .map(|(p, w)| p * p / (w * w))
-            .sum();
+        // Four interleaved partial sums (no latency chain; fixed order, so deterministic).
+        let mut acc = [0.0f64; 4];
+        let (pc, wc) = (phi_x.chunks_exact(4), self.omega.chunks_exact(4));
+        let (pr, wr) = (pc.remainder(), wc.remainder());
+        for (p, w) in pc.zip(wc) {
+            for l in 0..4 {
+                acc[l] += p[l] * p[l] / (w[l] * w[l]);
+            }
+        }
+        for (p, w) in pr.iter().zip(wr) {
+            acc[0] += p * p / (w * w);
+        }
+        let kept = (acc[0] + acc[1]) + (acc[2] + acc[3]);
         (simply_supported_flexibility(section, self.length, x, x) - kept).max(0.0)
     }
 
@@ -207,18 +215,36 @@ impl RailModes {
     }
 
     /// Mode values `W_m sin(k_m x)` at `x`, written to `out` (len N), by the Chebyshev recurrence
-    /// `sin((m+1) t) = 2 cos t sin(m t) - sin((m-1) t)` (one sine and one cosine per call: this
-    /// runs in the right-hand side at every contact evaluation).
+    /// `sin((m+4) t) = 2 cos(4t) sin(m t) - sin((m-4) t)`, four interleaved chains started from
+    /// the first four values (few trigonometric calls: this runs in the right-hand side at every
+    /// contact evaluation; four chains rather than one step of `sin((m+1) t)` keep the
+    /// multiply-add latency off the critical path).
     pub fn shapes_at(&self, x: f64, out: &mut [f64]) {
         let t = std::f64::consts::PI * x / self.length;
         let (s1, c1) = t.sin_cos();
-        let two_c = 2.0 * c1;
-        let (mut prev, mut cur) = (0.0, s1);
-        for (o, a) in out.iter_mut().zip(&self.amplitude) {
-            *o = a * cur;
-            let next = two_c * cur - prev;
-            prev = cur;
-            cur = next;
+        let n = out.len().min(self.amplitude.len());
+        // sin(m t) for m = 0..=4 by the single-step recurrence.
+        let mut head = [0.0f64; 5];
+        head[1] = s1;
+        for m in 2..5 {
+            head[m] = 2.0 * c1 * head[m - 1] - head[m - 2];
+        }
+        let two_c4 = 2.0 * (4.0 * t).cos();
+        // Chain l runs over m = l + 1 + 4 i: (sin((m - 4) t), sin(m t)), from m = l + 1.
+        let mut cur = [head[1], head[2], head[3], head[4]];
+        let mut prev = [-head[3], -head[2], -head[1], 0.0];
+        let mut m = 0;
+        while m + 4 <= n {
+            for l in 0..4 {
+                out[m + l] = self.amplitude[m + l] * cur[l];
+                let next = two_c4 * cur[l] - prev[l];
+                prev[l] = cur[l];
+                cur[l] = next;
+            }
+            m += 4;
+        }
+        for l in 0..n - m {
+            out[m + l] = self.amplitude[m + l] * cur[l];
         }
     }
 }
@@ -251,13 +277,27 @@ mod tests {
 
     #[test]
     fn recurrence_matches_direct_sine() {
-        let modes = RailModes::new(&RailSection::uic60(), 24.0, 5000.0).expect("modes");
-        let mut v = vec![0.0; modes.len()];
-        modes.shapes_at(12.124, &mut v);
-        for (m, val) in v.iter().enumerate() {
-            let d = modes.amplitude[m] * (modes.wavenumber[m] * 12.124).sin();
-            assert!((val - d).abs() < 1e-12, "{m}");
+        // Mode counts of every residue mod 4 (the four interleaved chains and their tail), and
+        // positions near the ends, the middle and in between.
+        let mut residues = std::collections::BTreeSet::new();
+        for hz in [
+            300.0, 900.0, 1500.0, 2000.0, 2600.0, 3100.0, 4200.0, 5000.0, 7000.0,
+        ] {
+            let modes = RailModes::new(&RailSection::uic60(), 24.0, hz).expect("modes");
+            residues.insert(modes.len() % 4);
+            let mut v = vec![0.0; modes.len()];
+            for x in [0.013, 3.3, 12.0, 12.124, 20.71, 23.99] {
+                modes.shapes_at(x, &mut v);
+                for (m, val) in v.iter().enumerate() {
+                    let d = modes.amplitude[m] * (modes.wavenumber[m] * x).sin();
+                    assert!(
+                        (val - d).abs() < 1e-12 * modes.amplitude[m],
+                        "{hz} Hz, x {x}, mode {m}: {val} vs {d}"
+                    );
+                }
+            }
         }
+        assert_eq!(residues.len(), 4, "{residues:?}");
     }
 
     /// The kept modes' static flexibility tends to the closed form as modes are added (so the
