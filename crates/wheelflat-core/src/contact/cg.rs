@@ -146,27 +146,44 @@ struct GapStats {
 }
 
 impl GapStats {
+    #[inline(always)]
     fn of(h: &[f64], u: &[f64], p: &[f64]) -> GapStats {
-        let (mut max_in, mut min_in, mut min_out) =
-            (f64::NEG_INFINITY, f64::INFINITY, f64::INFINITY);
-        // Extremes do not depend on the order; the sums go through `sums`.
-        let [sum, count] = sums(h.len(), |j| {
+        let n = h.len();
+        let (u, p) = (&u[..n], &p[..n]);
+        // Four lanes of every accumulator, branch-free (selects), combined in a fixed order.
+        let mut sum = [0.0f64; 4];
+        let mut count = [0.0f64; 4];
+        let mut max_in = [f64::NEG_INFINITY; 4];
+        let mut min_in = [f64::INFINITY; 4];
+        let mut min_out = [f64::INFINITY; 4];
+        let mut lane = |l: usize, j: usize| {
             let v = h[j] + u[j];
-            if p[j] > 0.0 {
-                max_in = max_in.max(v);
-                min_in = min_in.min(v);
-                [v, 1.0]
-            } else {
-                min_out = min_out.min(v);
-                [0.0, 0.0]
+            let inside = p[j] > 0.0;
+            sum[l] += if inside { v } else { 0.0 };
+            count[l] += if inside { 1.0 } else { 0.0 };
+            max_in[l] = max_in[l].max(if inside { v } else { f64::NEG_INFINITY });
+            min_in[l] = min_in[l].min(if inside { v } else { f64::INFINITY });
+            min_out[l] = min_out[l].min(if inside { f64::INFINITY } else { v });
+        };
+        let mut j = 0;
+        while j + 4 <= n {
+            for l in 0..4 {
+                lane(l, j + l);
             }
-        });
+            j += 4;
+        }
+        while j < n {
+            lane(0, j);
+            j += 1;
+        }
+        let fold_max = |a: [f64; 4]| a[0].max(a[1]).max(a[2].max(a[3]));
+        let fold_min = |a: [f64; 4]| a[0].min(a[1]).min(a[2].min(a[3]));
         GapStats {
-            sum,
-            count: count as usize,
-            max_in,
-            min_in,
-            min_out,
+            sum: (sum[0] + sum[1]) + (sum[2] + sum[3]),
+            count: ((count[0] + count[1]) + (count[2] + count[3])) as usize,
+            max_in: fold_max(max_in),
+            min_in: fold_min(min_in),
+            min_out: fold_min(min_out),
         }
     }
 
@@ -195,6 +212,64 @@ impl GapStats {
         } else {
             f64::INFINITY
         }
+    }
+}
+
+/// `r = h + u - delta` on the contact set `p > 0`, 0 off it.
+#[inline(always)]
+fn masked_gap(r: &mut [f64], p: &[f64], h: &[f64], u: &[f64], delta: f64) {
+    let n = r.len();
+    let (p, h, u) = (&p[..n], &h[..n], &u[..n]);
+    for j in 0..n {
+        r[j] = if p[j] > 0.0 { h[j] + u[j] - delta } else { 0.0 };
+    }
+}
+
+/// `z -= zbar` on the contact set, and `(r'z, r't)` over it, in four fixed lanes.
+#[inline(always)]
+fn centre_and_dots(z: &mut [f64], r: &[f64], t: &[f64], p: &[f64], zbar: f64) -> [f64; 2] {
+    let n = z.len();
+    let (r, t, p) = (&r[..n], &t[..n], &p[..n]);
+    let mut a = [[0.0f64; 4]; 2];
+    let mut lane = |l: usize, j: usize| {
+        let inside = p[j] > 0.0;
+        let zj = if inside { z[j] - zbar } else { z[j] };
+        z[j] = zj;
+        a[0][l] += if inside { r[j] * zj } else { 0.0 };
+        a[1][l] += if inside { r[j] * t[j] } else { 0.0 };
+    };
+    let mut j = 0;
+    while j + 4 <= n {
+        for l in 0..4 {
+            lane(l, j + l);
+        }
+        j += 4;
+    }
+    while j < n {
+        lane(0, j);
+        j += 1;
+    }
+    a.map(|v| (v[0] + v[1]) + (v[2] + v[3]))
+}
+
+/// The new conjugate direction `t = z + beta t` on the contact set, 0 off it.
+#[inline(always)]
+fn new_direction(t: &mut [f64], z: &[f64], p: &[f64], beta: f64) {
+    let n = t.len();
+    let (z, p) = (&z[..n], &p[..n]);
+    for j in 0..n {
+        t[j] = if p[j] > 0.0 { z[j] + beta * t[j] } else { 0.0 };
+    }
+}
+
+/// `u = s u - st w` and `p = s p` (the deflection update of a step, rescaled to the force).
+#[inline(always)]
+fn rescaled_update(u: &mut [f64], p: &mut [f64], w: &[f64], s: f64, st: f64) {
+    let n = u.len();
+    let (p, w) = (&mut p[..n], &w[..n]);
+    for j in 0..n {
+        u[j] = s * u[j] - st * w[j];
+        p[j] *= s;
     }
 }
 
@@ -227,8 +302,62 @@ impl Operator<'_> {
 
 /// Solves the normal problem with the series compliance `compliance` (m/Pa, added to every
 /// influence coefficient; 0 for the plain problem); returns `(pressure, approach, iterations)`.
+///
+/// The element-wise passes are compiled once more for AVX2 and chosen at run time (the same
+/// operations in the same order on every instruction set: the same bits).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn solve(
+    kernel: &Kernel,
+    conv: &mut ConvScratch,
+    buf: &mut CgBuffers,
+    h: &[f64],
+    load: Load,
+    compliance: f64,
+    opts: &SolveOptions,
+    init: Option<&[f64]>,
+) -> Result<(Vec<f64>, f64, usize)> {
+    struct Op<'a> {
+        kernel: &'a Kernel,
+        conv: &'a mut ConvScratch,
+        buf: &'a mut CgBuffers,
+        h: &'a [f64],
+        load: Load,
+        compliance: f64,
+        opts: &'a SolveOptions,
+        init: Option<&'a [f64]>,
+    }
+    impl pulp::WithSimd for Op<'_> {
+        type Output = Result<(Vec<f64>, f64, usize)>;
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+            let Op {
+                kernel,
+                conv,
+                buf,
+                h,
+                load,
+                compliance,
+                opts,
+                init,
+            } = self;
+            solve_impl(kernel, conv, buf, h, load, compliance, opts, init)
+        }
+    }
+    pulp::Arch::new().dispatch(Op {
+        kernel,
+        conv,
+        buf,
+        h,
+        load,
+        compliance,
+        opts,
+        init,
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn solve_impl(
     kernel: &Kernel,
     conv: &mut ConvScratch,
     buf: &mut CgBuffers,
@@ -322,9 +451,7 @@ pub(crate) fn solve(
         }
         let delta = stats.approach(load);
         // Gradient on the contact set, preconditioned, and the new conjugate direction.
-        for j in 0..n {
-            r[j] = if p[j] > 0.0 { h[j] + u[j] - delta } else { 0.0 };
-        }
+        masked_gap(r, &p, h, u, delta);
         kernel.precondition(r, z, conv);
         // For a prescribed force the direction keeps the total force: zero mean on the set.
         let zbar = if force {
@@ -334,14 +461,7 @@ pub(crate) fn solve(
             0.0
         };
         // r'z and r't_old in one pass; r't of the new direction follows from them.
-        let [rz, rto] = sums(n, |j| {
-            if p[j] > 0.0 {
-                z[j] -= zbar;
-                [r[j] * z[j], r[j] * t[j]]
-            } else {
-                [0.0, 0.0]
-            }
-        });
+        let [rz, rto] = centre_and_dots(z, r, t, &p, zbar);
         let beta = if restart || g_old.is_nan() || g_old <= 0.0 {
             0.0
         } else {
@@ -350,9 +470,7 @@ pub(crate) fn solve(
         g_old = rz;
         let gg = rz;
         let rt = rz + beta * rto;
-        for j in 0..n {
-            t[j] = if p[j] > 0.0 { z[j] + beta * t[j] } else { 0.0 };
-        }
+        new_direction(t, z, &p, beta);
         op.apply(t, w, conv);
         // t'(w - wbar) over the set, wbar the mean of w there (force kept), in one pass.
         let [sw, swt, st] = sums(n, |j| {
@@ -418,11 +536,7 @@ pub(crate) fn solve(
             Load::Approach(_) => 1.0,
         };
         if corr.len() <= dlimit {
-            let st = s * tau;
-            for j in 0..n {
-                u[j] = s * u[j] - st * w[j];
-                p[j] *= s;
-            }
+            rescaled_update(u, &mut p, w, s, s * tau);
             corr.iter_mut().for_each(|c| c.1 *= s);
             op.add_sparse(corr, u);
         } else {
