@@ -107,17 +107,18 @@ def numpy_model(track, vehicle, flat):
     def rhs(t, y):
         qr = y[:o_rp].reshape(2, nr)
         pr = y[o_rp:o_sq].reshape(2, nr)
-        qs = y[o_sq:o_sp].reshape(ns, nm)
-        ps = y[o_sp:o_vw].reshape(ns, nm)
+        # Sleeper coordinates are mode-major in the state: (nm, ns).
+        qs = y[o_sq:o_sp].reshape(nm, ns)
+        ps = y[o_sp:o_vw].reshape(nm, ns)
         w, wd = y[o_vw:o_vv], y[o_vv:]
         qdr = -r2zw * qr + pr
-        qds = -s2zw * qs + ps
+        qds = -s2zw[:, None] * qs + ps
         ur, vr = qr @ phi.T, qdr @ phi.T  # (2, ns)
-        us, vs = qs @ seat.T, qds @ seat.T  # (ns, 2)
-        pad = kp * (ur.T - us) + cp * (vr.T - vs)  # (ns, 2)
-        ar = -(w_r**2) * qr - (phi.T @ pad).T
-        bf = kb * (qs @ bal.T) + cb * (qds @ bal.T)  # (ns, nb)
-        a_s = -(w_s**2) * qs + pad @ seat - bf @ bal
+        us, vs = seat @ qs, seat @ qds  # (2, ns)
+        pad = kp * (ur - us) + cp * (vr - vs)  # (2, ns)
+        ar = -(w_r**2) * qr - pad @ phi
+        bf = kb * (bal @ qs) + cb * (bal @ qds)  # (nb, ns)
+        a_s = -(w_s**2)[:, None] * qs + seat.T @ pad - bal.T @ bf
         f, phic = contact(t, y)
         ar += np.outer(f, phic)
         acc = mf - mc @ wd - mk @ w - mbt @ f

@@ -8,6 +8,10 @@
 //! q' = -2 zeta w q + p,   p' = -w^2 q + f,   f_m = sum_k phi_m(x_k) F_k
 //! ```
 //!
+//! Rail coordinates are rail-major (`[r * nr + m]`); sleeper coordinates mode-major with the
+//! sleeper index fastest (`[k * ns + j]` for mode `k` of sleeper `j`), the layout in which the
+//! support loads of all sleepers vectorise.
+//!
 //! Forces (down positive displacements; a compressive element force `P` pushes the upper body up):
 //! railpad `P = pad(u_rail(x_j) - u_seat, rate)`, on the rail `-P`, on the sleeper `+P`; ballast
 //! point `B = ballast(u_point, rate)`, on the sleeper `-B`; contact on wheel `i`
@@ -347,7 +351,7 @@ struct SupportPass<'a> {
     st: &'a [f64],
     /// Folded combined rail coordinates of both rails (`nf` each).
     fq: [&'a [f64]; 2],
-    /// Sleeper modal displacements and velocities, `[j * nm + k]`.
+    /// Sleeper modal displacements and velocities, `[k * ns + j]`.
     q: &'a [f64],
     qd: &'a [f64],
     /// `[k_pad, c_pad, k_ballast, c_ballast]` (ballast per point).
@@ -358,77 +362,108 @@ struct SupportPass<'a> {
     buf: &'a mut LaneBuffers,
     /// Folded pad loads on both rails (`nf` each), accumulated.
     fg: [&'a mut [f64]; 2],
-    /// Sleeper modal loads `[j * nm + k]`, accumulated.
+    /// Sleeper modal loads `[k * ns + j]`, accumulated.
     out: &'a mut [f64],
 }
 
-impl SupportPass<'_> {
-    /// The sleepers `j0..j0 + W`, with their accumulators in registers (`W` lanes).
-    #[inline(always)]
-    fn block<const W: usize>(&mut self, j0: usize) {
-        let (ns, nm) = (self.ns, self.nm);
-        let nf = self.fq[0].len();
-        let [seat0, seat1] = self.seat;
-        let ballast = self.ballast;
-        let nb = ballast.len() / nm.max(1);
-        let LaneBuffers { zs, zb, fb, .. } = &mut *self.buf;
-        // Pad forces: k_p (u_rail - u_seat) + c_p (v_rail - v_seat) at every sleeper.
-        let (mut p0, mut p1) = ([0.0; W], [0.0; W]);
-        for i in 0..nf {
-            let (a0, a1) = (self.fq[0][i], self.fq[1][i]);
-            let col = &self.st[i * ns + j0..i * ns + j0 + W];
-            for l in 0..W {
-                p0[l] += col[l] * a0;
-                p1[l] += col[l] * a1;
-            }
-        }
-        for k in 0..nm {
-            let (s0, s1) = (seat0[k], seat1[k]);
-            let z = &zs[k * ns + j0..k * ns + j0 + W];
-            for l in 0..W {
-                p0[l] -= s0 * z[l];
-                p1[l] -= s1 * z[l];
-            }
-        }
-        // Their folded loads on the rails, S' P.
-        let [fg0, fg1] = &mut self.fg;
+/// Rail-side inputs of [`lane_block`]: the folded map `S` row-major and transposed, and the
+/// folded combined rail coordinates of both rails.
+#[derive(Clone, Copy)]
+struct FoldedRail<'a> {
+    s: &'a [f64],
+    st: &'a [f64],
+    fq: [&'a [f64]; 2],
+}
+
+/// The sleepers `j0..j0 + W` of [`SupportPass`], with their pad and ballast forces in registers
+/// (`W` lanes). Every array is a parameter of its own, so that the compiler knows the outputs
+/// alias nothing.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn lane_block<const W: usize>(
+    j0: usize,
+    (ns, nm): (usize, usize),
+    rail: FoldedRail<'_>,
+    seat: [&[f64]; 2],
+    ballast: &[f64],
+    (zs, zb): (&[f64], &[f64]),
+    fb: &mut [f64],
+    fg: [&mut [f64]; 2],
+    out: &mut [f64],
+) {
+    let FoldedRail { s, st, fq } = rail;
+    let nf = fq[0].len();
+    let [seat0, seat1] = seat;
+    let nb = ballast.len() / nm.max(1);
+    // Pad forces: k_p (u_rail - u_seat) + c_p (v_rail - v_seat) at every sleeper.
+    let (mut p0, mut p1) = ([0.0; W], [0.0; W]);
+    for i in 0..nf {
+        let (a0, a1) = (fq[0][i], fq[1][i]);
+        let col = &st[i * ns + j0..i * ns + j0 + W];
         for l in 0..W {
-            let row = &self.s[(j0 + l) * nf..(j0 + l + 1) * nf];
-            for i in 0..nf {
-                fg0[i] += row[i] * p0[l];
-                fg1[i] += row[i] * p1[l];
-            }
+            p0[l] += col[l] * a0;
+            p1[l] += col[l] * a1;
         }
-        // Ballast point forces.
-        for b in 0..nb {
-            let mut f = [0.0; W];
-            for k in 0..nm {
-                let c = ballast[b * nm + k];
-                let z = &zb[k * ns + j0..k * ns + j0 + W];
-                for l in 0..W {
-                    f[l] += c * z[l];
-                }
-            }
-            fb[b * ns + j0..b * ns + j0 + W].copy_from_slice(&f);
+    }
+    for k in 0..nm {
+        let (s0, s1) = (seat0[k], seat1[k]);
+        let z = &zs[k * ns + j0..k * ns + j0 + W];
+        for l in 0..W {
+            p0[l] -= s0 * z[l];
+            p1[l] -= s1 * z[l];
         }
-        // Sleeper modal loads: pads push up (+P), ballast holds down (-B).
+    }
+    // Their folded loads on the rails, S' P.
+    let [fg0, fg1] = fg;
+    let (fg0, fg1) = (&mut fg0[..nf], &mut fg1[..nf]);
+    for l in 0..W {
+        let row = &s[(j0 + l) * nf..(j0 + l + 1) * nf];
+        for i in 0..nf {
+            fg0[i] += row[i] * p0[l];
+            fg1[i] += row[i] * p1[l];
+        }
+    }
+    // Ballast point forces.
+    for b in 0..nb {
+        let mut f = [0.0; W];
         for k in 0..nm {
-            let (s0, s1) = (seat0[k], seat1[k]);
-            let mut a = [0.0; W];
+            let c = ballast[b * nm + k];
+            let z = &zb[k * ns + j0..k * ns + j0 + W];
             for l in 0..W {
-                a[l] = s0 * p0[l] + s1 * p1[l];
-            }
-            for b in 0..nb {
-                let c = ballast[b * nm + k];
-                let f = &fb[b * ns + j0..b * ns + j0 + W];
-                for l in 0..W {
-                    a[l] -= c * f[l];
-                }
-            }
-            for l in 0..W {
-                self.out[(j0 + l) * nm + k] += a[l];
+                f[l] += c * z[l];
             }
         }
+        fb[b * ns + j0..b * ns + j0 + W].copy_from_slice(&f);
+    }
+    // Sleeper modal loads: pads push up (+P), ballast holds down (-B).
+    for k in 0..nm {
+        let (s0, s1) = (seat0[k], seat1[k]);
+        let mut a = [0.0; W];
+        for l in 0..W {
+            a[l] = s0 * p0[l] + s1 * p1[l];
+        }
+        for b in 0..nb {
+            let c = ballast[b * nm + k];
+            let f = &fb[b * ns + j0..b * ns + j0 + W];
+            for l in 0..W {
+                a[l] -= c * f[l];
+            }
+        }
+        let o = &mut out[k * ns + j0..k * ns + j0 + W];
+        for l in 0..W {
+            o[l] += a[l];
+        }
+    }
+}
+
+/// `zs = k_p q + c_p q'` and `zb = k_b q + c_b q'` of every sleeper mode.
+#[inline(always)]
+fn combined(q: &[f64], qd: &[f64], [kp, cp, kb, cb]: [f64; 4], zs: &mut [f64], zb: &mut [f64]) {
+    let n = q.len();
+    let (qd, zs, zb) = (&qd[..n], &mut zs[..n], &mut zb[..n]);
+    for i in 0..n {
+        zs[i] = kp * q[i] + cp * qd[i];
+        zb[i] = kb * q[i] + cb * qd[i];
     }
 }
 
@@ -436,36 +471,59 @@ impl pulp::WithSimd for SupportPass<'_> {
     type Output = ();
 
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(mut self, _simd: S) {
-        let (ns, nm) = (self.ns, self.nm);
-        let [kp, cp, kb, cb] = self.laws;
-        {
-            let LaneBuffers { zs, zb, .. } = &mut *self.buf;
-            for j in 0..ns {
-                for k in 0..nm {
-                    let (a, b) = (self.q[j * nm + k], self.qd[j * nm + k]);
-                    zs[k * ns + j] = kp * a + cp * b;
-                    zb[k * ns + j] = kb * a + cb * b;
-                }
-            }
-        }
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let SupportPass {
+            ns,
+            nm,
+            s,
+            st,
+            fq,
+            q,
+            qd,
+            laws,
+            seat,
+            ballast,
+            buf,
+            fg: [fg0, fg1],
+            out,
+        } = self;
+        let LaneBuffers { zs, zb, fb } = buf;
+        let (zs, zb, fb) = (&mut zs[..], &mut zb[..], &mut fb[..]);
+        combined(q, qd, laws, zs, zb);
+        let rail = FoldedRail { s, st, fq };
+        let (zs, zb) = (&*zs, &*zb);
         // Blocks of 16 sleepers (eight independent accumulator chains of four lanes hide the
         // latency of the additions), then 8, 4 and single ones for the rest.
         let mut j0 = 0;
+        macro_rules! run {
+            ($w:literal) => {
+                lane_block::<$w>(
+                    j0,
+                    (ns, nm),
+                    rail,
+                    seat,
+                    ballast,
+                    (zs, zb),
+                    fb,
+                    [&mut *fg0, &mut *fg1],
+                    out,
+                )
+            };
+        }
         while j0 + 16 <= ns {
-            self.block::<16>(j0);
+            run!(16);
             j0 += 16;
         }
         if j0 + 8 <= ns {
-            self.block::<8>(j0);
+            run!(8);
             j0 += 8;
         }
         if j0 + 4 <= ns {
-            self.block::<4>(j0);
+            run!(4);
             j0 += 4;
         }
         while j0 < ns {
-            self.block::<1>(j0);
+            run!(1);
             j0 += 1;
         }
     }
@@ -563,8 +621,8 @@ pub struct CoupledModel {
     rail_w2: Vec<f64>,
     rail_2zw: Vec<f64>,
     sl_2zw: Vec<f64>,
-    /// Squared sleeper mode frequencies and `2 zeta w`, repeated for every sleeper (one value
-    /// per sleeper state).
+    /// Squared sleeper mode frequencies and `2 zeta w`, one value per sleeper state (in the
+    /// state's layout: each mode's value repeated for every sleeper).
     sl_w2_all: Vec<f64>,
     sl_2zw_all: Vec<f64>,
     /// Flattened sleeper shapes: seats `[r * nm + k]`, ballast `[b * nm + k]`.
@@ -659,8 +717,14 @@ impl CoupledModel {
             nv,
             rail_w2,
             rail_2zw,
-            sl_w2_all: sl_w2.repeat(ns),
-            sl_2zw_all: sl_2zw.repeat(ns),
+            sl_w2_all: sl_w2
+                .iter()
+                .flat_map(|&v| std::iter::repeat_n(v, ns))
+                .collect(),
+            sl_2zw_all: sl_2zw
+                .iter()
+                .flat_map(|&v| std::iter::repeat_n(v, ns))
+                .collect(),
             sl_2zw,
             seat,
             ballast,
@@ -804,8 +868,8 @@ impl CoupledModel {
         for j in 0..self.ns {
             for k in 0..self.nm {
                 let aq = atol / sl_amp[k];
-                a[sq + j * self.nm + k] = aq;
-                a[sp + j * self.nm + k] = aq * sl.omega[k].max(w_floor);
+                a[sq + k * self.ns + j] = aq;
+                a[sp + k * self.ns + j] = aq * sl.omega[k].max(w_floor);
             }
         }
         for i in 0..self.nv {
@@ -831,7 +895,7 @@ impl CoupledModel {
         }
         for i in 0..s {
             y[sq + i] = x[nr2 + i];
-            y[sp + i] = self.sl_2zw[i % self.nm] * x[nr2 + i];
+            y[sp + i] = self.sl_2zw[i / self.ns] * x[nr2 + i];
         }
         for i in 0..self.nv {
             y[vw + i] = x[nr2 + s + i];
@@ -1025,7 +1089,9 @@ impl CoupledModel {
         let (q, qsl) = self.track.static_response(&phi_c, forces)?;
         let mut x = Vec::with_capacity(n);
         x.extend_from_slice(&q);
-        x.extend_from_slice(&qsl);
+        // The track's static sleeper coordinates are sleeper-major: to the state's layout.
+        let (ns, nm) = (self.ns, self.nm);
+        x.extend((0..nm * ns).map(|i| qsl[(i % ns) * nm + i / ns]));
         x.extend(sol.iter().take(nv));
         // Verify against the equations of motion themselves (same code as the time loop).
         let mut r = vec![0.0; n];
@@ -1085,13 +1151,19 @@ impl CoupledModel {
     /// Railpad and ballast forces point by point (any force law).
     fn supports_pointwise(&mut self, y: &[f64], dy: &mut [f64]) {
         let (_, rp, sq, sp, _, _) = self.offsets();
-        let (nr, nm) = (self.nr, self.nm);
+        let (nr, nm, ns) = (self.nr, self.nm, self.ns);
         let pad = self.track.params.railpad;
         let bp = self.track.ballast_point;
-        for j in 0..self.ns {
+        // One sleeper's modal coordinates, velocities and loads, gathered from the state's
+        // mode-major layout.
+        let (mut qs, mut qds, mut acc) = (vec![0.0; nm], vec![0.0; nm], vec![0.0; nm]);
+        for j in 0..ns {
             let phi = &self.track.rail_at_sleepers[j * nr..(j + 1) * nr];
-            let qs = &y[sq + j * nm..sq + (j + 1) * nm];
-            let qds = &self.qd_sl[j * nm..(j + 1) * nm];
+            for k in 0..nm {
+                qs[k] = y[sq + k * ns + j];
+                qds[k] = self.qd_sl[k * ns + j];
+            }
+            acc.fill(0.0);
             for r in 0..2 {
                 let (ur, vr) = dot2(
                     phi,
@@ -1099,16 +1171,19 @@ impl CoupledModel {
                     &self.qd_rail[r * nr..(r + 1) * nr],
                 );
                 let seat = &self.seat[r * nm..(r + 1) * nm];
-                let (us, vs) = dot2(seat, qs, qds);
+                let (us, vs) = dot2(seat, &qs, &qds);
                 let p = pad.force(ur - us, vr - vs);
                 axpy(-p, phi, &mut dy[rp + r * nr..rp + (r + 1) * nr]);
-                axpy(p, seat, &mut dy[sp + j * nm..sp + (j + 1) * nm]);
+                axpy(p, seat, &mut acc);
             }
             for b in 0..self.n_ballast {
                 let psi = &self.ballast[b * nm..(b + 1) * nm];
-                let (ub, vb) = dot2(psi, qs, qds);
+                let (ub, vb) = dot2(psi, &qs, &qds);
                 let f = bp.force(ub, vb);
-                axpy(-f, psi, &mut dy[sp + j * nm..sp + (j + 1) * nm]);
+                axpy(-f, psi, &mut acc);
+            }
+            for k in 0..nm {
+                dy[sp + k * ns + j] += acc[k];
             }
         }
     }
