@@ -104,29 +104,36 @@ fn approach_of(load: Load, h: &[f64], u: &[f64], p: &[f64]) -> f64 {
     }
 }
 
+/// Calls `f(lane, j)` for every `j < n` in order: lane `j % 4` in the whole groups of four, lane
+/// 0 for the tail. Accumulating per lane gives four independent chains (no add-latency chain)
+/// combined in a fixed order by the caller: the same bits on every run.
+#[inline(always)]
+fn for_lanes(n: usize, mut f: impl FnMut(usize, usize)) {
+    let mut j = 0;
+    while j + 4 <= n {
+        for l in 0..4 {
+            f(l, j + l);
+        }
+        j += 4;
+    }
+    while j < n {
+        f(0, j);
+        j += 1;
+    }
+}
+
 /// `K` sums of `f(j)` over `j < n` in four interleaved lanes, combined in a fixed order: the same
 /// bits on every run and thread count, without the latency chain of one running sum (the loops of
 /// an iteration are otherwise bound by floating-point add latency).
 #[inline(always)]
 fn sums<const K: usize>(n: usize, mut f: impl FnMut(usize) -> [f64; K]) -> [f64; K] {
     let mut acc = [[0.0; K]; 4];
-    let mut j = 0;
-    while j + 4 <= n {
-        for (l, a) in acc.iter_mut().enumerate() {
-            let v = f(j + l);
-            for k in 0..K {
-                a[k] += v[k];
-            }
-        }
-        j += 4;
-    }
-    while j < n {
+    for_lanes(n, |l, j| {
         let v = f(j);
         for k in 0..K {
-            acc[0][k] += v[k];
+            acc[l][k] += v[k];
         }
-        j += 1;
-    }
+    });
     let mut out = [0.0; K];
     for (k, o) in out.iter_mut().enumerate() {
         *o = (acc[0][k] + acc[1][k]) + (acc[2][k] + acc[3][k]);
@@ -156,7 +163,7 @@ impl GapStats {
         let mut max_in = [f64::NEG_INFINITY; 4];
         let mut min_in = [f64::INFINITY; 4];
         let mut min_out = [f64::INFINITY; 4];
-        let mut lane = |l: usize, j: usize| {
+        let lane = |l: usize, j: usize| {
             let v = h[j] + u[j];
             let inside = p[j] > 0.0;
             sum[l] += if inside { v } else { 0.0 };
@@ -165,17 +172,7 @@ impl GapStats {
             min_in[l] = min_in[l].min(if inside { v } else { f64::INFINITY });
             min_out[l] = min_out[l].min(if inside { f64::INFINITY } else { v });
         };
-        let mut j = 0;
-        while j + 4 <= n {
-            for l in 0..4 {
-                lane(l, j + l);
-            }
-            j += 4;
-        }
-        while j < n {
-            lane(0, j);
-            j += 1;
-        }
+        for_lanes(n, lane);
         let fold_max = |a: [f64; 4]| a[0].max(a[1]).max(a[2].max(a[3]));
         let fold_min = |a: [f64; 4]| a[0].min(a[1]).min(a[2].min(a[3]));
         GapStats {
@@ -231,24 +228,14 @@ fn centre_and_dots(z: &mut [f64], r: &[f64], t: &[f64], p: &[f64], zbar: f64) ->
     let n = z.len();
     let (r, t, p) = (&r[..n], &t[..n], &p[..n]);
     let mut a = [[0.0f64; 4]; 2];
-    let mut lane = |l: usize, j: usize| {
+    let lane = |l: usize, j: usize| {
         let inside = p[j] > 0.0;
         let zj = if inside { z[j] - zbar } else { z[j] };
         z[j] = zj;
         a[0][l] += if inside { r[j] * zj } else { 0.0 };
         a[1][l] += if inside { r[j] * t[j] } else { 0.0 };
     };
-    let mut j = 0;
-    while j + 4 <= n {
-        for l in 0..4 {
-            lane(l, j + l);
-        }
-        j += 4;
-    }
-    while j < n {
-        lane(0, j);
-        j += 1;
-    }
+    for_lanes(n, lane);
     a.map(|v| (v[0] + v[1]) + (v[2] + v[3]))
 }
 

@@ -326,11 +326,27 @@ mod tests {
         KalkerContact::new(flat, opts, 0.01).expect("law")
     }
 
+    /// The series split `delta + G F(delta) = d0` by bisection on the plain law in `bracket`.
+    const G: f64 = 2e-10; // m/N, the size of the rail's residual flexibility at the contact
+
+    fn split(law: &KalkerContact, s: f64, d0: f64, bracket: (f64, f64), steps: usize) -> f64 {
+        let (mut lo, mut hi) = bracket;
+        for _ in 0..steps {
+            let mid = 0.5 * (lo + hi);
+            if mid + G * law.force(mid, s) > d0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
     /// The one-solve series answer (spring folded into the influence coefficients) against the
     /// series equation solved by bisection on the law's own force, on the flat and off it.
     #[test]
     fn series_solve_matches_the_iterated_split() {
-        let g = 2e-10; // m/N, the size of the rail's residual flexibility at the contact
+        let g = G;
         for s in [0.02, 0.012, 0.004, 0.0, -0.009] {
             let law = law();
             // Fit the PCA first (the direct path needs one), then walk d0 up a little.
@@ -343,15 +359,7 @@ mod tests {
                     Some(r) => r,
                     None => {
                         // As the dynamics' fallback: iterate on the plain law (refitting).
-                        let (mut lo, mut hi) = (0.0, d0);
-                        for _ in 0..50 {
-                            let mid = 0.5 * (lo + hi);
-                            if mid + g * law.force(mid, s) > d0 {
-                                hi = mid;
-                            } else {
-                                lo = mid;
-                            }
-                        }
+                        split(&law, s, d0, (0.0, d0), 50);
                         let Some(r) = law.series_force(d0, s, g) else {
                             panic!("s {s} d0 {d0}: the refitted PCA does not fit");
                         };
@@ -362,17 +370,8 @@ mod tests {
                 // Independent: bisection on delta + g F(delta) = d0 with the plain solves, on
                 // the same PCA (bracketed closely enough that it is never refitted).
                 let refits = law.refits();
-                let (mut lo, mut hi) = (0.95 * d, d0.min(1.05 * d));
-                for _ in 0..60 {
-                    let mid = 0.5 * (lo + hi);
-                    if mid + g * law.force(mid, s) > d0 {
-                        hi = mid;
-                    } else {
-                        lo = mid;
-                    }
-                }
+                let db = split(&law, s, d0, (0.95 * d, d0.min(1.05 * d)), 60);
                 assert_eq!(law.refits(), refits, "s {s}: the PCA was refitted");
-                let db = 0.5 * (lo + hi);
                 assert!((db - d).abs() < 1e-8 * d0, "s {s} d0 {d0}: {d} vs {db}");
                 let fb = law.force(db, s);
                 assert!((fb - f).abs() < 1e-7 * f, "s {s} d0 {d0}: {f} vs {fb}");
