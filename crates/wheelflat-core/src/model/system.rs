@@ -644,6 +644,8 @@ pub struct CoupledModel {
     fq: Vec<f64>,
     fg: Vec<f64>,
     lanes: LaneBuffers,
+    /// One sleeper's coordinates, velocities and loads (the point-wise path).
+    one_sleeper: [Vec<f64>; 3],
     /// Evaluation context (stepping or sampling, see [`ContactLaw::set_context`]).
     context: usize,
     /// Last series-contact solution per context and wheel (predictor of the next one).
@@ -738,6 +740,7 @@ impl CoupledModel {
             fq: vec![0.0; 2 * ns],
             fg: vec![0.0; 2 * ns],
             lanes: LaneBuffers::new(ns, nm, n_ballast),
+            one_sleeper: [vec![0.0; nm], vec![0.0; nm], vec![0.0; nm]],
             context: CONTEXT_STEP,
             memo: [[SeriesMemo::default(); 2]; 2],
             last: [[None; 2]; 2],
@@ -1155,8 +1158,8 @@ impl CoupledModel {
         let pad = self.track.params.railpad;
         let bp = self.track.ballast_point;
         // One sleeper's modal coordinates, velocities and loads, gathered from the state's
-        // mode-major layout.
-        let (mut qs, mut qds, mut acc) = (vec![0.0; nm], vec![0.0; nm], vec![0.0; nm]);
+        // mode-major layout (work vectors of the model: nothing is allocated here).
+        let [qs, qds, acc] = &mut self.one_sleeper;
         for j in 0..ns {
             let phi = &self.track.rail_at_sleepers[j * nr..(j + 1) * nr];
             for k in 0..nm {
@@ -1171,16 +1174,16 @@ impl CoupledModel {
                     &self.qd_rail[r * nr..(r + 1) * nr],
                 );
                 let seat = &self.seat[r * nm..(r + 1) * nm];
-                let (us, vs) = dot2(seat, &qs, &qds);
+                let (us, vs) = dot2(seat, qs, qds);
                 let p = pad.force(ur - us, vr - vs);
                 axpy(-p, phi, &mut dy[rp + r * nr..rp + (r + 1) * nr]);
-                axpy(p, seat, &mut acc);
+                axpy(p, seat, acc);
             }
             for b in 0..self.n_ballast {
                 let psi = &self.ballast[b * nm..(b + 1) * nm];
-                let (ub, vb) = dot2(psi, &qs, &qds);
+                let (ub, vb) = dot2(psi, qs, qds);
                 let f = bp.force(ub, vb);
-                axpy(-f, psi, &mut acc);
+                axpy(-f, psi, acc);
             }
             for k in 0..nm {
                 dy[sp + k * ns + j] += acc[k];
