@@ -24,6 +24,12 @@
 //! its pressures the start of both): separate PCAs would double the refits and solve the
 //! recorded samples on a different discretisation from the steps around them.
 //!
+//! In the dynamics the rail's residual flexibility is a spring in series with the contact: the
+//! law answers that series problem directly ([`ContactLaw::series_force`]) by one solve on the
+//! kept PCA with the spring as a uniform term of the influence coefficients
+//! ([`NormalSolver::solve_series`]); when the PCA must be refitted it declines, and the caller
+//! iterates on the plain law (which refits).
+//!
 //! A failed solve makes the force NaN and is reported by [`ContactLaw::failure`], which the
 //! driver returns as the run's error.
 

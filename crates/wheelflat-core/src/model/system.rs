@@ -340,9 +340,10 @@ impl LaneBuffers {
 /// The linear railpad and ballast loads of all sleepers at once (see
 /// [`CoupledModel::supports_linear`]), with the sleepers in the vector lanes: blocks of
 /// sleepers keep their pad and ballast forces in registers, and every inner loop runs over the
-/// block with unit stride and no reduction, so it vectorises at full width. One operation for the run-time SIMD dispatch (`with_simd` inlines it into the code
-/// compiled for the detected instruction set; the operations and their order are the same on
-/// every instruction set, so the bits are too).
+/// block with unit stride and no reduction, so it vectorises at full width. One operation for
+/// the run-time SIMD dispatch (`with_simd` inlines it into the code compiled for the detected
+/// instruction set; the operations and their order are the same on every instruction set, so
+/// the bits are too).
 struct SupportPass<'a> {
     ns: usize,
     nm: usize,
