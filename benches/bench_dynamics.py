@@ -10,7 +10,9 @@ ceiling 1e-4 s), from static equilibrium through the impact and 25 ms of its dec
 3. the same run with the in-loop Kalker contact (wheelflat_rs.geometry.FreshFlat, default
    24 x 24 fitted PCA, warm-started), against the Hertz run (target: under 10x).
 
-Prints the medians, the ratios and the peak forces (1 and 2 must agree).
+Prints the medians, the ratios and the peak forces (1 and 2 must agree), and the ratios again
+from interleaved rounds (each pair measured back to back, so that the shared machine's load
+drifts hit both sides alike: the more robust figure).
 Run: python benches/bench_dynamics.py [--repeat N]
 """
 
@@ -127,6 +129,18 @@ def numpy_model(track, vehicle, flat):
     return rhs, contact, np.asarray(y0), np.asarray(times), np.asarray(atol)
 
 
+def paired_ratios(fast, slow, rounds, fast_repeat=3):
+    """Per-round ratios slow/fast, the two measured one after the other in each round (fast as
+    the median of ``fast_repeat`` runs): drifts of a shared machine's load hit both sides of a
+    pair alike."""
+    ratios = []
+    for _ in range(rounds):
+        t_fast, _ = median_time(fast, fast_repeat)
+        t_slow, _ = median_time(slow, 1)
+        ratios.append(t_slow / t_fast)
+    return ratios
+
+
 def median_time(fn, repeat):
     ts, out = [], None
     for _ in range(repeat):
@@ -142,6 +156,9 @@ def main() -> None:
     ap.add_argument("--baseline-repeat", type=int, default=1)
     ap.add_argument("--kalker-repeat", type=int, default=3)
     ap.add_argument("--no-kalker", action="store_true", help="skip the Kalker run")
+    ap.add_argument(
+        "--rounds", type=int, default=3, help="interleaved rounds for the paired ratios"
+    )
     args = ap.parse_args()
     track, vehicle, flat = wf.Track.case_a(), wf.Vehicle.default(), FreshFlat()
     t0 = time.perf_counter()
@@ -179,6 +196,12 @@ def main() -> None:
         f"({sol.nfev} RHS evaluations)"
     )
     print(f"ratio                 : {t_np / t_rs:8.1f}x")
+    run_rs = lambda: wf.simulate(track, vehicle, flat, **RUN)  # noqa: E731
+    pr = paired_ratios(run_rs, baseline, args.rounds)
+    print(
+        f"ratio, {args.rounds} interleaved rounds: median {statistics.median(pr):.1f}x "
+        f"(range {min(pr):.1f}-{max(pr):.1f}x)"
+    )
     print(
         f"peak force            : {res.peak_force / 1e3:.2f} kN (wheelflat_rs), "
         f"{f_np.max() / 1e3:.2f} kN (scipy, at output samples), "
@@ -197,6 +220,15 @@ def main() -> None:
             f"peak {rk.peak_force / 1e3:.3f} kN "
             f"({rk.stats['contact_solves']} solves, {rk.stats['contact_refits']} PCA refits), "
             f"{t_k / t_h:.1f}x the Hertz run"
+        )
+        kr = paired_ratios(
+            lambda: wf.simulate(track, vehicle, geo, **RUN),
+            lambda: wf.simulate(track, vehicle, geo, **kal),
+            args.rounds,
+        )
+        print(
+            f"Kalker / Hertz, {args.rounds} interleaved rounds: median "
+            f"{statistics.median(kr):.1f}x (range {min(kr):.1f}-{max(kr):.1f}x)"
         )
 
 
