@@ -44,7 +44,7 @@ RUN = dict(speed_kmh=50.0, contact="hertz", integrator="rk45", rtol=1e-6, atol=1
 
 def numpy_model(track, vehicle, flat):
     """The coupled model's right-hand side in numpy, from the core's modal data."""
-    model, veh, spec, irr_arg, radius, settings, _, _ = _prepare(track, vehicle, flat, **RUN)
+    model, veh, spec, irr_arg, radius, settings = _prepare(track, vehicle, flat, **RUN)
     y0, times, atol, x0, xf = _core.dyn_initial_state(
         model, veh.to_dict(), spec, irr_arg, radius, settings
     )

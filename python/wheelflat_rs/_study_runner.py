@@ -13,7 +13,7 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import inspect
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from functools import lru_cache
 from typing import Any
 
@@ -148,26 +148,37 @@ def _table_key(params: Mapping[str, Any]) -> tuple[dict, dict] | None:
     return flat_params, _group(params, "table")
 
 
+def _table_name(params: Mapping[str, Any]) -> tuple[str, tuple[dict, dict]] | None:
+    """The shared name of the contact table a run needs (by content), and its spec."""
+    from .distributed import content_key
+
+    spec = _table_key(params)
+    if spec is None:
+        return None
+    return "table-" + content_key(sorted(spec[0].items()), sorted(spec[1].items())), spec
+
+
 def attach_tables(runs: list[Run]) -> tuple[list[Run], dict[str, Any]]:
     """The runs, each naming the contact table it needs, and those tables (built on workers)."""
-    from .distributed import Deferred, content_key
+    from .distributed import Deferred
 
     shared: dict[str, Any] = {}
     out = []
     for r in runs:
-        spec = _table_key(r.params)
-        if spec is None:
+        named = _table_name(r.params)
+        if named is None:
             out.append(r)
             continue
-        key = "table-" + content_key(sorted(spec[0].items()), sorted(spec[1].items()))
+        key, spec = named
         shared.setdefault(key, Deferred(key, _build_table, spec))
         out.append(Run(r.run_id, r.index, r.params, (*r.needs, key)))
     return out, shared
 
 
-def check_study(study: Study) -> None:
+def check_study(study: Study, points: Iterable[Mapping[str, Any]] | None = None) -> None:
     """Build the track, vehicle and flat of the first run of every distinct group of settings,
-    so that a bad parameter name or value fails before anything is sent anywhere."""
+    so that a bad parameter name or value fails before anything is sent anywhere. ``points``: the
+    study's points when the caller has expanded them already."""
     from . import dynamics
 
     simulate_args = set(inspect.signature(dynamics.simulate).parameters) - {
@@ -181,7 +192,7 @@ def check_study(study: Study) -> None:
         "integrator",
     }
     seen: set[str] = set()
-    for p in study.points():
+    for p in study.points() if points is None else points:
         if "speed_kmh" not in p:
             raise ValueError("the study gives no speed_kmh (in [fixed], [grid] or [monte_carlo])")
         for k in _group(p, "simulate"):
@@ -213,12 +224,9 @@ def simulate_run(params: dict[str, Any], shared: Mapping[str, Any]) -> dict[str,
     flat = build_flat(params)
     kwargs = _group(params, "simulate")
     kwargs["integrator"] = params.get("integrator", "rk45")
-    spec = _table_key(params)
-    if spec is not None:
-        from .distributed import content_key
-
-        key = "table-" + content_key(sorted(spec[0].items()), sorted(spec[1].items()))
-        kwargs["table"] = shared[key]
+    named = _table_name(params)
+    if named is not None:
+        kwargs["table"] = shared[named[0]]
     row = dynamics._sweep_row(
         track, vehicle, flat, params.get("contact", "hertz"), {}, params["speed_kmh"], kwargs
     )

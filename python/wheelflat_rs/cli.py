@@ -170,30 +170,37 @@ def _add_flat(p: argparse.ArgumentParser, allow_none: bool = True) -> None:
     )
 
 
+# Defaults of the table grid options (also the table a simulation builds when given none).
+_TABLE_DEFAULTS = {"positions": "-60:60:1", "forces": None, "grid": "50x50", "tol": 1e-8}
+
+
 def _add_table_grid(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--positions",
-        default="-60:60:1",
+        default=_TABLE_DEFAULTS["positions"],
         metavar="MM",
         help="flat positions s in mm (flat centre relative to the nominal contact point): "
         "START:STOP:STEP (inclusive) or a comma list",
     )
     p.add_argument(
         "--forces",
-        default=None,
+        default=_TABLE_DEFAULTS["forces"],
         metavar="KN",
         help="normal forces in kN: START:STOP:STEP or a comma list (default: 20 forces "
         "geometrically spaced from 10 to 250 kN)",
     )
     p.add_argument(
         "--grid",
-        default="50x50",
+        default=_TABLE_DEFAULTS["grid"],
         metavar="NXxNY",
         help="elements of the potential contact area along x (rolling) and y (lateral), fitted "
         "to the contact area of every solve",
     )
     p.add_argument(
-        "--tol", type=float, default=1e-8, help="relative tolerance of each normal contact solve"
+        "--tol",
+        type=float,
+        default=_TABLE_DEFAULTS["tol"],
+        help="relative tolerance of each normal contact solve",
     )
 
 
@@ -510,7 +517,7 @@ def _load_or_build_table(flat, args) -> Any:
         return ContactTable.load(args.table, flat=flat)
     if flat is None:
         raise CliError("invalid --contact table: a table needs a flat (not --flat none)")
-    ns = argparse.Namespace(positions="-60:60:1", forces=None, grid="50x50", tol=1e-8)
+    ns = argparse.Namespace(**_TABLE_DEFAULTS)
     _say("computing the contact table for this flat (121 x 20 solves) ...")
     return _build_table(flat, ns)
 

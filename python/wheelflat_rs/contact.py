@@ -232,14 +232,9 @@ def solve_normal_contact_batch(
     """
     if on_error not in ("raise", "return"):
         raise ValueError(f"invalid on_error: got {on_error!r}, expected 'raise' or 'return'")
-    if isinstance(gaps, np.ndarray):
-        if gaps.ndim != 3:
-            raise ValueError(
-                f"invalid gaps: got an array of shape {gaps.shape}, expected (n, nx, ny)"
-            )
-        glist = [_field(f"gaps[{k}]", g) for k, g in enumerate(gaps)]
-    else:
-        glist = [_field(f"gaps[{k}]", g) for k, g in enumerate(gaps)]
+    if isinstance(gaps, np.ndarray) and gaps.ndim != 3:
+        raise ValueError(f"invalid gaps: got an array of shape {gaps.shape}, expected (n, nx, ny)")
+    glist = [_field(f"gaps[{k}]", g) for k, g in enumerate(gaps)]
     n = len(glist)
     if n == 0:
         return []

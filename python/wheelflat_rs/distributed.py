@@ -670,7 +670,7 @@ def _sweep_run(params: dict[str, Any], shared: Mapping[str, Any]) -> dict[str, A
     row = dynamics._sweep_row(
         spec.track,
         spec.vehicle,
-        _resolve(spec.flat),
+        spec.flat,
         params["contact"],
         extra,
         params["speed_kmh"],
@@ -725,14 +725,9 @@ def sweep(
         grid[name] = col
     grid["speed_kmh"] = [float(v) for v in speeds_kmh]
     local = scheduler in (None, "threads")
-    spec = _SweepSpec(
-        track,
-        vehicle,
-        flat if local else _portable_flat(flat, kwargs),
-        dict(kwargs),
-        objects,
-    )
-    fp = _SweepSpec(track, vehicle, _portable_flat(flat, kwargs), dict(kwargs), {})
+    portable = _portable_flat(flat, kwargs)
+    spec = _SweepSpec(track, vehicle, flat if local else portable, dict(kwargs), objects)
+    fp = _SweepSpec(track, vehicle, portable, dict(kwargs), {})
     context = _identify(fp, "the track, vehicle, flat and keywords", store)
     runs = [
         Run(r.run_id, r.index, r.params, ("sweep",)) for r in grid_runs({}, grid, context=context)
@@ -802,7 +797,7 @@ def run_study(
     runs = study.runs()
     shared: dict[str, Any] = {}
     if run_fn is None:
-        _study_runner.check_study(study)
+        _study_runner.check_study(study, [r.params for r in runs])
         run_fn = _study_runner.simulate_run
         runs, shared = _study_runner.attach_tables(runs)
         if tables == "local" and shared:

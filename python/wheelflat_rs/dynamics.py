@@ -602,7 +602,9 @@ def _contact_spec(
             f"invalid table_method: got {table_method!r}, expected 'fit' or 'interpolate'"
         )
     if contact == "kalker":
-        e_star = 1.0 / (2.0 * (1.0 - nu * nu) / E)
+        from .tables import _e_star
+
+        e_star = _e_star(E, nu, None, None)
         return {"kind": "kalker", "nx": 24, "ny": 24, "e_star": e_star, "margin": 0.02, "tol": 1e-8}
     raise ValueError(f"invalid contact: got {contact!r}, expected 'hertz', 'table' or 'kalker'")
 
@@ -720,7 +722,7 @@ def _prepare(
     }
     irr = None if flat is None else _sample_flat(flat, irregularity_samples, wheel_radius)
     irr_arg = None if irr is None else (irr[0].tolist(), irr[1].tolist())
-    return model, vehicle, spec, irr_arg, wheel_radius, settings, irr, flat
+    return model, vehicle, spec, irr_arg, wheel_radius, settings
 
 
 def simulate(
@@ -768,7 +770,7 @@ def simulate(
     ``output_step`` s. The flat meets the rail at ``flat_position`` (m along the rail; default
     :meth:`Track.default_flat_position`).
     """
-    model, vehicle, spec, irr_arg, wheel_radius, settings, irr, flat = _prepare(
+    model, vehicle, spec, irr_arg, wheel_radius, settings = _prepare(
         track,
         vehicle,
         flat,

@@ -217,8 +217,7 @@ def peak_figure(rows: Sequence[Mapping[str, Any]], title: str = "Peak contact fo
     for contact, pts in groups.items():
         pts.sort()
         sp, pk = zip(*pts, strict=True)
-        style = {k: v for k, v in _STYLE.get(contact, {"label": contact}).items()}
-        ax.plot(sp, np.asarray(pk) / 1e3, lw=1.2, **style)
+        ax.plot(sp, np.asarray(pk) / 1e3, lw=1.2, **_STYLE.get(contact, {"label": contact}))
     ax.set_xlabel("speed (km/h)")
     ax.set_ylabel("peak contact force (kN)")
     ax.set_title(title)

@@ -11,8 +11,9 @@ from __future__ import annotations
 import datetime as _dt
 import os
 import tomllib
-from pathlib import Path
 from typing import Any
+
+from ._files import atomic_open
 
 __all__ = ["write_report", "render_report", "PARAMETER_STATUS"]
 
@@ -461,7 +462,5 @@ def render_report(summary: dict[str, Any]) -> str:
 
 def write_report(path: str | os.PathLike, summary: dict[str, Any]) -> None:
     """Writes ``report.md`` (under a temporary name first, then renamed)."""
-    path = Path(path)
-    part = path.with_name(path.name + ".part")
-    part.write_text(render_report(summary), encoding="utf-8")
-    os.replace(part, path)
+    with atomic_open(path, "w", encoding="utf-8") as fh:
+        fh.write(render_report(summary))

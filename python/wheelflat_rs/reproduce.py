@@ -283,14 +283,15 @@ def get_table(
     content hash), else computed. Stored in ``store_dir``. Returns (table, file name, reused)."""
     from .tables import ContactTable, contact_table
 
-    key = table_key(flat, positions, forces, grid, _mat(), tol)
+    mat = _mat()
+    key = table_key(flat, positions, forces, grid, mat, tol)
     name = f"{flat.kind}-{key}.npz"
     table = None
     for d in cache_dirs:
         p = Path(d) / name
         if p.is_file():
             try:
-                t = ContactTable.load(p, flat=flat, E=210e9, nu=0.3)
+                t = ContactTable.load(p, flat=flat, E=mat["E"], nu=mat["nu"])
             except (ValueError, OSError, KeyError):
                 continue  # a damaged or foreign file is recomputed, never used
             if np.array_equal(t.positions, np.asarray(positions)) and np.array_equal(
@@ -305,9 +306,7 @@ def get_table(
         store_dir.mkdir(parents=True, exist_ok=True)
         target = store_dir / name
         if not target.exists():
-            part = store_dir / f".{name}.part.npz"
-            table.save(part)
-            os.replace(part, target)
+            table.save(target)  # written whole or not at all
     return table, name, reused
 
 
@@ -335,6 +334,21 @@ def _run_parallel(
     return out
 
 
+def _collect(jobs, results, peaks: dict, lost: dict, s_peak: dict) -> None:
+    """Adds each curve of ``(case, flat, contact, speed)`` jobs to the peak force, lost-contact
+    and peak-position arrays (NaN for a run that failed)."""
+    new: dict[tuple[str, str, str], list[tuple[float, float, float]]] = {}
+    for (c, k, m, _v), r in zip(jobs, results, strict=True):
+        if isinstance(r, Exception):
+            row = (float("nan"),) * 3
+        else:
+            row = (r.peak_force, r.lost_contact_duration, position_at(r, r.peak_time))
+        new.setdefault((c, k, m), []).append(row)
+    for key, rows in new.items():
+        a = np.asarray(rows, dtype=float).reshape(-1, 3)
+        peaks[key], lost[key], s_peak[key] = a[:, 0], a[:, 1], a[:, 2]
+
+
 def kalker_available() -> bool:
     """Whether this build's :func:`wheelflat_rs.simulate` offers ``contact="kalker"`` (the
     in-loop Kalker solve, configured by its ``kalker_*`` keywords)."""
@@ -342,9 +356,6 @@ def kalker_available() -> bool:
 
     from . import dynamics
 
-    probe = getattr(dynamics, "kalker_available", None)
-    if callable(probe):
-        return bool(probe())
     params = inspect.signature(dynamics.simulate).parameters
     return any(name.startswith("kalker") for name in params)
 
@@ -825,13 +836,7 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
         peaks: dict[tuple[str, str, str], Any] = {}
         lost: dict[tuple[str, str, str], Any] = {}
         s_peak: dict[tuple[str, str, str], Any] = {}
-        for (c, k, m, _v), r in zip(jobs, results, strict=True):
-            peaks.setdefault((c, k, m), []).append(r.peak_force)
-            lost.setdefault((c, k, m), []).append(r.lost_contact_duration)
-            s_peak.setdefault((c, k, m), []).append(position_at(r, r.peak_time))
-        peaks = {key: np.asarray(v) for key, v in peaks.items()}
-        lost = {key: np.asarray(v) for key, v in lost.items()}
-        s_peak = {key: np.asarray(v) for key, v in s_peak.items()}
+        _collect(jobs, results, peaks, lost, s_peak)
         summary["sim_wall_time_median_s"] = float(np.median([r.wall_time for r in results]))
         h["detail"] = f"{len(jobs)} runs"
 
@@ -853,23 +858,13 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
                     return e
 
             results = _run_parallel(jobs, run_or_fail, workers, "kalker sweep", progress)
-            failures = []
-            for (c, k, m, v), r in zip(jobs, results, strict=True):
-                if isinstance(r, Exception):
-                    failures.append({"case": c, "flat": k, "speed_kmh": v, "error": _one_line(r)})
-                    peaks.setdefault((c, k, m), []).append(float("nan"))
-                    lost.setdefault((c, k, m), []).append(float("nan"))
-                    s_peak.setdefault((c, k, m), []).append(float("nan"))
-                    continue
-                peaks.setdefault((c, k, m), []).append(r.peak_force)
-                lost.setdefault((c, k, m), []).append(r.lost_contact_duration)
-                s_peak.setdefault((c, k, m), []).append(position_at(r, r.peak_time))
+            failures = [
+                {"case": c, "flat": k, "speed_kmh": v, "error": _one_line(r)}
+                for (c, k, _m, v), r in zip(jobs, results, strict=True)
+                if isinstance(r, Exception)
+            ]
+            _collect(jobs, results, peaks, lost, s_peak)
             summary["kalker_failures"] = failures
-            for key in list(peaks):
-                if key[2] == "kalker":
-                    peaks[key] = np.asarray(peaks[key])
-                    lost[key] = np.asarray(lost[key])
-                    s_peak[key] = np.asarray(s_peak[key])
             h["detail"] = f"{len(jobs)} runs" + (f", {len(failures)} failed" if failures else "")
 
     with st.step("sweep figures (Figs. 9, 10)") as h:
@@ -965,9 +960,10 @@ def _one_line(e: BaseException) -> str:
 
 
 def _mat() -> dict[str, float]:
-    m = {"E": 210e9, "nu": 0.3, "E_rail": 210e9, "nu_rail": 0.3}
-    m["e_star"] = 1.0 / (2 * (1 - 0.3**2) / 210e9)
-    return m
+    """The built-in material (steel on steel), as the tables record it."""
+    from .tables import _material
+
+    return _material(210e9, 0.3, None, None)
 
 
 def checks(summary: dict[str, Any]) -> dict[str, dict[str, Any]]:

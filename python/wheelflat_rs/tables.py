@@ -237,15 +237,7 @@ class ContactTable:
                 fh,
                 positions=self.positions,
                 forces=self.forces,
-                approach=self.approach,
-                contact_area=self.contact_area,
-                peak_pressure=self.peak_pressure,
-                pca_dx=self.pca_dx,
-                pca_dy=self.pca_dy,
-                pca_x0=self.pca_x0,
-                pca_y0=self.pca_y0,
-                iterations=self.iterations,
-                solves=self.solves,
+                **{k: getattr(self, k) for k in _ARRAYS},
                 metadata=np.array(json.dumps(self.metadata, sort_keys=True)),
             )
 
@@ -271,18 +263,7 @@ class ContactTable:
                     f"invalid table file {os.fspath(path)!r}: format {meta.get('format')!r}, "
                     f"expected {_FORMAT!r}"
                 )
-            names = [
-                "approach",
-                "contact_area",
-                "peak_pressure",
-                "pca_dx",
-                "pca_dy",
-                "pca_x0",
-                "pca_y0",
-                "iterations",
-                "solves",
-            ]
-            arrays = {k: np.array(z[k]) for k in names}
+            arrays = {k: np.array(z[k]) for k in _ARRAYS}
             positions, forces = np.array(z["positions"]), np.array(z["forces"])
         if flat is not None:
             _check_same(meta["flat"], flat.params(), "flat", path)
@@ -290,6 +271,20 @@ class ContactTable:
             mat = _material(210e9 if E is None else E, 0.3 if nu is None else nu, E_rail, nu_rail)
             _check_same(meta["material"], mat, "material", path)
         return cls(positions, forces, arrays, meta)
+
+
+# The per-entry arrays of a table file, besides its positions and forces.
+_ARRAYS = (
+    "approach",
+    "contact_area",
+    "peak_pressure",
+    "pca_dx",
+    "pca_dy",
+    "pca_x0",
+    "pca_y0",
+    "iterations",
+    "solves",
+)
 
 
 def _material(E, nu, E_rail, nu_rail) -> dict[str, float]:

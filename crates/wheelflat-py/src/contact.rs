@@ -45,7 +45,7 @@ fn return_solver(solver: NormalSolver) {
     }
 }
 
-fn parse_method(method: &str) -> PyResult<Method> {
+pub(crate) fn parse_method(method: &str) -> PyResult<Method> {
     match method {
         "auto" => Ok(Method::Auto),
         "norm" => Ok(Method::Norm),
@@ -64,7 +64,7 @@ fn method_name(m: Method) -> &'static str {
     }
 }
 
-fn load_of(force: Option<f64>, approach: Option<f64>, what: &str) -> PyResult<Load> {
+pub(crate) fn load_of(force: Option<f64>, approach: Option<f64>, what: &str) -> PyResult<Load> {
     match (force, approach) {
         (Some(f), None) => Ok(Load::Force(f)),
         (None, Some(d)) => Ok(Load::Approach(d)),

@@ -176,8 +176,13 @@ fn vehicle(d: &Bound<'_, PyDict>) -> PyResult<Vehicle> {
     )
 }
 
-fn contact_law(d: &Bound<'_, PyDict>) -> PyResult<Arc<dyn ContactLaw>> {
+/// The contact law a run spec names; `flat` is the geometry the in-loop Kalker law needs.
+fn contact_law(
+    d: &Bound<'_, PyDict>,
+    flat: Option<&FlatGeometry>,
+) -> PyResult<Arc<dyn ContactLaw>> {
     Ok(match s(d, "kind")?.as_str() {
+        "kalker" => kalker_law(d, flat)?,
         "hertz" => Arc::new(py_result(Hertz::new(f(d, "k_hertz")?))?),
         "power_law" => Arc::new(py_result(PowerLawTable::new(
             v(d, "positions")?,
@@ -191,7 +196,7 @@ fn contact_law(d: &Bound<'_, PyDict>) -> PyResult<Arc<dyn ContactLaw>> {
         ))?),
         other => {
             return Err(PyValueError::new_err(format!(
-            "invalid contact: got {other:?}, expected \"hertz\", \"power_law\" or \"force_table\""
+            "invalid contact: got {other:?}, expected \"hertz\", \"power_law\", \"force_table\" or \"kalker\""
         )))
         }
     })
@@ -405,6 +410,32 @@ fn kalker_law(d: &Bound<'_, PyDict>, flat: Option<&FlatGeometry>) -> PyResult<Ar
     ))?))
 }
 
+/// The inputs of a run: vehicle, contact law, settings and the sampled irregularity.
+type RunInputs = (
+    Vehicle,
+    Arc<dyn ContactLaw>,
+    RunSettings,
+    Option<SampledIrregularity>,
+);
+
+fn run_inputs(
+    vehicle_params: &Bound<'_, PyDict>,
+    contact: &Bound<'_, PyDict>,
+    irregularity: Option<(Vec<f64>, Vec<f64>)>,
+    wheel_radius: f64,
+    settings: &Bound<'_, PyDict>,
+    flat: Option<&FlatGeometry>,
+) -> PyResult<RunInputs> {
+    let veh = vehicle(vehicle_params)?;
+    let law = contact_law(contact, flat)?;
+    let st = run_settings(settings)?;
+    let irr = match irregularity {
+        None => None,
+        Some((sv, rv)) => Some(py_result(SampledIrregularity::new(sv, rv, wheel_radius))?),
+    };
+    Ok((veh, law, st, irr))
+}
+
 /// One run. `irregularity` is None or (s, r) arrays; returns a dict of outputs.
 #[pyfunction]
 #[pyo3(signature = (track, vehicle_params, contact, irregularity, wheel_radius, settings, flat_geometry=None))]
@@ -419,17 +450,14 @@ fn dyn_simulate<'py>(
     settings: &Bound<'py, PyDict>,
     flat_geometry: Option<PyRef<'py, FlatGeometry>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let veh = vehicle(vehicle_params)?;
-    let law = if s(contact, "kind")? == "kalker" {
-        kalker_law(contact, flat_geometry.as_deref())?
-    } else {
-        contact_law(contact)?
-    };
-    let st = run_settings(settings)?;
-    let irr = match irregularity {
-        None => None,
-        Some((sv, rv)) => Some(py_result(SampledIrregularity::new(sv, rv, wheel_radius))?),
-    };
+    let (veh, law, st, irr) = run_inputs(
+        vehicle_params,
+        contact,
+        irregularity,
+        wheel_radius,
+        settings,
+        flat_geometry.as_deref(),
+    )?;
     let tm = track.inner.clone();
     let r = py_result(without_gil(py, move || simulate(tm, veh, law, irr, &st)))?;
     let d = PyDict::new(py);
@@ -487,14 +515,15 @@ fn dyn_initial_state(
     wheel_radius: f64,
     settings: &Bound<'_, PyDict>,
 ) -> PyResult<InitialState> {
-    let veh = vehicle(vehicle_params)?;
-    let law = contact_law(contact)?;
-    let st = run_settings(settings)?;
+    let (veh, law, st, irr) = run_inputs(
+        vehicle_params,
+        contact,
+        irregularity,
+        wheel_radius,
+        settings,
+        None,
+    )?;
     let atol = f(settings, "atol")?;
-    let irr = match irregularity {
-        None => None,
-        Some((sv, rv)) => Some(py_result(SampledIrregularity::new(sv, rv, wheel_radius))?),
-    };
     let tm = track.inner.clone();
     let (model, y0, times) = py_result(without_gil(py, move || {
         wheelflat_core::model::setup(tm, veh, law, irr, &st)

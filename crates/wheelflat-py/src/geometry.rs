@@ -4,7 +4,7 @@
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use wheelflat_core::contact::{Method, SolveOptions};
+use wheelflat_core::contact::{Load, SolveOptions};
 use wheelflat_core::geometry::flat_contact::{
     contact_table, FlatContactOptions, FlatContactSolver,
 };
@@ -244,18 +244,7 @@ fn contact_options(
     max_iter: usize,
     margin: f64,
 ) -> PyResult<FlatContactOptions> {
-    let method = match method {
-        "auto" => Method::Auto,
-        "norm" => Method::Norm,
-        "cg" => Method::Cg,
-        other => {
-            return py_result(Err(Error::invalid(
-                "method",
-                other,
-                "one of 'auto', 'norm', 'cg'",
-            )))
-        }
-    };
+    let method = crate::contact::parse_method(method)?;
     Ok(FlatContactOptions {
         nx,
         ny,
@@ -369,19 +358,13 @@ fn flat_contact<'py>(
     margin: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let opts = contact_options(nx, ny, e_star, tol, method, max_iter, margin)?;
+    let load = crate::contact::load_of(force, approach, "force, approach")?;
     let inner = &flat.inner;
     let (c, gap) = py_result(without_gil(py, || {
         let mut solver = FlatContactSolver::new(opts)?;
-        let c = match (force, approach) {
-            (Some(f), None) => solver.solve(inner, s, f, None)?,
-            (None, Some(d)) => solver.solve_approach(inner, s, d, None)?,
-            _ => {
-                return Err(Error::invalid(
-                    "force, approach",
-                    format!("{force:?}, {approach:?}"),
-                    "exactly one of force and approach",
-                ))
-            }
+        let c = match load {
+            Load::Force(f) => solver.solve(inner, s, f, None)?,
+            Load::Approach(d) => solver.solve_approach(inner, s, d, None)?,
         };
         let mut gap = vec![0.0; c.pca.len()];
         inner.gap_into(s, &c.pca, &mut gap)?;

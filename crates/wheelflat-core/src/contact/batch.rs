@@ -43,21 +43,12 @@ pub fn solve_normal_batch(
     if let Err(e) = check_positive("e_star", e_star) {
         return problems.iter().map(|_| Err(e.clone())).collect();
     }
-    let mut keys: Vec<(usize, usize, u64, u64)> =
-        problems.iter().map(|p| grid_key(&p.grid)).collect();
-    keys.sort_unstable();
-    keys.dedup();
-    let kernels: HashMap<_, Result<Arc<Kernel>>> = keys
+    let mut grids: Vec<Grid> = problems.iter().map(|p| p.grid).collect();
+    grids.sort_unstable_by_key(grid_key);
+    grids.dedup_by_key(|g| grid_key(g));
+    let kernels: HashMap<_, Result<Arc<Kernel>>> = grids
         .par_iter()
-        .map(|k| {
-            let g = Grid {
-                nx: k.0,
-                ny: k.1,
-                dx: f64::from_bits(k.2),
-                dy: f64::from_bits(k.3),
-            };
-            (*k, Kernel::new(g, e_star).map(Arc::new))
-        })
+        .map(|g| (grid_key(g), Kernel::new(*g, e_star).map(Arc::new)))
         .collect();
     problems
         .par_iter()

@@ -28,6 +28,7 @@ use super::influence::{ConvScratch, Kernel};
 use super::norm::hertz_level;
 use super::{complementarity, Load, SolveOptions};
 use crate::error::{Error, Result};
+use crate::lanes::{for_lanes, sums};
 
 /// Work buffers of the CG solver (kept by [`super::NormalSolver`]).
 pub(crate) struct CgBuffers {
@@ -102,43 +103,6 @@ fn approach_of(load: Load, h: &[f64], u: &[f64], p: &[f64]) -> f64 {
             }
         }
     }
-}
-
-/// Calls `f(lane, j)` for every `j < n` in order: lane `j % 4` in the whole groups of four, lane
-/// 0 for the tail. Accumulating per lane gives four independent chains (no add-latency chain)
-/// combined in a fixed order by the caller: the same bits on every run.
-#[inline(always)]
-fn for_lanes(n: usize, mut f: impl FnMut(usize, usize)) {
-    let mut j = 0;
-    while j + 4 <= n {
-        for l in 0..4 {
-            f(l, j + l);
-        }
-        j += 4;
-    }
-    while j < n {
-        f(0, j);
-        j += 1;
-    }
-}
-
-/// `K` sums of `f(j)` over `j < n` in four interleaved lanes, combined in a fixed order: the same
-/// bits on every run and thread count, without the latency chain of one running sum (the loops of
-/// an iteration are otherwise bound by floating-point add latency).
-#[inline(always)]
-fn sums<const K: usize>(n: usize, mut f: impl FnMut(usize) -> [f64; K]) -> [f64; K] {
-    let mut acc = [[0.0; K]; 4];
-    for_lanes(n, |l, j| {
-        let v = f(j);
-        for k in 0..K {
-            acc[l][k] += v[k];
-        }
-    });
-    let mut out = [0.0; K];
-    for (k, o) in out.iter_mut().enumerate() {
-        *o = (acc[0][k] + acc[1][k]) + (acc[2][k] + acc[3][k]);
-    }
-    out
 }
 
 /// One pass over the deformed gap `h + u`: its sum, extremes on the contact set `p > 0` and its
@@ -287,50 +251,39 @@ impl Operator<'_> {
     }
 }
 
-/// Solves the normal problem with the series compliance `compliance` (m/Pa, added to every
-/// influence coefficient; 0 for the plain problem); returns `(pressure, approach, iterations)`.
+/// One normal problem for [`solve`]: the operator, the work buffers, the gap, the load, the
+/// series compliance (m/Pa, added to every influence coefficient; 0 for the plain problem), the
+/// options and the warm start.
+pub(crate) struct Problem<'a> {
+    pub(crate) kernel: &'a Kernel,
+    pub(crate) conv: &'a mut ConvScratch,
+    pub(crate) buf: &'a mut CgBuffers,
+    pub(crate) h: &'a [f64],
+    pub(crate) load: Load,
+    pub(crate) compliance: f64,
+    pub(crate) opts: &'a SolveOptions,
+    pub(crate) init: Option<&'a [f64]>,
+}
+
+impl pulp::WithSimd for Problem<'_> {
+    type Output = Result<(Vec<f64>, f64, usize)>;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        solve_impl(self)
+    }
+}
+
+/// Solves the normal problem; returns `(pressure, approach, iterations)`.
 ///
 /// The element-wise passes are compiled once more for AVX2 and chosen at run time (the same
 /// operations in the same order on every instruction set: the same bits).
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn solve(
-    kernel: &Kernel,
-    conv: &mut ConvScratch,
-    buf: &mut CgBuffers,
-    h: &[f64],
-    load: Load,
-    compliance: f64,
-    opts: &SolveOptions,
-    init: Option<&[f64]>,
-) -> Result<(Vec<f64>, f64, usize)> {
-    struct Op<'a> {
-        kernel: &'a Kernel,
-        conv: &'a mut ConvScratch,
-        buf: &'a mut CgBuffers,
-        h: &'a [f64],
-        load: Load,
-        compliance: f64,
-        opts: &'a SolveOptions,
-        init: Option<&'a [f64]>,
-    }
-    impl pulp::WithSimd for Op<'_> {
-        type Output = Result<(Vec<f64>, f64, usize)>;
-        #[inline(always)]
-        fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-            let Op {
-                kernel,
-                conv,
-                buf,
-                h,
-                load,
-                compliance,
-                opts,
-                init,
-            } = self;
-            solve_impl(kernel, conv, buf, h, load, compliance, opts, init)
-        }
-    }
-    pulp::Arch::new().dispatch(Op {
+pub(crate) fn solve(problem: Problem<'_>) -> Result<(Vec<f64>, f64, usize)> {
+    pulp::Arch::new().dispatch(problem)
+}
+
+#[inline(always)]
+fn solve_impl(problem: Problem<'_>) -> Result<(Vec<f64>, f64, usize)> {
+    let Problem {
         kernel,
         conv,
         buf,
@@ -339,21 +292,7 @@ pub(crate) fn solve(
         compliance,
         opts,
         init,
-    })
-}
-
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn solve_impl(
-    kernel: &Kernel,
-    conv: &mut ConvScratch,
-    buf: &mut CgBuffers,
-    h: &[f64],
-    load: Load,
-    compliance: f64,
-    opts: &SolveOptions,
-    init: Option<&[f64]>,
-) -> Result<(Vec<f64>, f64, usize)> {
+    } = problem;
     let op = Operator {
         kernel,
         c: compliance,

@@ -282,16 +282,16 @@ impl NormalSolver {
         }
         let (pressure, approach, iterations) = match method {
             Method::Norm => norm::solve(&self.kernel, gap, load, c, opts, initial_pressure)?,
-            _ => cg::solve(
-                &self.kernel,
-                &mut self.conv,
-                &mut self.cg,
-                gap,
+            _ => cg::solve(cg::Problem {
+                kernel: &self.kernel,
+                conv: &mut self.conv,
+                buf: &mut self.cg,
+                h: gap,
                 load,
-                c,
+                compliance: c,
                 opts,
-                initial_pressure,
-            )?,
+                init: initial_pressure,
+            })?,
         };
         let u = &mut self.cg.u;
         if method == Method::Norm {

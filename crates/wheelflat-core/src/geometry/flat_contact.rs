@@ -268,7 +268,8 @@ impl FlatContactSolver {
                 &opts,
                 if has_warm { Some(&init) } else { None },
             )?;
-            let pressure: Vec<f64> = sol.pressure.iter().map(|&p| p / lambda).collect();
+            let mut pressure = sol.pressure;
+            pressure.iter_mut().for_each(|p| *p /= lambda);
             let contact = match (contact_box(&pca, &pressure), load) {
                 (Some(c), _) => c,
                 // A prescribed approach below the gap at every element centre: at this PCA's
@@ -537,6 +538,17 @@ mod tests {
     use super::*;
     use crate::geometry::FlatShape;
 
+    /// The fresh flat of the benchmarks (Lo = 50 mm on R = 0.5 m, crowned rail 0.3 m).
+    fn fresh() -> WheelFlat {
+        WheelFlat::new(
+            FlatShape::fresh_from_length(0.05, 0.5).expect("ok"),
+            0.5,
+            0.3,
+            true,
+        )
+        .expect("ok")
+    }
+
     fn opts() -> FlatContactOptions {
         FlatContactOptions {
             solve: SolveOptions {
@@ -549,13 +561,7 @@ mod tests {
 
     #[test]
     fn far_from_the_flat_is_hertz() {
-        let flat = WheelFlat::new(
-            FlatShape::fresh_from_length(0.05, 0.5).expect("ok"),
-            0.5,
-            0.3,
-            true,
-        )
-        .expect("ok");
+        let flat = fresh();
         let mut solver = FlatContactSolver::new(opts()).expect("ok");
         let c = solver.solve(&flat, 0.06, 100e3, None).expect("solves");
         let h = hertz(100e3, 1.0, 0.5 / 0.3, opts().e_star).expect("ok");
@@ -574,13 +580,7 @@ mod tests {
 
     #[test]
     fn approach_driven_solve_inverts_the_force_driven_one() {
-        let flat = WheelFlat::new(
-            FlatShape::fresh_from_length(0.05, 0.5).expect("ok"),
-            0.5,
-            0.3,
-            true,
-        )
-        .expect("ok");
+        let flat = fresh();
         let mut solver = FlatContactSolver::new(opts()).expect("ok");
         for &s in &[0.0, 0.012, 0.024, 0.06] {
             let c = solver.solve(&flat, s, 100e3, None).expect("solves");
@@ -618,13 +618,7 @@ mod tests {
 
     #[test]
     fn table_rows_warm_started_and_monotone() {
-        let flat = WheelFlat::new(
-            FlatShape::fresh_from_length(0.05, 0.5).expect("ok"),
-            0.5,
-            0.3,
-            true,
-        )
-        .expect("ok");
+        let flat = fresh();
         let forces = [20e3, 60e3, 100e3, 200e3];
         let rows = contact_table(&flat, &[-0.02, 0.0, 0.015], &forces, &opts()).expect("ok");
         for row in rows {

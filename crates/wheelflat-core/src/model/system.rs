@@ -347,11 +347,7 @@ impl LaneBuffers {
 struct SupportPass<'a> {
     ns: usize,
     nm: usize,
-    /// Folded rail map `S` row-major (`[j * nf + i]`) and transposed (`[i * ns + j]`).
-    s: &'a [f64],
-    st: &'a [f64],
-    /// Folded combined rail coordinates of both rails (`nf` each).
-    fq: [&'a [f64]; 2],
+    rail: FoldedRail<'a>,
     /// Sleeper modal displacements and velocities, `[k * ns + j]`.
     q: &'a [f64],
     qd: &'a [f64],
@@ -367,8 +363,9 @@ struct SupportPass<'a> {
     out: &'a mut [f64],
 }
 
-/// Rail-side inputs of [`lane_block`]: the folded map `S` row-major and transposed, and the
-/// folded combined rail coordinates of both rails.
+/// Rail-side inputs of [`SupportPass`]: the folded map `S` row-major (`[j * nf + i]`) and
+/// transposed (`[i * ns + j]`), and the folded combined rail coordinates of both rails (`nf`
+/// each).
 #[derive(Clone, Copy)]
 struct FoldedRail<'a> {
     s: &'a [f64],
@@ -476,9 +473,7 @@ impl pulp::WithSimd for SupportPass<'_> {
         let SupportPass {
             ns,
             nm,
-            s,
-            st,
-            fq,
+            rail,
             q,
             qd,
             laws,
@@ -491,7 +486,6 @@ impl pulp::WithSimd for SupportPass<'_> {
         let LaneBuffers { zs, zb, fb } = buf;
         let (zs, zb, fb) = (&mut zs[..], &mut zb[..], &mut fb[..]);
         combined(q, qd, laws, zs, zb);
-        let rail = FoldedRail { s, st, fq };
         let (zs, zb) = (&*zs, &*zb);
         // Blocks of 16 sleepers (eight independent accumulator chains of four lanes hide the
         // latency of the additions), then 8, 4 and single ones for the rest.
@@ -1220,9 +1214,11 @@ impl CoupledModel {
         self.arch.dispatch(SupportPass {
             ns,
             nm,
-            s: &fold.s,
-            st: &fold.st,
-            fq: [fq0, fq1],
+            rail: FoldedRail {
+                s: &fold.s,
+                st: &fold.st,
+                fq: [fq0, fq1],
+            },
             q: &y[sq..sq + ns * nm],
             qd: &self.qd_sl,
             laws: [kp, cp, kb, cb],

@@ -389,9 +389,7 @@ impl SleeperModes {
                 }
                 // Linear interpolation of the nodal deflections, consistent with the elements.
                 let eval = move |x: f64| {
-                    let pos = (x / h).clamp(0.0, (nn - 1) as f64);
-                    let i = (pos.floor() as usize).min(nn - 2);
-                    let f = pos - i as f64;
+                    let (i, f) = locate(x);
                     keep_s
                         .iter()
                         .map(|s| (1.0 - f) * s[2 * i] + f * s[2 * i + 2])
