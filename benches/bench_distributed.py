@@ -29,24 +29,6 @@ def noop_run(params, shared):
     return {"peak_force": float(params["speed_kmh"])}
 
 
-class CosineDip:
-    """A cosine dip of ``depth`` over ``length``: the flat when the package has no flat classes."""
-
-    def __init__(self, depth, length, wheel_radius=0.5):
-        self.depth, self.length, self.wheel_radius = depth, length, wheel_radius
-
-    def irregularity(self, s):
-        s = np.asarray(s, dtype=float)
-        inside = np.abs(s) < self.length / 2
-        return np.where(inside, 0.5 * self.depth * (1 + np.cos(2 * np.pi * s / self.length)), 0.0)
-
-
-def the_flat():
-    if hasattr(wf, "FreshFlat"):
-        return wf.FreshFlat(length=0.05), "fresh flat Lo = 50 mm"
-    return CosineDip(0.625e-3, 0.05), "cosine dip 0.625 mm x 50 mm"
-
-
 def median_time(fn, repeats):
     times = []
     for _ in range(repeats):
@@ -68,7 +50,7 @@ def main() -> None:
     import distributed
 
     track, vehicle = wf.Track.case_a(), wf.Vehicle.default()
-    flat, what = the_flat()
+    flat, what = wf.FreshFlat(length=0.05), "fresh flat Lo = 50 mm"
     speeds = [float(v) for v in np.linspace(20.0, 120.0, args.runs)]
     kw = {"time_after": args.time_after}
     noop = st.grid_runs({}, {"speed_kmh": [float(i) for i in range(args.noop_runs)]})

@@ -53,16 +53,6 @@ def deterministic(df):
     return df.drop(columns=["wall_time", "run_id", "run_index"], errors="ignore")
 
 
-@pytest.fixture(scope="module")
-def track():
-    return wf.Track.case_a()
-
-
-@pytest.fixture(scope="module")
-def vehicle():
-    return wf.Vehicle.default()
-
-
 @pytest.fixture
 def client(cluster):
     with distributed.Client(cluster) as c:

@@ -27,16 +27,6 @@ class UnpicklableDip(CosineDip):
 
 
 @pytest.fixture(scope="module")
-def track():
-    return wf.Track.case_a()
-
-
-@pytest.fixture(scope="module")
-def vehicle():
-    return wf.Vehicle.default()
-
-
-@pytest.fixture(scope="module")
 def local(track, vehicle):
     """The local sweep, as its rows."""
     table = wf.sweep(track, vehicle, CosineDip(3e-4, 0.05), SPEEDS, **FAST)
