@@ -17,7 +17,6 @@ pub mod contact;
 pub mod error;
 pub mod geometry;
 pub mod integrate;
-mod lanes;
 pub mod model;
 pub mod track;
 pub mod vehicle;

@@ -28,7 +28,6 @@ use super::influence::{ConvScratch, Kernel};
 use super::norm::hertz_level;
 use super::{complementarity, Load, SolveOptions};
 use crate::error::{Error, Result};
-use crate::lanes::{for_lanes, sums};
 
 /// Work buffers of the CG solver (kept by [`super::NormalSolver`]).
 pub(crate) struct CgBuffers {
@@ -82,6 +81,46 @@ fn not_converged(iterations: usize, residual: f64, tol: f64) -> Error {
         residual,
         tol,
     }
+}
+
+// The lane helpers stay in this module: moved to a module of their own they were no longer
+// inlined into the dispatched solve (64 x 64 1.2 -> 1.7 ms).
+
+/// Calls `f(lane, j)` for every `j < n` in order: lane `j % 4` in the whole groups of four, lane
+/// 0 for the tail. Accumulating per lane gives four independent chains (no add-latency chain)
+/// combined in a fixed order by the caller: the same bits on every run.
+#[inline(always)]
+fn for_lanes(n: usize, mut f: impl FnMut(usize, usize)) {
+    let mut j = 0;
+    while j + 4 <= n {
+        for l in 0..4 {
+            f(l, j + l);
+        }
+        j += 4;
+    }
+    while j < n {
+        f(0, j);
+        j += 1;
+    }
+}
+
+/// `K` sums of `f(j)` over `j < n` in four interleaved lanes, combined in a fixed order: the same
+/// bits on every run and thread count, without the latency chain of one running sum (the loops of
+/// an iteration are otherwise bound by floating-point add latency).
+#[inline(always)]
+fn sums<const K: usize>(n: usize, mut f: impl FnMut(usize) -> [f64; K]) -> [f64; K] {
+    let mut acc = [[0.0; K]; 4];
+    for_lanes(n, |l, j| {
+        let v = f(j);
+        for k in 0..K {
+            acc[l][k] += v[k];
+        }
+    });
+    let mut out = [0.0; K];
+    for (k, o) in out.iter_mut().enumerate() {
+        *o = (acc[0][k] + acc[1][k]) + (acc[2][k] + acc[3][k]);
+    }
+    out
 }
 
 /// Approach estimate: given for a prescribed approach, else the mean of `h + u` over the contact.
@@ -251,6 +290,28 @@ impl Operator<'_> {
     }
 }
 
+/// Scales the pressure shape `p` (with `u = A p`) to the multiple that minimises the energy
+/// along it under the approach `d`; a shape with no overlap becomes the first point of contact.
+fn scale_to_approach(
+    op: &Operator<'_>,
+    conv: &mut ConvScratch,
+    h: &[f64],
+    d: f64,
+    p: &mut [f64],
+    u: &mut [f64],
+) {
+    let num: f64 = p.iter().zip(h).map(|(&pj, &hj)| pj * (d - hj)).sum();
+    let den: f64 = p.iter().zip(u.iter()).map(|(&pj, &uj)| pj * uj).sum();
+    let s = (num / den).max(0.0);
+    p.iter_mut().for_each(|v| *v *= s);
+    u.iter_mut().for_each(|v| *v *= s);
+    if num <= 0.0 {
+        let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
+        shape_guess(h, h_min, p);
+        op.apply(p, u, conv);
+    }
+}
+
 /// One normal problem for [`solve`]: the operator, the work buffers, the gap, the load, the
 /// series compliance (m/Pa, added to every influence coefficient; 0 for the plain problem), the
 /// options and the warm start.
@@ -329,16 +390,7 @@ fn solve_impl(problem: Problem<'_>) -> Result<(Vec<f64>, f64, usize)> {
             let s = f / (area * p.iter().sum::<f64>());
             rescale(&mut p, u, s);
         }
-        Load::Approach(d) if warm.is_none() => {
-            // Best multiple of the shape: minimises the energy along it.
-            let num: f64 = p.iter().zip(h).map(|(&pj, &hj)| pj * (d - hj)).sum();
-            let den: f64 = p.iter().zip(u.iter()).map(|(&pj, &uj)| pj * uj).sum();
-            rescale(&mut p, u, (num / den).max(0.0));
-            if num <= 0.0 {
-                shape_guess(h, h_min, &mut p);
-                op.apply(&p, u, conv);
-            }
-        }
+        Load::Approach(d) if warm.is_none() => scale_to_approach(&op, conv, h, d, &mut p, u),
         Load::Approach(_) => {}
     }
     let dlimit = direct_limit(n);
@@ -363,13 +415,7 @@ fn solve_impl(problem: Problem<'_>) -> Result<(Vec<f64>, f64, usize)> {
             reseeded = true;
             shape_guess(h, h_min + 0.5 * (d - h_min), &mut p);
             op.apply(&p, u, conv);
-            let num: f64 = p.iter().zip(h).map(|(&pj, &hj)| pj * (d - hj)).sum();
-            let den: f64 = p.iter().zip(u.iter()).map(|(&pj, &uj)| pj * uj).sum();
-            rescale(&mut p, u, (num / den).max(0.0));
-            if num <= 0.0 {
-                shape_guess(h, h_min, &mut p);
-                op.apply(&p, u, conv);
-            }
+            scale_to_approach(&op, conv, h, d, &mut p, u);
             t.fill(0.0);
             restart = true;
             stats = GapStats::of(h, u, &p);

@@ -299,8 +299,20 @@ fn error_sum(
             let (atol, yn) = (&atol[..n], &yn[..n]);
             let k = k.map(|v| &v[..n]);
             let scale = |i: usize| atol[i] + rtol * y[i].abs().max(yn[i].abs());
-            let [sum] = crate::lanes::sums(n, |i| [term(h, &c, &k, scale(i), i)]);
-            sum
+            // Four fixed lanes written out: a lane helper taking a closure (as the CG's `sums`)
+            // was not inlined into the dispatched code here, which cost more than the loop.
+            let mut acc = [0.0f64; 4];
+            let mut i = 0;
+            while i + 4 <= n {
+                for (l, a) in acc.iter_mut().enumerate() {
+                    *a += term(h, &c, &k, scale(i + l), i + l);
+                }
+                i += 4;
+            }
+            for j in i..n {
+                acc[0] += term(h, &c, &k, scale(j), j);
+            }
+            (acc[0] + acc[1]) + (acc[2] + acc[3])
         }
     }
     pulp::Arch::new().dispatch(Op {

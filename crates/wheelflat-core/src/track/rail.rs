@@ -188,9 +188,19 @@ impl RailModes {
     /// `g_res(x) = g(x, x) - sum_m phi_m(x)^2 / w_m^2`; `phi_x` are the kept mode values at `x`.
     /// It also holds the static share of the upper (rotation) branch, which the modes leave out.
     pub fn residual_flexibility(&self, section: &RailSection, x: f64, phi_x: &[f64]) -> f64 {
-        let (phi, w) = (phi_x, &self.omega);
-        let n = phi.len().min(w.len());
-        let [kept] = crate::lanes::sums(n, |m| [phi[m] * phi[m] / (w[m] * w[m])]);
+        // Four interleaved partial sums (no latency chain; fixed order, so deterministic).
+        let mut acc = [0.0f64; 4];
+        let (pc, wc) = (phi_x.chunks_exact(4), self.omega.chunks_exact(4));
+        let (pr, wr) = (pc.remainder(), wc.remainder());
+        for (p, w) in pc.zip(wc) {
+            for l in 0..4 {
+                acc[l] += p[l] * p[l] / (w[l] * w[l]);
+            }
+        }
+        for (p, w) in pr.iter().zip(wr) {
+            acc[0] += p * p / (w * w);
+        }
+        let kept = (acc[0] + acc[1]) + (acc[2] + acc[3]);
         (simply_supported_flexibility(section, self.length, x, x) - kept).max(0.0)
     }
 
