@@ -36,7 +36,7 @@ fn opts(method: Method) -> SolveOptions {
 
 fn single(c: &mut Criterion) {
     let mut g = c.benchmark_group("hertz_100kN");
-    for &n in &[32usize, 64, 128, 256] {
+    for &n in &[24usize, 32, 64, 128, 256] {
         let (gap, grid) = hertz_gap(n, 1e5);
         let mut solver = NormalSolver::new(grid, e_star()).expect("solver");
         g.bench_with_input(BenchmarkId::new("cg", n), &n, |b, _| {

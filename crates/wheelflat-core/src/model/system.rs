@@ -316,211 +316,335 @@ fn modal_terms(
     });
 }
 
-/// Work arrays of [`SupportPass`], sleeper index fastest (`[k * ns + j]` for mode `k` and
-/// sleeper `j`).
+/// Widest vector of `f64` any dispatched instruction set uses (sizes the block work arrays).
+const MAX_LANES: usize = 8;
+
+/// Work arrays of [`SleeperPass`].
 #[derive(Clone, Debug)]
 struct LaneBuffers {
-    /// `k_pad q + c_pad q'` and `k_ballast q + c_ballast q'` of every sleeper mode.
-    zs: Vec<f64>,
+    /// Pad forces `[r][j]`: first the rail side `k_p u_rail + c_p v_rail` at every seat, then
+    /// the forces themselves.
+    pad: [Vec<f64>; 2],
+    /// One block's `k_b q + c_b q'` per mode (`[k * lanes + l]`), its ballast point forces
+    /// (`[b * lanes + l]`) and their modal loads (`[k * lanes + l]`).
     zb: Vec<f64>,
-    /// Ballast point forces `[b * ns + j]`.
     fb: Vec<f64>,
+    lb: Vec<f64>,
+    /// The last, partial block gathered into full lanes: `q`, `p`, `q'`, `p'` (`[k * lanes +
+    /// l]`) and the two pad forces (`[r * lanes + l]`).
+    tail: [Vec<f64>; 4],
+    tail_pad: Vec<f64>,
 }
 
 impl LaneBuffers {
     fn new(ns: usize, nm: usize, nb: usize) -> Self {
+        let lanes = |n: usize| vec![0.0; n * MAX_LANES];
         LaneBuffers {
-            zs: vec![0.0; nm * ns],
-            zb: vec![0.0; nm * ns],
-            fb: vec![0.0; nb * ns],
+            pad: [vec![0.0; ns], vec![0.0; ns]],
+            zb: lanes(nm),
+            fb: lanes(nb),
+            lb: lanes(nm),
+            tail: [lanes(nm), lanes(nm), lanes(nm), lanes(nm)],
+            tail_pad: lanes(2),
         }
     }
 }
 
-/// The linear railpad and ballast loads of all sleepers at once (see
-/// [`CoupledModel::supports_linear`]), with the sleepers in the vector lanes: blocks of
-/// sleepers keep their pad and ballast forces in registers, and every inner loop runs over the
-/// block with unit stride and no reduction, so it vectorises at full width. One operation for
-/// the run-time SIMD dispatch (`with_simd` inlines it into the code compiled for the detected
-/// instruction set; the operations and their order are the same on every instruction set, so
-/// the bits are too).
-struct SupportPass<'a> {
+/// The sleepers' whole right-hand side for linear railpads and ballast (see
+/// [`CoupledModel::supports_linear`]): modal velocities and restoring terms, pad and ballast
+/// loads, and the pads' folded loads on the rails, in one operation for the run-time SIMD
+/// dispatch. Written with explicit vectors (`S::f64s`, fused multiply-adds), so that every
+/// accumulator stays in a register; `mul_add` is exactly rounded on every instruction set, so
+/// the bits are the same on all of them.
+///
+/// Three passes: the rail side of the pad forces (`S Q`, tiles of sleepers), then blocks of
+/// one vector of sleepers that read their modal state once and write their derivatives once,
+/// then the pads' loads on the rails (`S^T P`, tiles of harmonics).
+struct SleeperPass<'a> {
     ns: usize,
-    nm: usize,
-    rail: FoldedRail<'a>,
-    /// Sleeper modal displacements and velocities, `[k * ns + j]`.
-    q: &'a [f64],
-    qd: &'a [f64],
-    /// `[k_pad, c_pad, k_ballast, c_ballast]` (ballast per point).
-    laws: [f64; 4],
-    /// Mode values at the two rail seats (`nm` each) and at the ballast points (`[b * nm + k]`).
-    seat: [&'a [f64]; 2],
-    ballast: &'a [f64],
-    buf: &'a mut LaneBuffers,
-    /// Folded pad loads on both rails (`nf` each), accumulated.
-    fg: [&'a mut [f64]; 2],
-    /// Sleeper modal loads `[k * ns + j]`, accumulated.
-    out: &'a mut [f64],
-}
-
-/// Rail-side inputs of [`SupportPass`]: the folded map `S` row-major (`[j * nf + i]`) and
-/// transposed (`[i * ns + j]`), and the folded combined rail coordinates of both rails (`nf`
-/// each).
-#[derive(Clone, Copy)]
-struct FoldedRail<'a> {
+    consts: SleeperConsts<'a>,
+    /// The folded map `S` row-major (`[j * nf + i]`) and transposed (`[i * ns + j]`).
     s: &'a [f64],
     st: &'a [f64],
+    /// Folded combined rail coordinates of both rails (`nf` each).
     fq: [&'a [f64]; 2],
+    /// Sleeper modal displacements and momenta, `[k * ns + j]`.
+    q: &'a [f64],
+    p: &'a [f64],
+    buf: &'a mut LaneBuffers,
+    /// Folded pad loads on both rails (`nf` each), overwritten.
+    fg: [&'a mut [f64]; 2],
+    /// Sleeper derivatives `q'` and `p'`, `[k * ns + j]`, overwritten.
+    dq: &'a mut [f64],
+    dp: &'a mut [f64],
 }
 
-/// The sleepers `j0..j0 + W` of [`SupportPass`], with their pad and ballast forces in registers
-/// (`W` lanes). Every array is a parameter of its own, so that the compiler knows the outputs
-/// alias nothing.
+/// The sleeper data every block of [`SleeperPass`] reads.
+#[derive(Clone, Copy)]
+struct SleeperConsts<'a> {
+    nm: usize,
+    /// `[k_pad, c_pad, k_ballast, c_ballast]` (ballast per point).
+    laws: [f64; 4],
+    /// `2 zeta w` and `w^2` of each mode.
+    two_zw: &'a [f64],
+    w2: &'a [f64],
+    /// Mode values at the two rail seats (`nm` each) and at the ballast points (`[b * nm +
+    /// k]`, and transposed `[k * nb + b]`).
+    seat: [&'a [f64]; 2],
+    ballast: &'a [f64],
+    ballast_t: &'a [f64],
+}
+
+/// Number of `f64` lanes of `S`.
+#[inline(always)]
+fn lanes<S: pulp::Simd>() -> usize {
+    std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>()
+}
+
+/// The vector at `x[o..o + lanes]`.
+#[inline(always)]
+fn vload<S: pulp::Simd>(x: &[f64], o: usize) -> S::f64s {
+    S::as_simd_f64s(&x[o..o + lanes::<S>()]).0[0]
+}
+
+#[inline(always)]
+fn vstore<S: pulp::Simd>(x: &mut [f64], o: usize, v: S::f64s) {
+    S::as_mut_simd_f64s(&mut x[o..o + lanes::<S>()]).0[0] = v;
+}
+
+/// `out_r[o] = sum_i m[i * stride + o] x_r[i]` for two vectors `x_0`, `x_1` at once, in tiles of
+/// four vectors of outputs held in registers, then single vectors, then single outputs.
+#[inline(always)]
+fn products2<S: pulp::Simd>(
+    simd: S,
+    m: &[f64],
+    stride: usize,
+    x: [&[f64]; 2],
+    out: [&mut [f64]; 2],
+) {
+    let [out0, out1] = out;
+    let (n, w) = (out0.len(), lanes::<S>());
+    let mut o0 = 0;
+    macro_rules! tiles {
+        ($t:literal) => {
+            while o0 + $t * w <= n {
+                let mut a = [simd.splat_f64s(0.0); $t];
+                let mut b = a;
+                for (i, (&x0, &x1)) in x[0].iter().zip(x[1]).enumerate() {
+                    let (x0, x1) = (simd.splat_f64s(x0), simd.splat_f64s(x1));
+                    for t in 0..$t {
+                        let row = vload::<S>(m, i * stride + o0 + t * w);
+                        a[t] = simd.mul_add_f64s(row, x0, a[t]);
+                        b[t] = simd.mul_add_f64s(row, x1, b[t]);
+                    }
+                }
+                for t in 0..$t {
+                    vstore::<S>(out0, o0 + t * w, a[t]);
+                    vstore::<S>(out1, o0 + t * w, b[t]);
+                }
+                o0 += $t * w;
+            }
+        };
+    }
+    tiles!(4);
+    tiles!(1);
+    for o in o0..n {
+        let (mut a, mut b) = (0.0f64, 0.0f64);
+        for (i, (&x0, &x1)) in x[0].iter().zip(x[1]).enumerate() {
+            let v = m[i * stride + o];
+            a = v.mul_add(x0, a);
+            b = v.mul_add(x1, b);
+        }
+        out0[o] = a;
+        out1[o] = b;
+    }
+}
+
+/// `out[o * lanes + l] = sum_i m[i * rows + o] x[i * lanes + l]`: a column-major matrix `m`
+/// (`rows` rows) times one vector of lanes per column, in tiles of 8, 4 and single output rows
+/// whose accumulators stay in registers.
+// (`tiles!(1)` reads `o0 + 1 <= rows`.)
+#[allow(clippy::int_plus_one)]
+#[inline(always)]
+fn lane_product<S: pulp::Simd>(simd: S, m: &[f64], rows: usize, x: &[f64], out: &mut [f64]) {
+    let (xv, _) = S::as_simd_f64s(x);
+    let (ov, _) = S::as_mut_simd_f64s(out);
+    let ov = &mut ov[..rows];
+    let mut o0 = 0;
+    macro_rules! tiles {
+        ($r:literal) => {
+            while o0 + $r <= rows {
+                let mut acc = [simd.splat_f64s(0.0); $r];
+                for (&xi, col) in xv.iter().zip(m.chunks_exact(rows)) {
+                    let col = &col[o0..o0 + $r];
+                    for r in 0..$r {
+                        acc[r] = simd.mul_add_f64s(simd.splat_f64s(col[r]), xi, acc[r]);
+                    }
+                }
+                ov[o0..o0 + $r].copy_from_slice(&acc);
+                o0 += $r;
+            }
+        };
+    }
+    tiles!(8);
+    tiles!(4);
+    tiles!(1);
+}
+
+/// One vector of sleepers, `j0..j0 + lanes` of arrays with sleeper stride `stride`:
+/// `q' = -2 zeta w q + p`, the pad forces (the rail side in `pad` in, the forces out), the
+/// ballast point forces, and `p' = -w^2 q + sum_r s_r P_r - sum_b c_b B_b`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn lane_block<const W: usize>(
-    j0: usize,
-    (ns, nm): (usize, usize),
-    rail: FoldedRail<'_>,
-    seat: [&[f64]; 2],
-    ballast: &[f64],
-    (zs, zb): (&[f64], &[f64]),
-    fb: &mut [f64],
-    fg: [&mut [f64]; 2],
-    out: &mut [f64],
+fn sleeper_block<S: pulp::Simd>(
+    simd: S,
+    c: SleeperConsts<'_>,
+    (stride, j0): (usize, usize),
+    q: &[f64],
+    p: &[f64],
+    dq: &mut [f64],
+    dp: &mut [f64],
+    pad: [&mut [f64]; 2],
+    (zb, fb, lb): (&mut [f64], &mut [f64], &mut [f64]),
 ) {
-    let FoldedRail { s, st, fq } = rail;
-    let nf = fq[0].len();
-    let [seat0, seat1] = seat;
-    let nb = ballast.len() / nm.max(1);
-    // Pad forces: k_p (u_rail - u_seat) + c_p (v_rail - v_seat) at every sleeper.
-    let (mut p0, mut p1) = ([0.0; W], [0.0; W]);
-    for i in 0..nf {
-        let (a0, a1) = (fq[0][i], fq[1][i]);
-        let col = &st[i * ns + j0..i * ns + j0 + W];
-        for l in 0..W {
-            p0[l] += col[l] * a0;
-            p1[l] += col[l] * a1;
-        }
+    let w = lanes::<S>();
+    let nm = c.nm;
+    let nb = c.ballast.len() / nm.max(1);
+    let [kp, cp, kb, cb] = c.laws.map(|v| simd.splat_f64s(v));
+    let [seat0, seat1] = c.seat;
+    // Modal velocities, the sleeper side of the pad forces (`s_r . (k_p q + c_p q')`, even
+    // and odd modes in separate accumulators to halve the chains of dependent additions)
+    // and the ballast combinations.
+    let zero = simd.splat_f64s(0.0);
+    let (mut u0, mut u1) = ([zero; 2], [zero; 2]);
+    let modes = c
+        .two_zw
+        .iter()
+        .zip(seat0.iter().zip(seat1))
+        .zip(q[j0..].chunks(stride).zip(p[j0..].chunks(stride)))
+        .zip(dq[j0..].chunks_mut(stride).zip(zb.chunks_exact_mut(w)));
+    for (((&zw, (&s0, &s1)), (qk, pk)), (dqk, zbk)) in modes {
+        let (qk, pk) = (vload::<S>(qk, 0), vload::<S>(pk, 0));
+        let v = simd.mul_add_f64s(simd.splat_f64s(-zw), qk, pk);
+        vstore::<S>(dqk, 0, v);
+        let zs = simd.mul_add_f64s(kp, qk, simd.mul_f64s(cp, v));
+        vstore::<S>(zbk, 0, simd.mul_add_f64s(kb, qk, simd.mul_f64s(cb, v)));
+        // Alternating accumulators: each chain of dependent additions advances every other
+        // mode.
+        u0 = [u0[1], simd.mul_add_f64s(simd.splat_f64s(s0), zs, u0[0])];
+        u1 = [u1[1], simd.mul_add_f64s(simd.splat_f64s(s1), zs, u1[0])];
     }
-    for k in 0..nm {
-        let (s0, s1) = (seat0[k], seat1[k]);
-        let z = &zs[k * ns + j0..k * ns + j0 + W];
-        for l in 0..W {
-            p0[l] -= s0 * z[l];
-            p1[l] -= s1 * z[l];
-        }
-    }
-    // Their folded loads on the rails, S' P.
-    let [fg0, fg1] = fg;
-    let (fg0, fg1) = (&mut fg0[..nf], &mut fg1[..nf]);
-    for l in 0..W {
-        let row = &s[(j0 + l) * nf..(j0 + l + 1) * nf];
-        for i in 0..nf {
-            fg0[i] += row[i] * p0[l];
-            fg1[i] += row[i] * p1[l];
-        }
-    }
-    // Ballast point forces.
-    for b in 0..nb {
-        let mut f = [0.0; W];
-        for k in 0..nm {
-            let c = ballast[b * nm + k];
-            let z = &zb[k * ns + j0..k * ns + j0 + W];
-            for l in 0..W {
-                f[l] += c * z[l];
-            }
-        }
-        fb[b * ns + j0..b * ns + j0 + W].copy_from_slice(&f);
-    }
-    // Sleeper modal loads: pads push up (+P), ballast holds down (-B).
-    for k in 0..nm {
-        let (s0, s1) = (seat0[k], seat1[k]);
-        let mut a = [0.0; W];
-        for l in 0..W {
-            a[l] = s0 * p0[l] + s1 * p1[l];
-        }
-        for b in 0..nb {
-            let c = ballast[b * nm + k];
-            let f = &fb[b * ns + j0..b * ns + j0 + W];
-            for l in 0..W {
-                a[l] -= c * f[l];
-            }
-        }
-        let o = &mut out[k * ns + j0..k * ns + j0 + W];
-        for l in 0..W {
-            o[l] += a[l];
-        }
+    let [pad0, pad1] = pad;
+    let f0 = simd.sub_f64s(vload::<S>(pad0, j0), simd.add_f64s(u0[0], u0[1]));
+    let f1 = simd.sub_f64s(vload::<S>(pad1, j0), simd.add_f64s(u1[0], u1[1]));
+    vstore::<S>(pad0, j0, f0);
+    vstore::<S>(pad1, j0, f1);
+    // Ballast point forces `B = C zb`, then their modal loads `C^T B`.
+    lane_product(simd, c.ballast_t, nb, zb, fb);
+    lane_product(simd, c.ballast, nm, fb, lb);
+    // Modal loads: pads push up (+P), ballast holds down (-B).
+    let modes =
+        c.w2.iter()
+            .zip(seat0.iter().zip(seat1))
+            .zip(q[j0..].chunks(stride).zip(dp[j0..].chunks_mut(stride)))
+            .zip(lb.chunks_exact(w));
+    for (((&w2, (&s0, &s1)), (qk, dpk)), lbk) in modes {
+        let pads = simd.mul_add_f64s(
+            simd.splat_f64s(s0),
+            f0,
+            simd.mul_f64s(simd.splat_f64s(s1), f1),
+        );
+        let a = simd.mul_add_f64s(simd.splat_f64s(-w2), vload::<S>(qk, 0), pads);
+        vstore::<S>(dpk, 0, simd.sub_f64s(a, vload::<S>(lbk, 0)));
     }
 }
 
-/// `zs = k_p q + c_p q'` and `zb = k_b q + c_b q'` of every sleeper mode.
-#[inline(always)]
-fn combined(q: &[f64], qd: &[f64], [kp, cp, kb, cb]: [f64; 4], zs: &mut [f64], zb: &mut [f64]) {
-    let n = q.len();
-    let (qd, zs, zb) = (&qd[..n], &mut zs[..n], &mut zb[..n]);
-    for i in 0..n {
-        zs[i] = kp * q[i] + cp * qd[i];
-        zb[i] = kb * q[i] + cb * qd[i];
-    }
-}
-
-impl pulp::WithSimd for SupportPass<'_> {
+impl pulp::WithSimd for SleeperPass<'_> {
     type Output = ();
 
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) {
-        let SupportPass {
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
+        let SleeperPass {
             ns,
-            nm,
-            rail,
+            consts,
+            s,
+            st,
+            fq,
             q,
-            qd,
-            laws,
-            seat,
-            ballast,
+            p,
             buf,
             fg: [fg0, fg1],
-            out,
+            dq,
+            dp,
         } = self;
-        let LaneBuffers { zs, zb, fb } = buf;
-        let (zs, zb, fb) = (&mut zs[..], &mut zb[..], &mut fb[..]);
-        combined(q, qd, laws, zs, zb);
-        let (zs, zb) = (&*zs, &*zb);
-        // Blocks of 16 sleepers (eight independent accumulator chains of four lanes hide the
-        // latency of the additions), then 8, 4 and single ones for the rest.
+        let nm = consts.nm;
+        let LaneBuffers {
+            pad: [pad0, pad1],
+            zb,
+            fb,
+            lb,
+            tail,
+            tail_pad,
+        } = buf;
+        let (pad0, pad1) = (&mut pad0[..ns], &mut pad1[..ns]);
+        products2(simd, st, ns, fq, [&mut *pad0, &mut *pad1]);
+        let w = lanes::<S>();
+        let nb = consts.ballast.len() / nm.max(1);
+        let scratch = (&mut zb[..nm * w], &mut fb[..nb * w], &mut lb[..nm * w]);
         let mut j0 = 0;
-        macro_rules! run {
-            ($w:literal) => {
-                lane_block::<$w>(
-                    j0,
-                    (ns, nm),
-                    rail,
-                    seat,
-                    ballast,
-                    (zs, zb),
-                    fb,
-                    [&mut *fg0, &mut *fg1],
-                    out,
-                )
-            };
+        while j0 + w <= ns {
+            let pad = [&mut *pad0, &mut *pad1];
+            let scratch = (&mut *scratch.0, &mut *scratch.1, &mut *scratch.2);
+            sleeper_block(simd, consts, (ns, j0), q, p, dq, dp, pad, scratch);
+            j0 += w;
         }
-        while j0 + 16 <= ns {
-            run!(16);
-            j0 += 16;
+        if j0 < ns {
+            // The last sleepers, gathered into one full vector (zero lanes beyond them).
+            let n = ns - j0;
+            let [tq, tp, tdq, tdp] = tail;
+            let (tq, tp, tdq, tdp) = (
+                &mut tq[..nm * w],
+                &mut tp[..nm * w],
+                &mut tdq[..nm * w],
+                &mut tdp[..nm * w],
+            );
+            tq.fill(0.0);
+            tp.fill(0.0);
+            let tail_pad = &mut tail_pad[..2 * w];
+            tail_pad.fill(0.0);
+            for k in 0..nm {
+                tq[k * w..k * w + n].copy_from_slice(&q[k * ns + j0..(k + 1) * ns]);
+                tp[k * w..k * w + n].copy_from_slice(&p[k * ns + j0..(k + 1) * ns]);
+            }
+            let (tpad0, tpad1) = tail_pad.split_at_mut(w);
+            tpad0[..n].copy_from_slice(&pad0[j0..]);
+            tpad1[..n].copy_from_slice(&pad1[j0..]);
+            sleeper_block(
+                simd,
+                consts,
+                (w, 0),
+                tq,
+                tp,
+                tdq,
+                tdp,
+                [&mut *tpad0, &mut *tpad1],
+                scratch,
+            );
+            for k in 0..nm {
+                dq[k * ns + j0..(k + 1) * ns].copy_from_slice(&tdq[k * w..k * w + n]);
+                dp[k * ns + j0..(k + 1) * ns].copy_from_slice(&tdp[k * w..k * w + n]);
+            }
+            pad0[j0..].copy_from_slice(&tpad0[..n]);
+            pad1[j0..].copy_from_slice(&tpad1[..n]);
         }
-        if j0 + 8 <= ns {
-            run!(8);
-            j0 += 8;
-        }
-        if j0 + 4 <= ns {
-            run!(4);
-            j0 += 4;
-        }
-        while j0 < ns {
-            run!(1);
-            j0 += 1;
-        }
+        let nf = fq[0].len();
+        products2(
+            simd,
+            s,
+            nf,
+            [&*pad0, &*pad1],
+            [&mut fg0[..nf], &mut fg1[..nf]],
+        );
     }
 }
 
@@ -535,7 +659,8 @@ impl pulp::WithSimd for SupportPass<'_> {
 /// the 40 x 127 products by 40 x 40 ones (the physics is unchanged: an exact identity).
 #[derive(Clone, Debug)]
 struct SleeperFold {
-    /// Folded index `i_m - 1` of each mode.
+    /// Folded index `i_m - 1` of each mode (the right-hand side reads it through `runs`).
+    #[cfg_attr(not(test), allow(dead_code))]
     index: Vec<usize>,
     /// `sign_m W_m`.
     weight: Vec<f64>,
@@ -545,6 +670,30 @@ struct SleeperFold {
     s: Vec<f64>,
     /// `S` transposed, `[i * ns + j]`.
     st: Vec<f64>,
+    /// The modes as runs of consecutive `m` whose folded index steps by one (up or down), so
+    /// that folding and unfolding run over contiguous slices (zero-weight modes left out).
+    runs: Vec<FoldRun>,
+}
+
+/// Modes `m0..m0 + len` with folded indices `i0, i0 + 1, ...` (or `i0, i0 - 1, ...` when
+/// `descending`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct FoldRun {
+    m0: usize,
+    i0: usize,
+    len: usize,
+    descending: bool,
+}
+
+impl FoldRun {
+    /// The folded indices of the run, as a range (iterated backwards when `descending`).
+    fn targets(&self) -> std::ops::Range<usize> {
+        if self.descending {
+            self.i0 + 1 - self.len..self.i0 + 1
+        } else {
+            self.i0..self.i0 + self.len
+        }
+    }
 }
 
 impl SleeperFold {
@@ -586,12 +735,41 @@ impl SleeperFold {
                 st[i * ns + j] = s[j * nf + i];
             }
         }
+        let mut runs: Vec<FoldRun> = Vec::new();
+        for (m, (&i, &w)) in index.iter().zip(&weight).enumerate() {
+            if w == 0.0 {
+                continue;
+            }
+            if let Some(r) = runs.last_mut() {
+                if r.m0 + r.len == m {
+                    let last = if r.descending {
+                        r.i0 - (r.len - 1)
+                    } else {
+                        r.i0 + r.len - 1
+                    };
+                    let up = i == last + 1 && (r.len == 1 || !r.descending);
+                    let down = i + 1 == last && (r.len == 1 || r.descending);
+                    if up || down {
+                        r.descending = down;
+                        r.len += 1;
+                        continue;
+                    }
+                }
+            }
+            runs.push(FoldRun {
+                m0: m,
+                i0: i,
+                len: 1,
+                descending: false,
+            });
+        }
         SleeperFold {
             index,
             weight,
             nf,
             s,
             st,
+            runs,
         }
     }
 }
@@ -616,6 +794,7 @@ pub struct CoupledModel {
     rail_w2: Vec<f64>,
     rail_2zw: Vec<f64>,
     sl_2zw: Vec<f64>,
+    sl_w2: Vec<f64>,
     /// Squared sleeper mode frequencies and `2 zeta w`, one value per sleeper state (in the
     /// state's layout: each mode's value repeated for every sleeper).
     sl_w2_all: Vec<f64>,
@@ -623,6 +802,8 @@ pub struct CoupledModel {
     /// Flattened sleeper shapes: seats `[r * nm + k]`, ballast `[b * nm + k]`.
     seat: Vec<f64>,
     ballast: Vec<f64>,
+    /// `ballast` transposed, `[k * nb + b]`.
+    ballast_t: Vec<f64>,
     n_ballast: usize,
     // Work vectors.
     phi_c: Vec<f64>,
@@ -697,6 +878,9 @@ impl CoupledModel {
             .collect();
         let ballast: Vec<f64> = sl.ballast.iter().flatten().copied().collect();
         let n_ballast = sl.ballast.len();
+        let ballast_t: Vec<f64> = (0..nm)
+            .flat_map(|k| sl.ballast.iter().map(move |b| b[k]))
+            .collect();
         let fold = SleeperFold::new(&track.rail, ns);
         let linear_supports = track.params.railpad.is_linear() && track.params.ballast.is_linear();
         Ok(CoupledModel {
@@ -723,8 +907,10 @@ impl CoupledModel {
                 .flat_map(|&v| std::iter::repeat_n(v, ns))
                 .collect(),
             sl_2zw,
+            sl_w2,
             seat,
             ballast,
+            ballast_t,
             n_ballast,
             phi_c: vec![0.0; nr],
             qd_rail: vec![0.0; 2 * nr],
@@ -1186,9 +1372,10 @@ impl CoupledModel {
         }
     }
 
-    /// Railpad and ballast forces for linear laws, exact rewrite of [`Self::supports_pointwise`]:
-    /// `P = k_p (u_r - u_s) + c_p (v_r - v_s)` is a linear functional of `z = k_p q + c_p q'`
-    /// (one product per point instead of two), and the rail side runs on the folded harmonics.
+    /// The sleepers' right-hand side and the pads' loads on the rails for linear laws: the
+    /// sleeper modal terms with an exact rewrite of [`Self::supports_pointwise`] (`P = k_p (u_r -
+    /// u_s) + c_p (v_r - v_s)` is a linear functional of `z = k_p q + c_p q'`, one product per
+    /// point instead of two), the rail side on the folded harmonics.
     fn supports_linear(&mut self, y: &[f64], dy: &mut [f64]) {
         let (_, rp, sq, sp, _, _) = self.offsets();
         let (nr, nm, ns) = (self.nr, self.nm, self.ns);
@@ -1203,37 +1390,56 @@ impl CoupledModel {
             let fq = &mut self.fq[r * nf..(r + 1) * nf];
             let q = &y[r * nr..(r + 1) * nr];
             let qd = &self.qd_rail[r * nr..(r + 1) * nr];
-            for (((&i, &w), &a), &b) in fold.index.iter().zip(&fold.weight).zip(q).zip(qd) {
-                fq[i] += w * (kp * a + cp * b);
+            for run in &fold.runs {
+                let m = run.m0..run.m0 + run.len;
+                let src = fold.weight[m.clone()].iter().zip(&q[m.clone()]).zip(&qd[m]);
+                let z = src.map(|((&w, &a), &b)| w * (kp * a + cp * b));
+                let dst = fq[run.targets()].iter_mut();
+                if run.descending {
+                    dst.rev().zip(z).for_each(|(o, v)| *o += v);
+                } else {
+                    dst.zip(z).for_each(|(o, v)| *o += v);
+                }
             }
         }
-        self.fg.fill(0.0);
         let (fq0, fq1) = self.fq[..2 * nf].split_at(nf);
         let (fg0, fg1) = self.fg[..2 * nf].split_at_mut(nf);
         let (seat0, seat1) = self.seat.split_at(nm);
-        self.arch.dispatch(SupportPass {
+        let (dq, dp) = dy[sq..sp + ns * nm].split_at_mut(ns * nm);
+        self.arch.dispatch(SleeperPass {
             ns,
-            nm,
-            rail: FoldedRail {
-                s: &fold.s,
-                st: &fold.st,
-                fq: [fq0, fq1],
+            consts: SleeperConsts {
+                nm,
+                laws: [kp, cp, kb, cb],
+                two_zw: &self.sl_2zw,
+                w2: &self.sl_w2,
+                seat: [seat0, seat1],
+                ballast: &self.ballast,
+                ballast_t: &self.ballast_t,
             },
+            s: &fold.s,
+            st: &fold.st,
+            fq: [fq0, fq1],
             q: &y[sq..sq + ns * nm],
-            qd: &self.qd_sl,
-            laws: [kp, cp, kb, cb],
-            seat: [seat0, seat1],
-            ballast: &self.ballast,
+            p: &y[sp..sp + ns * nm],
             buf: &mut self.lanes,
             fg: [fg0, fg1],
-            out: &mut dy[sp..sp + ns * nm],
+            dq,
+            dp,
         });
         // Unfold the pad loads onto the rail modes: f_m = -sign_m W_m (S^T P)_{i_m}.
         for r in 0..2 {
             let fg = &self.fg[r * nf..(r + 1) * nf];
             let out = &mut dy[rp + r * nr..rp + (r + 1) * nr];
-            for ((o, &i), &w) in out.iter_mut().zip(&fold.index).zip(&fold.weight) {
-                *o -= w * fg[i];
+            for run in &fold.runs {
+                let m = run.m0..run.m0 + run.len;
+                let dst = out[m.clone()].iter_mut().zip(&fold.weight[m]);
+                let src = fg[run.targets()].iter();
+                if run.descending {
+                    dst.zip(src.rev()).for_each(|((o, &w), &g)| *o -= w * g);
+                } else {
+                    dst.zip(src).for_each(|((o, &w), &g)| *o -= w * g);
+                }
             }
         }
     }
@@ -1269,7 +1475,9 @@ impl OdeSystem for CoupledModel {
                 &mut rest[..nr2],
             );
         }
-        {
+        if self.linear_supports {
+            self.supports_linear(y, dy);
+        } else {
             let (dq, dp) = dy[sq..sp + nsm].split_at_mut(nsm);
             modal_terms(
                 self.arch,
@@ -1281,10 +1489,6 @@ impl OdeSystem for CoupledModel {
                 dq,
                 dp,
             );
-        }
-        if self.linear_supports {
-            self.supports_linear(y, dy);
-        } else {
             self.supports_pointwise(y, dy);
         }
         let cp = self.contact(t, y);
@@ -1345,6 +1549,25 @@ mod fused_tests {
                     assert!((v - e).abs() < 1e-12 * m.track.rail.amplitude[k], "{j} {k}");
                 }
             }
+            // The runs cover every mode of nonzero weight once, with its folded index.
+            let mut covered = vec![false; nr];
+            for run in &m.fold.runs {
+                for t in 0..run.len {
+                    let k = run.m0 + t;
+                    let i = if run.descending {
+                        run.i0 - t
+                    } else {
+                        run.i0 + t
+                    };
+                    assert_eq!(m.fold.index[k], i, "mode {k}");
+                    assert!(!covered[k], "mode {k} twice");
+                    covered[k] = true;
+                }
+            }
+            for k in 0..nr {
+                assert_eq!(covered[k], m.fold.weight[k] != 0.0, "mode {k}");
+            }
+            assert!(m.fold.runs.len() < nr, "runs of one mode each");
             let n = m.dim();
             // Deterministic pseudo-random state scaled like a loaded track.
             let mut seed = 12345u64;

@@ -136,6 +136,9 @@ pub struct RailModes {
     pub amplitude: Vec<f64>,
     /// Modal damping ratio.
     pub damping_ratio: f64,
+    /// `1 / w_m^2` (the residual flexibility runs at every contact evaluation: no division
+    /// there).
+    inv_omega2: Vec<f64>,
 }
 
 impl RailModes {
@@ -156,6 +159,7 @@ impl RailModes {
             omega: vec![],
             amplitude: vec![],
             damping_ratio: section.damping_ratio,
+            inv_omega2: vec![],
         };
         for m in 1..=100_000usize {
             let k = m as f64 * std::f64::consts::PI / length;
@@ -168,6 +172,7 @@ impl RailModes {
             modes.wavenumber.push(k);
             modes.omega.push(w);
             modes.amplitude.push(amp);
+            modes.inv_omega2.push(1.0 / (w * w));
         }
         if modes.omega.is_empty() {
             return Err(Error::invalid(
@@ -190,15 +195,15 @@ impl RailModes {
     pub fn residual_flexibility(&self, section: &RailSection, x: f64, phi_x: &[f64]) -> f64 {
         // Four interleaved partial sums (no latency chain; fixed order, so deterministic).
         let mut acc = [0.0f64; 4];
-        let (pc, wc) = (phi_x.chunks_exact(4), self.omega.chunks_exact(4));
+        let (pc, wc) = (phi_x.chunks_exact(4), self.inv_omega2.chunks_exact(4));
         let (pr, wr) = (pc.remainder(), wc.remainder());
         for (p, w) in pc.zip(wc) {
             for l in 0..4 {
-                acc[l] += p[l] * p[l] / (w[l] * w[l]);
+                acc[l] += p[l] * p[l] * w[l];
             }
         }
         for (p, w) in pr.iter().zip(wr) {
-            acc[0] += p * p / (w * w);
+            acc[0] += p * p * w;
         }
         let kept = (acc[0] + acc[1]) + (acc[2] + acc[3]);
         (simply_supported_flexibility(section, self.length, x, x) - kept).max(0.0)
