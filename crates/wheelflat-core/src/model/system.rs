@@ -219,24 +219,6 @@ fn series_contact(
     (law.force(d, s), d)
 }
 
-#[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    // Four accumulators so the reduction vectorises; fixed order keeps results deterministic.
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    let mut acc = [0.0f64; 4];
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    for (x, y) in ra.iter().zip(rb) {
-        s += x * y;
-    }
-    s
-}
-
 /// `(a . b, a . c)` in one pass over `a`.
 #[inline(always)]
 fn dot2(a: &[f64], b: &[f64], c: &[f64]) -> (f64, f64) {
@@ -774,6 +756,25 @@ impl SleeperFold {
     }
 }
 
+/// [`crate::track::RailModes::contact_terms`] for the run-time SIMD dispatch.
+struct ContactTerms<'a> {
+    rail: &'a crate::track::RailModes,
+    section: &'a crate::track::RailSection,
+    x: f64,
+    q: [&'a [f64]; 2],
+    out: &'a mut [f64],
+}
+
+impl pulp::WithSimd for ContactTerms<'_> {
+    type Output = (f64, [f64; 2]);
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        self.rail
+            .contact_terms(self.section, self.x, self.q, self.out)
+    }
+}
+
 /// A contact evaluation: its inputs `(d0, s, g_res)` bitwise, force, compression.
 type LastEval = ([u64; 3], f64, f64);
 
@@ -955,15 +956,18 @@ impl CoupledModel {
     pub fn contact(&mut self, t: f64, y: &[f64]) -> [ContactPoint; 2] {
         let (_, _, _, _, vw, _) = self.offsets();
         let xc = self.contact_position(t);
-        self.track.rail.shapes_at(xc, &mut self.phi_c);
-        let g_res = self
-            .track
-            .rail
-            .residual_flexibility(&self.track.params.rail, xc, &self.phi_c);
+        let (q0, q1) = y[..2 * self.nr].split_at(self.nr);
+        let (g_res, w_rail) = self.arch.dispatch(ContactTerms {
+            rail: &self.track.rail,
+            section: &self.track.params.rail,
+            x: xc,
+            q: [q0, q1],
+            out: &mut self.phi_c,
+        });
         let s = self.x_flat - xc;
         let mut out = [ContactPoint::default(); 2];
         for (r, o) in out.iter_mut().enumerate() {
-            let wr = dot(&self.phi_c, &y[r * self.nr..(r + 1) * self.nr]);
+            let wr = w_rail[r];
             let mut ww = 0.0;
             for j in 0..self.nv {
                 ww += self.vehicle.wheel_map[(r, j)] * y[vw + j];

@@ -252,6 +252,61 @@ impl RailModes {
             out[m + l] = self.amplitude[m + l] * cur[l];
         }
     }
+
+    /// The contact evaluation's rail terms in one pass: the mode values at `x` into `out`
+    /// ([`Self::shapes_at`]), the residual flexibility there ([`Self::residual_flexibility`]) and
+    /// the modal rail displacements `phi . q_r` of both rails (`q` of the kept modes each). The
+    /// lanes and the order of every sum are those of the separate functions (and of a four-lane
+    /// dot product), so the results have the same bits.
+    #[inline(always)]
+    pub fn contact_terms(
+        &self,
+        section: &RailSection,
+        x: f64,
+        q: [&[f64]; 2],
+        out: &mut [f64],
+    ) -> (f64, [f64; 2]) {
+        let t = std::f64::consts::PI * x / self.length;
+        let (s1, c1) = t.sin_cos();
+        let n = out.len().min(self.amplitude.len());
+        let (out, amp, inv) = (&mut out[..n], &self.amplitude[..n], &self.inv_omega2[..n]);
+        let (q0, q1) = (&q[0][..n], &q[1][..n]);
+        let mut head = [0.0f64; 5];
+        head[1] = s1;
+        for m in 2..5 {
+            head[m] = 2.0 * c1 * head[m - 1] - head[m - 2];
+        }
+        let two_c4 = 2.0 * (4.0 * t).cos();
+        let mut cur = [head[1], head[2], head[3], head[4]];
+        let mut prev = [-head[3], -head[2], -head[1], 0.0];
+        let (mut kept, mut d0, mut d1) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+        let mut m = 0;
+        while m + 4 <= n {
+            for l in 0..4 {
+                let phi = amp[m + l] * cur[l];
+                out[m + l] = phi;
+                kept[l] += phi * phi * inv[m + l];
+                d0[l] += phi * q0[m + l];
+                d1[l] += phi * q1[m + l];
+                let next = two_c4 * cur[l] - prev[l];
+                prev[l] = cur[l];
+                cur[l] = next;
+            }
+            m += 4;
+        }
+        let mut w0 = (d0[0] + d0[1]) + (d0[2] + d0[3]);
+        let mut w1 = (d1[0] + d1[1]) + (d1[2] + d1[3]);
+        for l in 0..n - m {
+            let phi = amp[m + l] * cur[l];
+            out[m + l] = phi;
+            kept[0] += phi * phi * inv[m + l];
+            w0 += phi * q0[m + l];
+            w1 += phi * q1[m + l];
+        }
+        let kept = (kept[0] + kept[1]) + (kept[2] + kept[3]);
+        let g = (simply_supported_flexibility(section, self.length, x, x) - kept).max(0.0);
+        (g, [w0, w1])
+    }
 }
 
 #[cfg(test)]
@@ -300,6 +355,46 @@ mod tests {
                         "{hz} Hz, x {x}, mode {m}: {val} vs {d}"
                     );
                 }
+            }
+        }
+        assert_eq!(residues.len(), 4, "{residues:?}");
+    }
+
+    /// The fused contact terms give the bits of the separate functions and of four-lane dot
+    /// products, for mode counts of every residue mod 4.
+    #[test]
+    fn contact_terms_equal_the_separate_functions() {
+        let s = RailSection::uic60();
+        let dot = |a: &[f64], b: &[f64]| {
+            let mut acc = [0.0f64; 4];
+            let n4 = a.len() / 4 * 4;
+            for i in 0..n4 {
+                acc[i % 4] += a[i] * b[i];
+            }
+            let mut t = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+            for i in n4..a.len() {
+                t += a[i] * b[i];
+            }
+            t
+        };
+        let mut residues = std::collections::BTreeSet::new();
+        for hz in [
+            300.0, 900.0, 1500.0, 2000.0, 2600.0, 3100.0, 4200.0, 5000.0, 7000.0,
+        ] {
+            let modes = RailModes::new(&s, 24.0, hz).expect("modes");
+            let n = modes.len();
+            residues.insert(n % 4);
+            let q0: Vec<f64> = (0..n).map(|m| ((m * 37) % 11) as f64 - 5.0).collect();
+            let q1: Vec<f64> = (0..n).map(|m| ((m * 13) % 7) as f64 * 0.3).collect();
+            let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+            for x in [0.013, 7.7, 12.124, 23.99] {
+                let (g, w) = modes.contact_terms(&s, x, [&q0, &q1], &mut a);
+                modes.shapes_at(x, &mut b);
+                assert!(a.iter().zip(&b).all(|(u, v)| u.to_bits() == v.to_bits()));
+                let g_ref = modes.residual_flexibility(&s, x, &b);
+                assert_eq!(g.to_bits(), g_ref.to_bits(), "{hz} Hz, x {x}");
+                assert_eq!(w[0].to_bits(), dot(&b, &q0).to_bits());
+                assert_eq!(w[1].to_bits(), dot(&b, &q1).to_bits());
             }
         }
         assert_eq!(residues.len(), 4, "{residues:?}");
