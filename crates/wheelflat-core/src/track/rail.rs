@@ -219,25 +219,34 @@ impl RailModes {
         self.omega.is_empty()
     }
 
-    /// Mode values `W_m sin(k_m x)` at `x`, written to `out` (len N), by the Chebyshev recurrence
-    /// `sin((m+4) t) = 2 cos(4t) sin(m t) - sin((m-4) t)`, four interleaved chains started from
-    /// the first four values (few trigonometric calls: this runs in the right-hand side at every
-    /// contact evaluation; four chains rather than one step of `sin((m+1) t)` keep the
-    /// multiply-add latency off the critical path).
-    pub fn shapes_at(&self, x: f64, out: &mut [f64]) {
+    /// Start of the four interleaved recurrences of [`Self::shapes_at`] at `x`: chain `l` runs
+    /// over `m = l + 1 + 4 i` as `(sin(m t), sin((m - 4) t))`, from `m = l + 1`, with the step
+    /// factor `2 cos(4 t)` (`t = pi x / L`).
+    #[inline(always)]
+    fn chains(&self, x: f64) -> ([f64; 4], [f64; 4], f64) {
         let t = std::f64::consts::PI * x / self.length;
         let (s1, c1) = t.sin_cos();
-        let n = out.len().min(self.amplitude.len());
         // sin(m t) for m = 0..=4 by the single-step recurrence.
         let mut head = [0.0f64; 5];
         head[1] = s1;
         for m in 2..5 {
             head[m] = 2.0 * c1 * head[m - 1] - head[m - 2];
         }
-        let two_c4 = 2.0 * (4.0 * t).cos();
-        // Chain l runs over m = l + 1 + 4 i: (sin((m - 4) t), sin(m t)), from m = l + 1.
-        let mut cur = [head[1], head[2], head[3], head[4]];
-        let mut prev = [-head[3], -head[2], -head[1], 0.0];
+        (
+            [head[1], head[2], head[3], head[4]],
+            [-head[3], -head[2], -head[1], 0.0],
+            2.0 * (4.0 * t).cos(),
+        )
+    }
+
+    /// Mode values `W_m sin(k_m x)` at `x`, written to `out` (len N), by the Chebyshev recurrence
+    /// `sin((m+4) t) = 2 cos(4t) sin(m t) - sin((m-4) t)`, four interleaved chains started from
+    /// the first four values (few trigonometric calls: this runs in the right-hand side at every
+    /// contact evaluation; four chains rather than one step of `sin((m+1) t)` keep the
+    /// multiply-add latency off the critical path).
+    pub fn shapes_at(&self, x: f64, out: &mut [f64]) {
+        let n = out.len().min(self.amplitude.len());
+        let (mut cur, mut prev, two_c4) = self.chains(x);
         let mut m = 0;
         while m + 4 <= n {
             for l in 0..4 {
@@ -266,19 +275,10 @@ impl RailModes {
         q: [&[f64]; 2],
         out: &mut [f64],
     ) -> (f64, [f64; 2]) {
-        let t = std::f64::consts::PI * x / self.length;
-        let (s1, c1) = t.sin_cos();
         let n = out.len().min(self.amplitude.len());
         let (out, amp, inv) = (&mut out[..n], &self.amplitude[..n], &self.inv_omega2[..n]);
         let (q0, q1) = (&q[0][..n], &q[1][..n]);
-        let mut head = [0.0f64; 5];
-        head[1] = s1;
-        for m in 2..5 {
-            head[m] = 2.0 * c1 * head[m - 1] - head[m - 2];
-        }
-        let two_c4 = 2.0 * (4.0 * t).cos();
-        let mut cur = [head[1], head[2], head[3], head[4]];
-        let mut prev = [-head[3], -head[2], -head[1], 0.0];
+        let (mut cur, mut prev, two_c4) = self.chains(x);
         let (mut kept, mut d0, mut d1) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
         let mut m = 0;
         while m + 4 <= n {
