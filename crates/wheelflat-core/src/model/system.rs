@@ -298,7 +298,8 @@ fn modal_terms(
     });
 }
 
-/// Widest vector of `f64` any dispatched instruction set uses (sizes the block work arrays).
+/// Widest vector of `f64` of the dispatched instruction sets (AVX-512): the size of the block
+/// work arrays (grown at the first call should a wider one come).
 const MAX_LANES: usize = 8;
 
 /// Work arrays of [`SleeperPass`].
@@ -572,6 +573,18 @@ impl pulp::WithSimd for SleeperPass<'_> {
         products2(simd, st, ns, fq, [&mut *pad0, &mut *pad1]);
         let w = lanes::<S>();
         let nb = consts.ballast.len() / nm.max(1);
+        if w > MAX_LANES {
+            // An instruction set wider than the buffers were sized for: grow them (once).
+            for (v, n) in [
+                (&mut *zb, nm),
+                (&mut *fb, nb),
+                (&mut *lb, nm),
+                (&mut *tail_pad, 2),
+            ] {
+                v.resize(n * w, 0.0);
+            }
+            tail.iter_mut().for_each(|v| v.resize(nm * w, 0.0));
+        }
         let scratch = (&mut zb[..nm * w], &mut fb[..nb * w], &mut lb[..nm * w]);
         let mut j0 = 0;
         while j0 + w <= ns {
