@@ -336,8 +336,8 @@ impl pulp::WithSimd for Problem<'_> {
 
 /// Solves the normal problem; returns `(pressure, approach, iterations)`.
 ///
-/// The element-wise passes are compiled once more for AVX2 and chosen at run time (the same
-/// operations in the same order on every instruction set: the same bits).
+/// The element-wise passes are compiled once more for AVX2 and for AVX-512 and chosen at run time
+/// (the same operations in the same order on every instruction set: the same bits).
 pub(crate) fn solve(problem: Problem<'_>) -> Result<(Vec<f64>, f64, usize)> {
     pulp::Arch::new().dispatch(problem)
 }
