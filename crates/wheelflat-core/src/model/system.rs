@@ -1611,4 +1611,46 @@ mod fused_tests {
             }
         }
     }
+
+    /// The right-hand side has the same bits on every instruction set the dispatch can pick
+    /// (scalar, AVX2, AVX-512, as far as this CPU has them), on sleeper counts that exercise
+    /// every tile width and the gathered last block.
+    #[test]
+    fn rhs_same_bits_on_every_instruction_set() {
+        let mut arches = vec![pulp::Arch::Scalar];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if let Some(v3) = pulp::x86::V3::try_new() {
+                arches.push(pulp::Arch::V3(v3));
+            }
+            if let Some(v4) = pulp::x86::V4::try_new() {
+                arches.push(pulp::Arch::V4(v4));
+            }
+        }
+        let mut odd = TrackParams::case_a();
+        odd.n_bays = 23;
+        let mut short = TrackParams::case_a();
+        short.n_bays = 5;
+        for p in [TrackParams::case_a(), odd, short] {
+            let mut m = model(&p);
+            let n = m.dim();
+            let y: Vec<f64> = (0..n)
+                .map(|i| (((i * 7919) % 1009) as f64 / 1009.0 - 0.5) * 1e-3)
+                .collect();
+            let mut reference: Option<Vec<f64>> = None;
+            for &arch in &arches {
+                m.arch = arch;
+                let mut d = vec![0.0; n];
+                m.rhs(0.0013, &y, &mut d);
+                match &reference {
+                    None => reference = Some(d),
+                    Some(r) => {
+                        for i in 0..n {
+                            assert_eq!(d[i].to_bits(), r[i].to_bits(), "{arch:?}, component {i}");
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
