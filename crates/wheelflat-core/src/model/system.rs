@@ -396,7 +396,10 @@ fn vstore<S: pulp::Simd>(x: &mut [f64], o: usize, v: S::f64s) {
 }
 
 /// `out_r[o] = sum_i m[i * stride + o] x_r[i]` for two vectors `x_0`, `x_1` at once, in tiles of
-/// four vectors of outputs held in registers, then single vectors, then single outputs.
+/// up to six vectors of outputs held in registers (the rest of the vectors as one tile, so that
+/// a short tile rarely stands alone with a single latency-bound chain), then single outputs.
+/// Every output is one chain over `i` in order, whatever the tiling, so the bits do not depend
+/// on the vector width.
 #[inline(always)]
 fn products2<S: pulp::Simd>(
     simd: S,
@@ -429,7 +432,11 @@ fn products2<S: pulp::Simd>(
             }
         };
     }
+    tiles!(6);
+    tiles!(5);
     tiles!(4);
+    tiles!(3);
+    tiles!(2);
     tiles!(1);
     for o in o0..n {
         let (mut a, mut b) = (0.0f64, 0.0f64);
@@ -444,8 +451,8 @@ fn products2<S: pulp::Simd>(
 }
 
 /// `out[o * lanes + l] = sum_i m[i * rows + o] x[i * lanes + l]`: a column-major matrix `m`
-/// (`rows` rows) times one vector of lanes per column, in tiles of 8, 4 and single output rows
-/// whose accumulators stay in registers.
+/// (`rows` rows) times one vector of lanes per column, in tiles of 8 output rows whose
+/// accumulators stay in registers, the rest as one tile of its own size.
 // (`tiles!(1)` reads `o0 + 1 <= rows`.)
 #[allow(clippy::int_plus_one)]
 #[inline(always)]
@@ -470,7 +477,12 @@ fn lane_product<S: pulp::Simd>(simd: S, m: &[f64], rows: usize, x: &[f64], out: 
         };
     }
     tiles!(8);
+    tiles!(7);
+    tiles!(6);
+    tiles!(5);
     tiles!(4);
+    tiles!(3);
+    tiles!(2);
     tiles!(1);
 }
 
