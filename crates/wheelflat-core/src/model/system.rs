@@ -412,7 +412,7 @@ fn products2<S: pulp::Simd>(
     let (n, w) = (out0.len(), lanes::<S>());
     let mut o0 = 0;
     macro_rules! tiles {
-        ($t:literal) => {
+        ($($t:literal),*) => {$(
             while o0 + $t * w <= n {
                 let mut a = [simd.splat_f64s(0.0); $t];
                 let mut b = a;
@@ -430,14 +430,9 @@ fn products2<S: pulp::Simd>(
                 }
                 o0 += $t * w;
             }
-        };
+        )*};
     }
-    tiles!(6);
-    tiles!(5);
-    tiles!(4);
-    tiles!(3);
-    tiles!(2);
-    tiles!(1);
+    tiles!(6, 5, 4, 3, 2, 1);
     for o in o0..n {
         let (mut a, mut b) = (0.0f64, 0.0f64);
         for (i, (&x0, &x1)) in x[0].iter().zip(x[1]).enumerate() {
@@ -462,7 +457,7 @@ fn lane_product<S: pulp::Simd>(simd: S, m: &[f64], rows: usize, x: &[f64], out: 
     let ov = &mut ov[..rows];
     let mut o0 = 0;
     macro_rules! tiles {
-        ($r:literal) => {
+        ($($r:literal),*) => {$(
             while o0 + $r <= rows {
                 let mut acc = [simd.splat_f64s(0.0); $r];
                 for (&xi, col) in xv.iter().zip(m.chunks_exact(rows)) {
@@ -474,16 +469,9 @@ fn lane_product<S: pulp::Simd>(simd: S, m: &[f64], rows: usize, x: &[f64], out: 
                 ov[o0..o0 + $r].copy_from_slice(&acc);
                 o0 += $r;
             }
-        };
+        )*};
     }
-    tiles!(8);
-    tiles!(7);
-    tiles!(6);
-    tiles!(5);
-    tiles!(4);
-    tiles!(3);
-    tiles!(2);
-    tiles!(1);
+    tiles!(8, 7, 6, 5, 4, 3, 2, 1);
 }
 
 /// One vector of sleepers, `j0..j0 + lanes` of arrays with sleeper stride `stride`:
