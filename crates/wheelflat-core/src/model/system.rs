@@ -248,18 +248,16 @@ fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// Phase-space modal terms of eq. 3 without the loads: `q' = -2 zeta w q + p` (also kept as
-/// the modal velocities `qd`) and `p' = -w^2 q`. A function of its own so that the compiler
-/// sees the output slices alias nothing and vectorises the loop (at the widest instruction set
-/// the CPU has: run-time dispatch).
-#[allow(clippy::too_many_arguments)]
+/// Phase-space modal terms of eq. 3 without the loads: `q' = -2 zeta w q + p` (the modal
+/// velocities, which the support forces then read from `dq`) and `p' = -w^2 q`. A function of
+/// its own so that the compiler sees the output slices alias nothing and vectorises the loop
+/// (at the widest instruction set the CPU has: run-time dispatch).
 fn modal_terms(
     arch: pulp::Arch,
     q: &[f64],
     p: &[f64],
     two_zw: &[f64],
     w2: &[f64],
-    qd: &mut [f64],
     dq: &mut [f64],
     dp: &mut [f64],
 ) {
@@ -268,7 +266,6 @@ fn modal_terms(
         p: &'a [f64],
         two_zw: &'a [f64],
         w2: &'a [f64],
-        qd: &'a mut [f64],
         dq: &'a mut [f64],
         dp: &'a mut [f64],
     }
@@ -278,11 +275,9 @@ fn modal_terms(
         fn with_simd<S: pulp::Simd>(self, _simd: S) {
             let n = self.q.len();
             let (q, p, two_zw, w2) = (self.q, &self.p[..n], &self.two_zw[..n], &self.w2[..n]);
-            let (qd, dq, dp) = (&mut self.qd[..n], &mut self.dq[..n], &mut self.dp[..n]);
+            let (dq, dp) = (&mut self.dq[..n], &mut self.dp[..n]);
             for i in 0..n {
-                let v = -two_zw[i] * q[i] + p[i];
-                qd[i] = v;
-                dq[i] = v;
+                dq[i] = -two_zw[i] * q[i] + p[i];
                 dp[i] = -w2[i] * q[i];
             }
         }
@@ -292,7 +287,6 @@ fn modal_terms(
         p,
         two_zw,
         w2,
-        qd,
         dq,
         dp,
     });
@@ -821,8 +815,6 @@ pub struct CoupledModel {
     n_ballast: usize,
     // Work vectors.
     phi_c: Vec<f64>,
-    qd_rail: Vec<f64>,
-    qd_sl: Vec<f64>,
     /// Folded rail-at-sleeper map (see [`SleeperFold`]).
     fold: SleeperFold,
     /// Both support laws linear: the fused right-hand side applies.
@@ -927,8 +919,6 @@ impl CoupledModel {
             ballast_t,
             n_ballast,
             phi_c: vec![0.0; nr],
-            qd_rail: vec![0.0; 2 * nr],
-            qd_sl: vec![0.0; ns * nm],
             fold,
             linear_supports,
             arch: pulp::Arch::new(),
@@ -1349,12 +1339,16 @@ impl CoupledModel {
         }
         unreachable!("loop returns")
     }
-    /// Railpad and ballast forces point by point (any force law).
+    /// Railpad and ballast forces point by point (any force law), the modal velocities read
+    /// from the `q'` blocks of `dy` (written before).
     fn supports_pointwise(&mut self, y: &[f64], dy: &mut [f64]) {
         let (_, rp, sq, sp, _, _) = self.offsets();
         let (nr, nm, ns) = (self.nr, self.nm, self.ns);
         let pad = self.track.params.railpad;
         let bp = self.track.ballast_point;
+        let (qd_rail, rest) = dy.split_at_mut(rp);
+        let (rail_dp, sleepers) = rest.split_at_mut(sq - rp);
+        let (qd_sl, sl_dp) = sleepers.split_at_mut(sp - sq);
         // One sleeper's modal coordinates, velocities and loads, gathered from the state's
         // mode-major layout (work vectors of the model: nothing is allocated here).
         let [qs, qds, acc] = &mut self.one_sleeper;
@@ -1362,19 +1356,19 @@ impl CoupledModel {
             let phi = &self.track.rail_at_sleepers[j * nr..(j + 1) * nr];
             for k in 0..nm {
                 qs[k] = y[sq + k * ns + j];
-                qds[k] = self.qd_sl[k * ns + j];
+                qds[k] = qd_sl[k * ns + j];
             }
             acc.fill(0.0);
             for r in 0..2 {
                 let (ur, vr) = dot2(
                     phi,
                     &y[r * nr..(r + 1) * nr],
-                    &self.qd_rail[r * nr..(r + 1) * nr],
+                    &qd_rail[r * nr..(r + 1) * nr],
                 );
                 let seat = &self.seat[r * nm..(r + 1) * nm];
                 let (us, vs) = dot2(seat, qs, qds);
                 let p = pad.force(ur - us, vr - vs);
-                axpy(-p, phi, &mut dy[rp + r * nr..rp + (r + 1) * nr]);
+                axpy(-p, phi, &mut rail_dp[r * nr..(r + 1) * nr]);
                 axpy(p, seat, acc);
             }
             for b in 0..self.n_ballast {
@@ -1384,7 +1378,7 @@ impl CoupledModel {
                 axpy(-f, psi, acc);
             }
             for k in 0..nm {
-                dy[sp + k * ns + j] += acc[k];
+                sl_dp[k * ns + j] += acc[k];
             }
         }
     }
@@ -1392,10 +1386,14 @@ impl CoupledModel {
     /// The sleepers' right-hand side and the pads' loads on the rails for linear laws: the
     /// sleeper modal terms with an exact rewrite of [`Self::supports_pointwise`] (`P = k_p (u_r -
     /// u_s) + c_p (v_r - v_s)` is a linear functional of `z = k_p q + c_p q'`, one product per
-    /// point instead of two), the rail side on the folded harmonics.
+    /// point instead of two), the rail side on the folded harmonics; the rail's modal
+    /// velocities read from the `q'` block of `dy` (written before).
     fn supports_linear(&mut self, y: &[f64], dy: &mut [f64]) {
         let (_, rp, sq, sp, _, _) = self.offsets();
         let (nr, nm, ns) = (self.nr, self.nm, self.ns);
+        let (qd_rail, rest) = dy.split_at_mut(rp);
+        let (rail_dp, sleepers) = rest.split_at_mut(sq - rp);
+        let (dq, dp) = sleepers[..sp - sq + ns * nm].split_at_mut(sp - sq);
         let pad = self.track.params.railpad;
         let bp = self.track.ballast_point;
         let (kp, cp, kb, cb) = (pad.stiffness, pad.damping, bp.stiffness, bp.damping);
@@ -1406,7 +1404,7 @@ impl CoupledModel {
         for r in 0..2 {
             let fq = &mut self.fq[r * nf..(r + 1) * nf];
             let q = &y[r * nr..(r + 1) * nr];
-            let qd = &self.qd_rail[r * nr..(r + 1) * nr];
+            let qd = &qd_rail[r * nr..(r + 1) * nr];
             for run in &fold.runs {
                 let m = run.m0..run.m0 + run.len;
                 let src = fold.weight[m.clone()].iter().zip(&q[m.clone()]).zip(&qd[m]);
@@ -1422,7 +1420,6 @@ impl CoupledModel {
         let (fq0, fq1) = self.fq[..2 * nf].split_at(nf);
         let (fg0, fg1) = self.fg[..2 * nf].split_at_mut(nf);
         let (seat0, seat1) = self.seat.split_at(nm);
-        let (dq, dp) = dy[sq..sp + ns * nm].split_at_mut(ns * nm);
         self.arch.dispatch(SleeperPass {
             ns,
             consts: SleeperConsts {
@@ -1447,7 +1444,7 @@ impl CoupledModel {
         // Unfold the pad loads onto the rail modes: f_m = -sign_m W_m (S^T P)_{i_m}.
         for r in 0..2 {
             let fg = &self.fg[r * nf..(r + 1) * nf];
-            let out = &mut dy[rp + r * nr..rp + (r + 1) * nr];
+            let out = &mut rail_dp[r * nr..(r + 1) * nr];
             for run in &fold.runs {
                 let m = run.m0..run.m0 + run.len;
                 let dst = out[m.clone()].iter_mut().zip(&fold.weight[m]);
@@ -1487,7 +1484,6 @@ impl OdeSystem for CoupledModel {
                 &y[rp..rp + nr2],
                 &self.rail_2zw,
                 &self.rail_w2,
-                &mut self.qd_rail,
                 dq,
                 &mut rest[..nr2],
             );
@@ -1502,7 +1498,6 @@ impl OdeSystem for CoupledModel {
                 &y[sp..sp + nsm],
                 &self.sl_2zw_all,
                 &self.sl_w2_all,
-                &mut self.qd_sl,
                 dq,
                 dp,
             );
@@ -1553,7 +1548,7 @@ mod fused_tests {
         short.n_bays = 8;
         let mut coarse = TrackParams::case_b();
         coarse.rail_max_frequency = 300.0;
-        // 23 sleepers: every block width of the lane-wise pass (16, 4, 1).
+        // 23 sleepers: full vectors of sleepers and a gathered last block at every width.
         let mut odd = TrackParams::case_a();
         odd.n_bays = 23;
         for p in [TrackParams::case_a(), short, coarse, odd] {
