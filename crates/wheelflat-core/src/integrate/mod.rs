@@ -647,7 +647,6 @@ mod tests {
         };
         let run = |partial: bool| {
             let mut out = Vec::new();
-            let mut starts = vec![[0.0; 4]];
             rk45(
                 &mut TwoOsc { partial },
                 0.0,
@@ -655,7 +654,7 @@ mod tests {
                 &times,
                 &opts,
                 |_, _, _, y| out.push([y[0], y[1], y[2], y[3]]),
-                |_, _, y| starts.push([y[0], y[1], y[2], y[3]]),
+                |_, _, _| {},
             )
             .expect("rk45");
             out
