@@ -2,6 +2,7 @@
 # Sections are kept apart by topic; keep each in sync with crates/wheelflat-py/src/<topic>.rs.
 
 __version__: str
+TABLE_COLUMNS: list[str]
 
 class WheelflatError(Exception): ...
 class ConvergenceError(WheelflatError): ...

@@ -273,18 +273,9 @@ class ContactTable:
         return cls(positions, forces, arrays, meta)
 
 
-# The per-entry arrays of a table file, besides its positions and forces.
-_ARRAYS = (
-    "approach",
-    "contact_area",
-    "peak_pressure",
-    "pca_dx",
-    "pca_dy",
-    "pca_x0",
-    "pca_y0",
-    "iterations",
-    "solves",
-)
+# The per-entry arrays of a table file, besides its positions and forces: those the core's
+# table solve returns.
+_ARRAYS = tuple(_core.TABLE_COLUMNS)
 
 
 def _material(E, nu, E_rail, nu_rail) -> dict[str, float]:

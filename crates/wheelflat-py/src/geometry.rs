@@ -282,7 +282,9 @@ fn flat_contact_table<'py>(
     let inner = &flat.inner;
     let rows = py_result(without_gil(py, || contact_table(inner, pos, frc, &opts)))?;
     let (np_, nf) = (pos.len(), frc.len());
-    let mut cols: Vec<Vec<f64>> = (0..9).map(|_| Vec::with_capacity(np_ * nf)).collect();
+    let mut cols: Vec<Vec<f64>> = (0..TABLE_COLUMNS.len())
+        .map(|_| Vec::with_capacity(np_ * nf))
+        .collect();
     for (row, &s) in rows.into_iter().zip(pos) {
         let row = row.map_err(|e| {
             let msg = format!("at flat position s = {s} m: {e}");
@@ -320,19 +322,8 @@ fn flat_contact_table<'py>(
             }
         }
     }
-    let names = [
-        "approach",
-        "contact_area",
-        "peak_pressure",
-        "pca_dx",
-        "pca_dy",
-        "pca_x0",
-        "pca_y0",
-        "iterations",
-        "solves",
-    ];
     let d = PyDict::new(py);
-    for (name, col) in names.iter().zip(cols) {
+    for (name, col) in TABLE_COLUMNS.iter().zip(cols) {
         d.set_item(*name, col.into_pyarray(py).reshape([np_, nf])?)?;
     }
     Ok(d)
@@ -386,7 +377,22 @@ fn flat_contact<'py>(
     Ok(d)
 }
 
+/// The per-entry arrays of a contact table, in the order of [`flat_contact_table`]'s values
+/// (exported to Python as `TABLE_COLUMNS`: the table files store the same set).
+const TABLE_COLUMNS: [&str; 9] = [
+    "approach",
+    "contact_area",
+    "peak_pressure",
+    "pca_dx",
+    "pca_dy",
+    "pca_x0",
+    "pca_y0",
+    "iterations",
+    "solves",
+];
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("TABLE_COLUMNS", TABLE_COLUMNS.to_vec())?;
     m.add_class::<FlatGeometry>()?;
     m.add_function(wrap_pyfunction!(flat_contact_table, m)?)?;
     m.add_function(wrap_pyfunction!(flat_contact, m)?)?;
