@@ -105,7 +105,9 @@ pub fn influence_matrix(grid: &Grid, e_star: f64) -> Result<Mat<f64>> {
 /// A 2-D circulant convolution of size `mx x my` applied to `nx x ny` fields (`mx >= nx`,
 /// `my >= ny`): the input is zero-padded, the output cropped. The circulant is even in both
 /// directions, so its spectrum is real. Real FFTs along y (the contiguous axis), then, per column
-/// of the transposed spectrum, complex FFT along x, multiplication and inverse FFT.
+/// of the transposed spectrum, complex FFT along x, multiplication and inverse FFT; or, for a
+/// zero-padded convolution of few rows, the x direction as a direct product on the row spectra
+/// ([`Circulant::apply_direct_x`]).
 ///
 /// Large transforms split their rows and columns over the rayon pool. Every row and column is
 /// transformed by the same code whichever thread runs it, and nothing is summed across rows, so the
@@ -122,13 +124,34 @@ struct Circulant {
     fwd: Arc<dyn Fft<f64>>,
     inv: Arc<dyn Fft<f64>>,
     parallel: bool,
+    /// For small grids, the x direction as a direct product: row `d` (`d < nx`) holds the
+    /// circulant's x-offset `d` at every y frequency, `[K(d, c) for c < nc, 0..., the same
+    /// again]` over [`Circulant::planar_len`] values (see [`Circulant::apply_direct_x`]).
+    direct_x: Option<(Vec<f64>, usize)>,
+    /// Instruction set of the direct product (the widest the CPU has; tests choose others).
+    arch: pulp::Arch,
 }
+
+/// Largest number of rows for which the zero-padded convolution does the x direction as a direct
+/// product in the y-frequency domain instead of column transforms. Measured on one 24 x 24
+/// padded product: 7.6 -> 5.5 us (one CG solve 178 -> 137 us); at 32 x 32 about even. The
+/// unpadded preconditioner keeps its column transforms (length `nx` only: there the direct
+/// product was slower, 3.6 -> 4.0 us).
+const DIRECT_X_MAX_ROWS: usize = 32;
 
 /// Block size of the transpositions (complex values: two cache lines).
 const TILE: usize = 8;
 
 /// Padded sizes from which a transform is split over threads (below, the split costs more).
 const PARALLEL_MIN_POINTS: usize = 1 << 15;
+
+/// A zeroed buffer of `len` doubles whose data starts on a 64-byte boundary (whole vectors
+/// never straddle a cache line): the vector and the offset of its aligned part.
+fn aligned_zeros(len: usize) -> (Vec<f64>, usize) {
+    let v = vec![0.0; len + 8];
+    let off = v.as_ptr().align_offset(64).min(8);
+    (v, off)
+}
 
 /// Work buffers of one [`Circulant`].
 struct CircScratch {
@@ -139,6 +162,11 @@ struct CircScratch {
     spec: Vec<Complex<f64>>,
     rscratch: Vec<Complex<f64>>,
     cscratch: Vec<Complex<f64>>,
+    /// Row spectra split into real and imaginary parts, `nx` rows of
+    /// [`Circulant::planar_len`] (direct x product only), and the product; each with the
+    /// offset of its 64-byte aligned start.
+    planar_in: (Vec<f64>, usize),
+    planar_out: (Vec<f64>, usize),
     /// Never split the transforms over threads (set inside parallel batches: the problems are
     /// the parallel work there, and nested splitting only adds synchronisation).
     serial: bool,
@@ -166,6 +194,8 @@ impl Circulant {
             fwd: cp.plan_fft_forward(mx),
             inv: cp.plan_fft_inverse(mx),
             parallel: false,
+            direct_x: None,
+            arch: pulp::Arch::new(),
         };
         // The spectrum of the first column: transform it with a unit "spectrum" and no inverse.
         let mut s = c.scratch();
@@ -192,17 +222,58 @@ impl Circulant {
         c.nx = nx;
         c.ny = ny;
         c.parallel = mx * my >= PARALLEL_MIN_POINTS;
+        if nx <= DIRECT_X_MAX_ROWS && mx >= 2 * nx {
+            c.direct_x = Some(c.x_offsets(&mut s));
+        }
         c
+    }
+
+    /// Values per row of the planar spectra: the `nc` real parts padded to a multiple of 8
+    /// (whole vectors on every instruction set), then as many imaginary parts.
+    fn planar_len(&self) -> usize {
+        2 * (self.my / 2 + 1).next_multiple_of(8)
+    }
+
+    /// The table of [`Circulant::direct_x`]: the unnormalised inverse x transform of each
+    /// spectrum column, `K(d, c) = sum_k S(k, c) exp(2 pi i k d / mx)`, real because the
+    /// circulant is even in x (so `K(d) = K(mx - d)`, and an output row `i` sees input row `k`
+    /// through `K(|i - k|)`).
+    fn x_offsets(&self, s: &mut CircScratch) -> (Vec<f64>, usize) {
+        let (nx, mx) = (self.nx, self.mx);
+        let nc = self.my / 2 + 1;
+        let len = self.planar_len();
+        let half = len / 2;
+        let (mut buf, off) = aligned_zeros(nx * len);
+        let table = &mut buf[off..off + nx * len];
+        let mut col = vec![Complex::default(); mx];
+        for c in 0..nc {
+            for (z, &k) in col.iter_mut().zip(&self.spectrum[c * mx..(c + 1) * mx]) {
+                *z = Complex::new(k, 0.0);
+            }
+            self.inv.process_with_scratch(&mut col, &mut s.cscratch);
+            for (d, z) in col.iter().take(nx).enumerate() {
+                table[d * len + c] = z.re;
+                table[d * len + half + c] = z.re;
+            }
+        }
+        (buf, off)
     }
 
     fn scratch(&self) -> CircScratch {
         let nc = self.my / 2 + 1;
+        let planar = if self.direct_x.is_some() {
+            self.nx * self.planar_len()
+        } else {
+            0
+        };
         CircScratch {
             row_real: vec![0.0; self.my],
             rows: vec![Complex::default(); self.mx * nc],
             spec: vec![Complex::default(); nc * self.mx],
             rscratch: vec![Complex::default(); self.rscratch_len()],
             cscratch: vec![Complex::default(); self.cscratch_len()],
+            planar_in: aligned_zeros(planar),
+            planar_out: aligned_zeros(planar),
             serial: false,
         }
     }
@@ -277,7 +348,70 @@ impl Circulant {
         }
     }
 
+    /// The x direction as a direct product in the y-frequency domain: real FFTs of the rows,
+    /// then for every output row `i` the sum over input rows `k` of `K(|i - k|, c)` times row
+    /// `k`'s spectrum (real times complex, on planar real and imaginary parts: whole vectors
+    /// across the frequencies, no transposition), then inverse real FFTs of the rows. The same
+    /// linear convolution as the column transforms, at `nx^2` row products instead of
+    /// `2 nc` transforms of length `mx` and two transpositions: cheaper for few rows.
+    fn apply_direct_x(&self, table: &[f64], p: &[f64], out: &mut [f64], s: &mut CircScratch) {
+        let (nx, ny, my) = (self.nx, self.ny, self.my);
+        let nc = my / 2 + 1;
+        let len = self.planar_len();
+        let half = len / 2;
+        let (planar_in, planar_out) = (&mut s.planar_in, &mut s.planar_out);
+        let planar_in = &mut planar_in.0[planar_in.1..planar_in.1 + nx * len];
+        let planar_out = &mut planar_out.0[planar_out.1..planar_out.1 + nx * len];
+        let mut live = [false; DIRECT_X_MAX_ROWS];
+        for (i, row) in p.chunks_exact(ny).take(nx).enumerate() {
+            // A row of zeros has a zero spectrum: it is skipped in the product.
+            if row.iter().all(|&v| v == 0.0) {
+                continue;
+            }
+            live[i] = true;
+            s.row_real[..ny].copy_from_slice(row);
+            s.row_real[ny..].fill(0.0);
+            let spec = &mut s.rows[..nc];
+            // Lengths are fixed by construction, so the transform cannot fail.
+            let _ = self
+                .r2c
+                .process_with_scratch(&mut s.row_real, spec, &mut s.rscratch);
+            let (re, im) = planar_in[i * len..(i + 1) * len].split_at_mut(half);
+            for ((r, m), z) in re.iter_mut().zip(im.iter_mut()).zip(spec.iter()) {
+                *r = z.re;
+                *m = z.im;
+            }
+        }
+        self.arch.dispatch(DirectX {
+            table,
+            input: planar_in,
+            live: &live[..nx],
+            out: planar_out,
+            len,
+        });
+        for (src, out_row) in planar_out.chunks_exact(len).zip(out.chunks_exact_mut(ny)) {
+            let spec = &mut s.rows[..nc];
+            let (re, im) = src.split_at(half);
+            for ((z, &r), &m) in spec.iter_mut().zip(re).zip(im) {
+                *z = Complex::new(r, m);
+            }
+            // The result is real: the DC (and Nyquist) bins have zero imaginary part.
+            spec[0].im = 0.0;
+            if my % 2 == 0 {
+                spec[nc - 1].im = 0.0;
+            }
+            let _ = self
+                .c2r
+                .process_with_scratch(spec, &mut s.row_real, &mut s.rscratch);
+            out_row.copy_from_slice(&s.row_real[..ny]);
+        }
+    }
+
     fn apply(&self, p: &[f64], out: &mut [f64], s: &mut CircScratch) {
+        if let Some((table, off)) = &self.direct_x {
+            self.apply_direct_x(&table[*off..], p, out, s);
+            return;
+        }
         let (nx, ny, mx, my) = (self.nx, self.ny, self.mx, self.my);
         let nc = my / 2 + 1;
         self.forward(p, s);
@@ -345,6 +479,95 @@ impl Circulant {
             {
                 rows_ifft(b, src, dst, &mut s.row_real, &mut s.rscratch);
             }
+        }
+    }
+}
+
+/// The product of [`Circulant::apply_direct_x`]: `out[i] = sum over live k of T[|i - k|] * in[k]`
+/// on rows of `len` values (a multiple of 8), dispatched to the widest instruction set. Each
+/// output value is one chain of fused multiply-adds over `k` in order, whatever the vector width
+/// and tiling: the same bits everywhere.
+struct DirectX<'a> {
+    table: &'a [f64],
+    input: &'a [f64],
+    live: &'a [bool],
+    out: &'a mut [f64],
+    len: usize,
+}
+
+/// Row `r` of `len` values of `x`, as vectors.
+#[inline(always)]
+fn vrow<S: pulp::Simd>(x: &[f64], r: usize, len: usize) -> &[S::f64s] {
+    S::as_simd_f64s(&x[r * len..][..len]).0
+}
+
+impl pulp::WithSimd for DirectX<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
+        let DirectX {
+            table,
+            input,
+            live,
+            out,
+            len,
+        } = self;
+        let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
+        let nv = len / lanes;
+        let mut rows = [0usize; DIRECT_X_MAX_ROWS];
+        let mut nl = 0;
+        for (k, _) in live.iter().enumerate().filter(|(_, &l)| l) {
+            rows[nl] = k;
+            nl += 1;
+        }
+        let rows = &rows[..nl];
+        let nx = live.len();
+        // Output rows in pairs (each input row's vectors loaded once for both), in tiles of 8,
+        // 4, 2 and 1 vectors held in registers over the whole sum.
+        let mut i = 0;
+        while i < nx {
+            let pair = i + 1 < nx;
+            let mut v0 = 0;
+            macro_rules! tile {
+                ($w:expr) => {
+                    while nv - v0 >= $w {
+                        let mut a0 = [simd.splat_f64s(0.0); $w];
+                        let mut a1 = [simd.splat_f64s(0.0); $w];
+                        for &k in rows {
+                            let x: &[S::f64s; $w] =
+                                vrow::<S>(input, k, len)[v0..v0 + $w].try_into().unwrap();
+                            let t0: &[S::f64s; $w] = vrow::<S>(table, i.abs_diff(k), len)
+                                [v0..v0 + $w]
+                                .try_into()
+                                .unwrap();
+                            for v in 0..$w {
+                                a0[v] = simd.mul_add_f64s(t0[v], x[v], a0[v]);
+                            }
+                            if pair {
+                                let t1: &[S::f64s; $w] = vrow::<S>(table, (i + 1).abs_diff(k), len)
+                                    [v0..v0 + $w]
+                                    .try_into()
+                                    .unwrap();
+                                for v in 0..$w {
+                                    a1[v] = simd.mul_add_f64s(t1[v], x[v], a1[v]);
+                                }
+                            }
+                        }
+                        let o0 = S::as_mut_simd_f64s(&mut out[i * len..][..len]).0;
+                        o0[v0..v0 + $w].copy_from_slice(&a0);
+                        if pair {
+                            let o1 = S::as_mut_simd_f64s(&mut out[(i + 1) * len..][..len]).0;
+                            o1[v0..v0 + $w].copy_from_slice(&a1);
+                        }
+                        v0 += $w;
+                    }
+                };
+            }
+            tile!(8);
+            tile!(4);
+            tile!(2);
+            tile!(1);
+            i += 2;
         }
     }
 }
@@ -480,7 +703,19 @@ mod tests {
 
     #[test]
     fn fft_matches_dense() {
-        for &(nx, ny) in &[(1, 1), (1, 5), (4, 1), (5, 7), (8, 6)] {
+        // Up to DIRECT_X_MAX_ROWS rows the x direction is the direct product, above it the
+        // column transforms: both against the dense matrix.
+        assert!(Kernel::new(Grid::new(8, 6, 1e-3, 0.7e-3).unwrap(), 1e11)
+            .unwrap()
+            .conv
+            .direct_x
+            .is_some());
+        assert!(Kernel::new(Grid::new(40, 3, 1e-3, 0.7e-3).unwrap(), 1e11)
+            .unwrap()
+            .conv
+            .direct_x
+            .is_none());
+        for &(nx, ny) in &[(1, 1), (1, 5), (4, 1), (5, 7), (8, 6), (40, 3)] {
             let grid = Grid::new(nx, ny, 1e-3, 0.7e-3).unwrap();
             let a = influence_matrix(&grid, 1e11).unwrap();
             for r in 0..grid.len() {
@@ -493,8 +728,16 @@ mod tests {
             }
             let k = Kernel::new(grid, 1e11).unwrap();
             let mut s = k.scratch();
+            // Pressures with the first and last rows empty (the direct product skips them).
             let p: Vec<f64> = (0..grid.len())
-                .map(|i| ((i * 7919) % 13) as f64 * 1e6)
+                .map(|i| {
+                    let row = i / ny;
+                    if nx > 2 && (row == 0 || row == nx - 1) {
+                        0.0
+                    } else {
+                        ((i * 7919) % 13) as f64 * 1e6
+                    }
+                })
                 .collect();
             let mut out = vec![0.0; grid.len()];
             k.apply(&p, &mut out, &mut s);
@@ -553,6 +796,44 @@ mod tests {
         k.add_sparse(&pairs, &mut direct);
         for (x, y) in a1.iter().zip(&direct) {
             assert!((x - y).abs() < 1e-11 * y.abs());
+        }
+    }
+
+    /// The direct product gives the same bits on the scalar, AVX2 and AVX-512 paths (those the
+    /// CPU has), on row lengths of 16 to 144 values (tiles of every width on some path).
+    #[test]
+    fn direct_product_same_bits_on_every_instruction_set() {
+        let mut arches = vec![pulp::Arch::Scalar];
+        #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+        {
+            if let Some(v3) = pulp::x86::V3::try_new() {
+                arches.push(pulp::Arch::V3(v3));
+            }
+            if let Some(v4) = pulp::x86::V4::try_new() {
+                arches.push(pulp::Arch::V4(v4));
+            }
+        }
+        for &(nx, ny) in &[(3, 2), (7, 9), (24, 24), (13, 64), (32, 30)] {
+            let grid = Grid::new(nx, ny, 1e-4, 1.3e-4).unwrap();
+            let mut k = Kernel::new(grid, 1e11).unwrap();
+            let p: Vec<f64> = (0..grid.len())
+                .map(|i| ((i * 7919) % 17) as f64 * 1e6 - 3e6)
+                .collect();
+            let mut results = Vec::new();
+            for &arch in &arches {
+                k.conv.arch = arch;
+                let mut s = k.scratch();
+                let mut out = vec![0.0; grid.len()];
+                k.apply(&p, &mut out, &mut s);
+                results.push(out);
+            }
+            for r in &results[1..] {
+                let same = r
+                    .iter()
+                    .zip(&results[0])
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(same, "{nx} x {ny}");
+            }
         }
     }
 }
