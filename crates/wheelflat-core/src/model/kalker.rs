@@ -27,8 +27,10 @@
 //! In the dynamics the rail's residual flexibility is a spring in series with the contact: the
 //! law answers that series problem directly ([`ContactLaw::series_force`]) by one solve on the
 //! kept PCA with the spring as a uniform term of the influence coefficients
-//! ([`NormalSolver::solve_series`]); when the PCA must be refitted it declines, and the caller
-//! iterates on the plain law (which refits).
+//! ([`NormalSolver::solve_series`]). When the kept PCA no longer fits, the law refits it at the
+//! contact's own approach estimated from the last force, and solves the series problem on the new
+//! PCA; only if that does not fit either does it decline, and the caller iterates on the plain
+//! law (which refits).
 //!
 //! A failed solve makes the force NaN and is reported by [`ContactLaw::failure`], which the
 //! driver returns as the run's error.
@@ -171,6 +173,18 @@ impl State {
         if let Some((f, _)) = self.warm_solve(flat, s, delta, None, opts)? {
             return Ok(f);
         }
+        self.refit(flat, s, delta, opts)
+    }
+
+    /// A full fitted solve at the compression `delta`; its PCA and pressures become the warm
+    /// start of both contexts. Returns the force.
+    fn refit(
+        &mut self,
+        flat: &WheelFlat,
+        s: f64,
+        delta: f64,
+        opts: &FlatContactOptions,
+    ) -> Result<f64> {
         self.refits += 1;
         let fit = self.solver.solve_approach(flat, s, delta, None)?;
         let grid = Grid::new(fit.pca.nx, fit.pca.ny, fit.pca.dx, fit.pca.dy)?;
@@ -276,8 +290,9 @@ impl ContactLaw for KalkerContact {
     }
 
     /// One solve of the series problem on the kept PCA (the spring as a uniform influence
-    /// term); `None` (the caller iterates on [`ContactLaw::force`], which refits the PCA) when
-    /// there is no fitted PCA yet or it no longer fits the contact.
+    /// term), or, when the PCA no longer fits, on one refitted at the estimated approach; `None`
+    /// (the caller iterates on [`ContactLaw::force`], which refits the PCA) when the refitted PCA
+    /// does not fit the series solution either.
     fn series_force(&self, d0: f64, s: f64, g: f64) -> Option<(f64, f64)> {
         if d0 <= 0.0 || s.is_nan() || s.abs() > self.near {
             return None;
@@ -288,7 +303,7 @@ impl ContactLaw for KalkerContact {
         if st.error.is_some() {
             return Some((f64::NAN, d0));
         }
-        match st.warm_solve(&self.flat, s, d0, Some(g), &self.opts) {
+        let attempt = |st: &mut State| match st.warm_solve(&self.flat, s, d0, Some(g), &self.opts) {
             Ok(Some(r)) => {
                 st.solves += 1;
                 Some(r)
@@ -299,7 +314,25 @@ impl ContactLaw for KalkerContact {
                 st.error = Some(e);
                 Some((f64::NAN, d0))
             }
+        };
+        if let Some(r) = attempt(&mut st) {
+            return Some(r);
         }
+        // The kept PCA no longer fits: refit it at the contact's own approach estimated from
+        // the last force through the spring (the total when that is not positive), then solve
+        // the series problem on it. Should the new PCA not fit the series solution either, the
+        // caller iterates on the plain law.
+        let c = st.context;
+        let own = match st.warm.as_ref() {
+            Some(w) if d0 - g * w.force[c] > 0.0 => d0 - g * w.force[c],
+            _ => d0,
+        };
+        st.solves += 1;
+        if let Err(e) = st.refit(&self.flat, s, own, &self.opts) {
+            st.error = Some(e);
+            return Some((f64::NAN, d0));
+        }
+        attempt(&mut st)
     }
 
     fn failure(&self) -> Option<Error> {
