@@ -16,7 +16,7 @@ use wheelflat_core::integrate::IntegrationStats;
 use wheelflat_core::model::contact::{combined_modulus, hertz_constant};
 use wheelflat_core::model::{
     simulate, ContactLaw, ForceTable, Hertz, Integrator, KalkerContact, PowerLawTable, RunSettings,
-    SampledIrregularity,
+    SampledIrregularity, IN_LOOP_PCA_MARGIN,
 };
 use wheelflat_core::track::{
     RailSection, SleeperModel, SleeperParams, Support, SupportLaw, TrackModel, TrackParams,
@@ -400,6 +400,7 @@ fn kalker_law(d: &Bound<'_, PyDict>, flat: Option<&FlatGeometry>) -> PyResult<Ar
         nx: u(d, "nx")?,
         ny: u(d, "ny")?,
         e_star: f(d, "e_star")?,
+        margin: IN_LOOP_PCA_MARGIN,
         ..FlatContactOptions::default()
     };
     opts.solve.tol = f(d, "tol")?;

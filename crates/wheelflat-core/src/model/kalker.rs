@@ -41,6 +41,15 @@ use crate::error::{check_non_negative, Error, Result};
 use crate::geometry::{FlatContactOptions, FlatContactSolver, Pca, WheelFlat};
 use std::sync::Mutex;
 
+/// Relative margin of the in-loop PCA around the contact ([`FlatContactOptions::margin`] of the
+/// runs' law; the tables keep the tighter default). Growth of the contact to the PCA border is
+/// what makes most refits (a full solve wasted on the old PCA, then the fit), so room to grow
+/// pays; the resolution lost is small. Measured on the 50 km/h Case A run of the fresh flat,
+/// 24 x 24, against the same run on 48 x 48: margin 0.04 gives 117 refits and a largest force
+/// difference of 0.75 % (rms 68 N), 0.2 gives 58 refits and 0.74 % (rms 63 N), 0.3 gives 43
+/// refits but 0.93 % (rms 93 N).
+pub const IN_LOOP_PCA_MARGIN: f64 = 0.2;
+
 /// The fitted PCA shared by the evaluation contexts, with each context's last pressures.
 struct Warm {
     pca: Pca,

@@ -26,7 +26,7 @@ use crate::track::TrackModel;
 use crate::vehicle::Vehicle;
 pub use contact::{ContactLaw, ForceTable, Hertz, PowerLawTable};
 pub use irregularity::SampledIrregularity;
-pub use kalker::KalkerContact;
+pub use kalker::{KalkerContact, IN_LOOP_PCA_MARGIN};
 use std::sync::Arc;
 pub use system::{ContactPoint, CoupledModel};
 
