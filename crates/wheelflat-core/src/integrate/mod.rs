@@ -249,9 +249,15 @@ fn stage<const K: usize>(out: &mut [f64], y: &[f64], h: f64, a: [f64; K], k: [&[
     pulp::Arch::new().dispatch(Op { out, y, h, a, k });
 }
 
-/// `sum_i (e_i / (atol_i + rtol max(|y_i|, |y_new,i|)))^2` with `e = h (c . k)`, in four
-/// interleaved lanes combined in a fixed order (vectorised, and the same bits on every run and
-/// instruction set).
+/// Fixed number of partial sums of [`error_sum`]: lane `l` takes the elements `i = l mod 8` of
+/// the whole blocks of eight (one AVX-512 vector, two AVX2 vectors or eight scalars), so the order
+/// of the additions, and the bits, are the same whatever the vector width.
+const ERROR_LANES: usize = 8;
+
+/// `sum_i (e_i / (atol_i + rtol max(|y_i|, |y_new,i|)))^2` with `e = h (c . k)` (products and
+/// sums left to right, no fused multiply-adds), in [`ERROR_LANES`] partial sums combined in a
+/// fixed order, the elements after the last whole block added to the first: vectorised at the
+/// widest instruction set the CPU has, with the same bits on every one.
 fn error_sum(
     h: f64,
     c: [f64; 6],
@@ -261,61 +267,7 @@ fn error_sum(
     y: &[f64],
     yn: &[f64],
 ) -> f64 {
-    struct Op<'a> {
-        h: f64,
-        c: [f64; 6],
-        k: [&'a [f64]; 6],
-        atol: &'a [f64],
-        rtol: f64,
-        y: &'a [f64],
-        yn: &'a [f64],
-    }
-    #[inline(always)]
-    fn term(h: f64, c: &[f64; 6], k: &[&[f64]; 6], sc: f64, i: usize) -> f64 {
-        let e = h
-            * (c[0] * k[0][i]
-                + c[1] * k[1][i]
-                + c[2] * k[2][i]
-                + c[3] * k[3][i]
-                + c[4] * k[4][i]
-                + c[5] * k[5][i]);
-        let r = e / sc;
-        r * r
-    }
-    impl pulp::WithSimd for Op<'_> {
-        type Output = f64;
-        #[inline(always)]
-        fn with_simd<S: pulp::Simd>(self, _simd: S) -> f64 {
-            let Op {
-                h,
-                c,
-                k,
-                atol,
-                rtol,
-                y,
-                yn,
-            } = self;
-            let n = y.len();
-            let (atol, yn) = (&atol[..n], &yn[..n]);
-            let k = k.map(|v| &v[..n]);
-            let scale = |i: usize| atol[i] + rtol * y[i].abs().max(yn[i].abs());
-            // Four fixed lanes written out: a lane helper taking a closure (as the CG's `sums`)
-            // was not inlined into the dispatched code here, which cost more than the loop.
-            let mut acc = [0.0f64; 4];
-            let mut i = 0;
-            while i + 4 <= n {
-                for (l, a) in acc.iter_mut().enumerate() {
-                    *a += term(h, &c, &k, scale(i + l), i + l);
-                }
-                i += 4;
-            }
-            for j in i..n {
-                acc[0] += term(h, &c, &k, scale(j), j);
-            }
-            (acc[0] + acc[1]) + (acc[2] + acc[3])
-        }
-    }
-    pulp::Arch::new().dispatch(Op {
+    pulp::Arch::new().dispatch(ErrorSum {
         h,
         c,
         k,
@@ -324,6 +276,85 @@ fn error_sum(
         y,
         yn,
     })
+}
+
+/// The operation of [`error_sum`], for the run-time dispatch.
+struct ErrorSum<'a> {
+    h: f64,
+    c: [f64; 6],
+    k: [&'a [f64]; 6],
+    atol: &'a [f64],
+    rtol: f64,
+    y: &'a [f64],
+    yn: &'a [f64],
+}
+
+impl pulp::WithSimd for ErrorSum<'_> {
+    type Output = f64;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> f64 {
+        let ErrorSum {
+            h,
+            c,
+            k,
+            atol,
+            rtol,
+            y,
+            yn,
+        } = self;
+        let n = y.len();
+        let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
+        // Whole vectors per block of ERROR_LANES elements (a width that does not divide it
+        // falls back to the scalar loop below: no such instruction set is dispatched).
+        let per = if ERROR_LANES % lanes == 0 {
+            ERROR_LANES / lanes
+        } else {
+            0
+        };
+        let whole = if per > 0 {
+            n / ERROR_LANES * ERROR_LANES
+        } else {
+            0
+        };
+        let (atol, yn) = (&atol[..n], &yn[..n]);
+        let k = k.map(|v| &v[..n]);
+        let vh = simd.splat_f64s(h);
+        let vr = simd.splat_f64s(rtol);
+        let vc = c.map(|v| simd.splat_f64s(v));
+        let load = |x: &[f64], o: usize| S::as_simd_f64s(&x[o..o + lanes]).0[0];
+        let mut acc = [simd.splat_f64s(0.0); ERROR_LANES];
+        let mut b = 0;
+        while b < whole {
+            for (v, a) in acc.iter_mut().enumerate().take(per) {
+                let o = b + v * lanes;
+                let mut s = simd.mul_f64s(vc[0], load(k[0], o));
+                for j in 1..6 {
+                    s = simd.add_f64s(s, simd.mul_f64s(vc[j], load(k[j], o)));
+                }
+                let e = simd.mul_f64s(vh, s);
+                let m = simd.max_f64s(simd.abs_f64s(load(y, o)), simd.abs_f64s(load(yn, o)));
+                let sc = simd.add_f64s(load(atol, o), simd.mul_f64s(vr, m));
+                let r = simd.div_f64s(e, sc);
+                *a = simd.add_f64s(*a, simd.mul_f64s(r, r));
+            }
+            b += ERROR_LANES;
+        }
+        let mut part = [0.0f64; ERROR_LANES];
+        for (v, a) in acc.iter().enumerate().take(per) {
+            S::as_mut_simd_f64s(&mut part[v * lanes..(v + 1) * lanes]).0[0] = *a;
+        }
+        for i in whole..n {
+            let mut s = c[0] * k[0][i];
+            for j in 1..6 {
+                s += c[j] * k[j][i];
+            }
+            let e = h * s;
+            let sc = atol[i] + rtol * y[i].abs().max(yn[i].abs());
+            let r = e / sc;
+            part[0] += r * r;
+        }
+        ((part[0] + part[1]) + (part[2] + part[3])) + ((part[4] + part[5]) + (part[6] + part[7]))
+    }
 }
 
 /// Coefficients of the continuous extension over one step, from `y`, `y_new` and the stages
@@ -806,5 +837,59 @@ mod tests {
             |_, _, _| {},
         );
         assert!(matches!(e, Err(Error::Integration { .. })));
+    }
+
+    /// The error norm's sum: the same bits on the scalar, AVX2 and AVX-512 paths (those the CPU
+    /// has), equal to a plain loop over eight partial sums taken by index (to rounding of the
+    /// same operations: exactly), for lengths with and without a partial last block.
+    #[test]
+    fn error_sum_same_bits_on_every_instruction_set() {
+        let mut arches = vec![pulp::Arch::Scalar];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if let Some(v3) = pulp::x86::V3::try_new() {
+                arches.push(pulp::Arch::V3(v3));
+            }
+            if let Some(v4) = pulp::x86::V4::try_new() {
+                arches.push(pulp::Arch::V4(v4));
+            }
+        }
+        for n in [1usize, 7, 8, 9, 64, 2276, 2283] {
+            let f = |a: f64, i: usize| ((i as f64 * a).sin() + 0.1 * a) * 1e-3;
+            let ks: Vec<Vec<f64>> = (1..=6)
+                .map(|j| (0..n).map(|i| f(j as f64, i)).collect())
+                .collect();
+            let y: Vec<f64> = (0..n).map(|i| f(7.0, i)).collect();
+            let yn: Vec<f64> = (0..n).map(|i| f(7.5, i)).collect();
+            let atol: Vec<f64> = (0..n).map(|i| 1e-9 * (1.0 + (i % 5) as f64)).collect();
+            let c = [0.1, -0.2, 0.3, -0.4, 0.5, -0.6];
+            let (h, rtol) = (1e-5, 1e-6);
+            let k: [&[f64]; 6] = std::array::from_fn(|j| ks[j].as_slice());
+            // Reference: lane i % 8 over the whole blocks, the rest into lane 0.
+            let whole = n / 8 * 8;
+            let mut part = [0.0f64; 8];
+            for i in 0..n {
+                let mut s = c[0] * k[0][i];
+                for j in 1..6 {
+                    s += c[j] * k[j][i];
+                }
+                let r = h * s / (atol[i] + rtol * y[i].abs().max(yn[i].abs()));
+                part[if i < whole { i % 8 } else { 0 }] += r * r;
+            }
+            let expect = ((part[0] + part[1]) + (part[2] + part[3]))
+                + ((part[4] + part[5]) + (part[6] + part[7]));
+            for &arch in &arches {
+                let got = arch.dispatch(ErrorSum {
+                    h,
+                    c,
+                    k,
+                    atol: &atol,
+                    rtol,
+                    y: &y,
+                    yn: &yn,
+                });
+                assert_eq!(got.to_bits(), expect.to_bits(), "n {n}: {got} vs {expect}");
+            }
+        }
     }
 }
