@@ -49,6 +49,14 @@ pub trait ContactLaw: Send + Sync {
     /// which jumps back in time within each step). Laws that keep a warm start keep one per
     /// context, so that sampling neither disturbs the stepping one nor starts from far away.
     fn set_context(&self, _context: usize) {}
+    /// A fresh law of the same kind and settings for the recorded output samples, offered by
+    /// laws whose evaluations are expensive (the in-loop Kalker solve): the run then evaluates
+    /// its samples on that law, in order, on a thread of its own while the stepping goes on
+    /// (inline when the run itself is one task of a parallel sweep; the results are the same).
+    /// `None` (the default): the samples use this law's [`CONTEXT_SAMPLE`].
+    fn sampler(&self) -> Option<std::sync::Arc<dyn ContactLaw>> {
+        None
+    }
     /// The law in series with a massless spring of compliance `g` (m/N, > 0) under the total
     /// compression `d0 > 0` (m): `(F, delta)` with `delta + g F = d0` and `F = F(delta, s)`, for
     /// laws that solve the series problem directly (the in-loop Kalker solve, where the spring

@@ -17,12 +17,14 @@
 //! when the contact fills less than half of it in either direction (resolution), or when the gap
 //! has a basin below `delta` entirely outside it (the flat touching in a second place).
 //!
-//! The recorded output samples are evaluated at dense-output times that jump back within each
-//! step: they keep their own pressures ([`ContactLaw::set_context`]) on the shared fitted PCA, so
-//! the stepping's warm start is not disturbed and the samples, which advance monotonically,
-//! warm-start from each other. The PCA itself is shared (a refit by either context serves both,
-//! its pressures the start of both): separate PCAs would double the refits and solve the
-//! recorded samples on a different discretisation from the steps around them.
+//! The recorded output samples (dense-output times, which jump back within each step) are
+//! solved on a law of their own ([`ContactLaw::sampler`]): their own fitted PCAs and warm
+//! starts, advancing monotonically from sample to sample, so that a run can solve them on a
+//! second thread while the stepping goes on. The price is that a sample and the steps around it
+//! may sit on different PCAs: at 24 x 24 their forces differ by the grid's discretisation error
+//! (up to about 1 % at the impact against a 48 x 48 run, for the stepping and the samples alike).
+//! Within one law, the two contexts of [`ContactLaw::set_context`] keep separate pressures on a
+//! shared PCA (a caller that evaluates samples on the stepping law itself gets that).
 //!
 //! In the dynamics the rail's residual flexibility is a spring in series with the contact: the
 //! law answers that series problem directly ([`ContactLaw::series_force`]) by one solve on the
@@ -39,7 +41,7 @@ use super::contact::{hertz_constant, ContactLaw, Hertz};
 use crate::contact::{Grid, Load, NormalSolver};
 use crate::error::{check_non_negative, Error, Result};
 use crate::geometry::{FlatContactOptions, FlatContactSolver, Pca, WheelFlat};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 /// Relative margin of the in-loop PCA around the contact ([`FlatContactOptions::margin`] of the
 /// runs' law; the tables keep the tighter default). Growth of the contact to the PCA border is
@@ -218,6 +220,8 @@ pub struct KalkerContact {
     opts: FlatContactOptions,
     hertz: Hertz,
     near: f64,
+    /// The zone margin given to [`KalkerContact::new`].
+    zone_margin: f64,
     state: Mutex<State>,
 }
 
@@ -232,6 +236,7 @@ impl KalkerContact {
             opts,
             hertz: Hertz::new(k_h)?,
             near,
+            zone_margin: margin,
             state: Mutex::new(State {
                 solver: FlatContactSolver::new(opts)?,
                 warm: None,
@@ -342,6 +347,13 @@ impl ContactLaw for KalkerContact {
             return Some((f64::NAN, d0));
         }
         attempt(&mut st)
+    }
+
+    /// A law of its own for the recorded samples (its own fitted PCAs and warm starts), so that
+    /// they can be solved on another thread while the stepping goes on.
+    fn sampler(&self) -> Option<Arc<dyn ContactLaw>> {
+        let law = KalkerContact::new(self.flat.clone(), self.opts, self.zone_margin).ok()?;
+        Some(Arc::new(law))
     }
 
     fn failure(&self) -> Option<Error> {

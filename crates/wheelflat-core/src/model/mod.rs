@@ -21,6 +21,7 @@ pub mod kalker;
 pub mod system;
 
 use crate::error::{check_positive, Error, Result};
+use crate::integrate::OdeSystem;
 use crate::integrate::{rk4, rk45, IntegrationStats, Rk45Options};
 use crate::track::TrackModel;
 use crate::vehicle::Vehicle;
@@ -224,7 +225,25 @@ pub fn simulate(
 ) -> Result<SimulationResult> {
     let st = settings;
     let law_ref = law.clone();
+    let sampler = law
+        .sampler()
+        .map(|l| (l, vehicle.clone(), irregularity.clone()));
     let (mut model, y0, times) = setup(track.clone(), vehicle, law, irregularity, settings)?;
+    // The recorded samples' own model, when the law offers a sampling law of its own.
+    let sample_model = match sampler {
+        Some((l, v, irr)) => Some(CoupledModel::new(
+            track.clone(),
+            v,
+            l,
+            irr,
+            st.flat_wheel,
+            model.x0,
+            st.speed,
+            model.x_flat,
+        )?),
+        None => None,
+    };
+    let sample_law = sample_model.as_ref().map(|m| m.law.clone());
     let n_out = times.len();
     let (x0, x_flat) = (model.x0, model.x_flat);
     let c0 = model.contact(0.0, &y0);
@@ -250,17 +269,6 @@ pub fn simulate(
     };
     let fw = st.flat_wheel;
     let mut peak = (f64::NEG_INFINITY, 0.0);
-    let record = |m: &mut CoupledModel, _i: usize, t: f64, y: &[f64], r: &mut SimulationResult| {
-        let c = m.sample_contact(t, y);
-        for w in 0..2 {
-            r.contact_force[w].push(c[w].force);
-            r.approach[w].push(c[w].approach);
-            r.wheel_displacement[w].push(c[w].wheel);
-            r.rail_displacement[w].push(c[w].rail);
-        }
-        r.flat_position.push(m.flat_position(t));
-        r.irregularity.push(c[fw].irregularity);
-    };
     let peak_ref = &mut peak;
     let mut on_step = |m: &mut CoupledModel, t: f64, y: &[f64]| {
         let f = m.contact(t, y)[fw].force;
@@ -268,64 +276,51 @@ pub fn simulate(
             *peak_ref = (f, t);
         }
     };
-    let stats = match st.integrator {
-        Integrator::Rk4 { step } => {
-            check_positive("step", step)?;
-            let wmax = model.max_omega();
-            if step * wmax > 1.0 {
-                return Err(Error::invalid(
-                    "step",
-                    step,
-                    format!(
-                        "a step <= 1/w_max = {:.3e} s to resolve the highest kept mode \
-                         ({:.0} Hz) with RK4",
-                        1.0 / wmax,
-                        wmax / (2.0 * std::f64::consts::PI)
-                    ),
-                ));
-            }
-            rk4(
-                &mut model,
-                0.0,
-                &y0,
-                step,
-                &times,
-                |m, i, t, y| record(m, i, t, y, &mut res),
-                &mut on_step,
-            )
-        }
-        Integrator::Rk45 {
-            rtol,
-            atol,
-            max_step,
-        } => {
-            check_positive("rtol", rtol)?;
-            check_positive("atol", atol)?;
-            check_positive("max_step", max_step)?;
-            let opts = Rk45Options {
-                rtol,
-                atol: model.atol_vector(atol),
-                max_step,
-                first_step: (0.1 / model.max_omega()).min(max_step),
-                max_steps: 50_000_000,
-            };
-            rk45(
-                &mut model,
-                0.0,
-                &y0,
-                &times,
-                &opts,
-                |m, i, t, y| record(m, i, t, y, &mut res),
-                &mut on_step,
-            )
-        }
+    let mut samples: Vec<[ContactPoint; 2]> = Vec::with_capacity(n_out);
+    let stats = match sample_model {
+        // Inside a parallel pool (a sweep) the pool's threads are busy already: inline.
+        Some(mut sm) if rayon::current_thread_index().is_some() => integrate(
+            &mut model,
+            &y0,
+            &times,
+            st,
+            &mut |_, t, y| samples.push(sm.sample_contact(t, y)),
+            &mut on_step,
+        ),
+        Some(sm) => sample_in_parallel(sm, &mut model, &y0, &times, st, &mut on_step, &mut samples),
+        None => integrate(
+            &mut model,
+            &y0,
+            &times,
+            st,
+            &mut |m, t, y| samples.push(m.sample_contact(t, y)),
+            &mut on_step,
+        ),
     };
-    let stats = match (stats, law_ref.failure()) {
+    let failure = law_ref
+        .failure()
+        .or_else(|| sample_law.as_ref().and_then(|l| l.failure()));
+    let stats = match (stats, failure) {
         (_, Some(e)) => return Err(e),
         (r, None) => r?,
     };
+    for (c, &t) in samples.iter().zip(&times) {
+        for w in 0..2 {
+            res.contact_force[w].push(c[w].force);
+            res.approach[w].push(c[w].approach);
+            res.wheel_displacement[w].push(c[w].wheel);
+            res.rail_displacement[w].push(c[w].rail);
+        }
+        res.flat_position.push(model.flat_position(t));
+        res.irregularity.push(c[fw].irregularity);
+    }
     res.stats = stats;
     res.contact_solves = law_ref.evaluations();
+    if let Some(l) = &sample_law {
+        let (a, b) = l.evaluations();
+        res.contact_solves.0 += a;
+        res.contact_solves.1 += b;
+    }
     for (i, f) in res.contact_force[fw].iter().enumerate() {
         if *f > peak.0 {
             peak = (*f, res.time[i]);
@@ -358,6 +353,127 @@ pub fn simulate(
         }
     }
     Ok(res)
+}
+
+/// Integrates the run with the settings' integrator, reporting every output sample to
+/// `record(model, t, y)` (`y` valid on the observed components) and every accepted step to
+/// `on_step`.
+fn integrate(
+    model: &mut CoupledModel,
+    y0: &[f64],
+    times: &[f64],
+    st: &RunSettings,
+    record: &mut dyn FnMut(&mut CoupledModel, f64, &[f64]),
+    on_step: &mut dyn FnMut(&mut CoupledModel, f64, &[f64]),
+) -> Result<IntegrationStats> {
+    match st.integrator {
+        Integrator::Rk4 { step } => {
+            check_positive("step", step)?;
+            let wmax = model.max_omega();
+            if step * wmax > 1.0 {
+                return Err(Error::invalid(
+                    "step",
+                    step,
+                    format!(
+                        "a step <= 1/w_max = {:.3e} s to resolve the highest kept mode \
+                         ({:.0} Hz) with RK4",
+                        1.0 / wmax,
+                        wmax / (2.0 * std::f64::consts::PI)
+                    ),
+                ));
+            }
+            rk4(
+                model,
+                0.0,
+                y0,
+                step,
+                times,
+                |m, _, t, y| record(m, t, y),
+                on_step,
+            )
+        }
+        Integrator::Rk45 {
+            rtol,
+            atol,
+            max_step,
+        } => {
+            check_positive("rtol", rtol)?;
+            check_positive("atol", atol)?;
+            check_positive("max_step", max_step)?;
+            let opts = Rk45Options {
+                rtol,
+                atol: model.atol_vector(atol),
+                max_step,
+                first_step: (0.1 / model.max_omega()).min(max_step),
+                max_steps: 50_000_000,
+            };
+            rk45(
+                model,
+                0.0,
+                y0,
+                times,
+                &opts,
+                |m, _, t, y| record(m, t, y),
+                on_step,
+            )
+        }
+    }
+}
+
+/// [`integrate`] with the output samples evaluated on `sample_model` by a second thread, in
+/// order, while the stepping goes on: the stepping thread only copies the observed components
+/// of each dense-output state (into buffers handed back for reuse).
+fn sample_in_parallel(
+    mut sample_model: CoupledModel,
+    model: &mut CoupledModel,
+    y0: &[f64],
+    times: &[f64],
+    st: &RunSettings,
+    on_step: &mut dyn FnMut(&mut CoupledModel, f64, &[f64]),
+    samples: &mut Vec<[ContactPoint; 2]>,
+) -> Result<IntegrationStats> {
+    use std::sync::mpsc;
+    let n = y0.len();
+    let observed = model.observed_components();
+    std::thread::scope(|scope| {
+        let (to_worker, inbox) = mpsc::channel::<(f64, Vec<f64>)>();
+        let (give_back, spare) = mpsc::channel::<Vec<f64>>();
+        let worker = scope.spawn(move || {
+            let mut out = Vec::with_capacity(times.len());
+            for (t, y) in inbox {
+                out.push(sample_model.sample_contact(t, &y));
+                // The stepping thread may have finished: then the buffer is simply dropped.
+                let _ = give_back.send(y);
+            }
+            out
+        });
+        let stats = integrate(
+            model,
+            y0,
+            times,
+            st,
+            &mut |_, t, y| {
+                let mut buf = spare.try_recv().unwrap_or_else(|_| vec![0.0; n]);
+                for r in &observed {
+                    buf[r.clone()].copy_from_slice(&y[r.clone()]);
+                }
+                // The worker ends only when this sender is dropped, so the send cannot fail.
+                let _ = to_worker.send((t, buf));
+            },
+            on_step,
+        );
+        drop(to_worker);
+        match worker.join() {
+            Ok(out) => *samples = out,
+            Err(_) => {
+                return Err(Error::Integration {
+                    time: f64::NAN,
+                    detail: "the evaluation of the output samples stopped (a panic)".into(),
+                })
+            }
+        }
+        stats
+    })
 }
 
 #[cfg(test)]

@@ -92,3 +92,52 @@ fn rk4_rejects_an_unresolving_step() {
     let e = simulate(track, veh, hertz(), None, &st).unwrap_err();
     assert!(e.to_string().contains("step"), "{e}");
 }
+
+/// The output samples of an in-loop Kalker run, solved on a law of their own, are the same
+/// whether they are evaluated on a second thread (a run on its own) or inline (a run that is a
+/// task of a parallel pool, as in a sweep).
+#[test]
+fn kalker_samples_same_on_a_thread_and_inline() {
+    use crate::geometry::{FlatContactOptions, FlatShape, WheelFlat};
+    let track = Arc::new(TrackModel::new(&TrackParams::case_a()).expect("track"));
+    let veh = VehicleParams::default().build().expect("veh");
+    let st = RunSettings {
+        time_after: 0.003,
+        ..Default::default()
+    };
+    let shape = FlatShape::fresh_from_length(0.05, 0.5).expect("shape");
+    let geo = WheelFlat::new(shape, 0.5, 0.3, true).expect("flat");
+    let opts = FlatContactOptions {
+        nx: 16,
+        ny: 16,
+        e_star: combined_modulus(210e9, 0.3, 210e9, 0.3).expect("E*"),
+        margin: IN_LOOP_PCA_MARGIN,
+        ..FlatContactOptions::default()
+    };
+    let law = || -> Arc<dyn ContactLaw> {
+        Arc::new(KalkerContact::new(geo.clone(), opts, 0.01).expect("law"))
+    };
+    let irr = Some(fresh_flat(0.05, 0.5, 2001));
+    let threaded = simulate(track.clone(), veh.clone(), law(), irr.clone(), &st).expect("run");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool");
+    let inline = pool
+        .install(|| simulate(track, veh, law(), irr, &st))
+        .expect("run in a pool");
+    assert!(
+        threaded.contact_solves.0 > 100,
+        "{:?}",
+        threaded.contact_solves
+    );
+    assert_eq!(threaded.contact_solves, inline.contact_solves);
+    let bits = |r: &SimulationResult| -> Vec<u64> {
+        [&r.contact_force, &r.approach, &r.rail_displacement]
+            .iter()
+            .flat_map(|a| a.iter().flatten().map(|v| v.to_bits()))
+            .collect()
+    };
+    assert_eq!(bits(&threaded), bits(&inline));
+    assert_eq!(threaded.peak_force.to_bits(), inline.peak_force.to_bits());
+}
