@@ -420,9 +420,13 @@ fn integrate(
     }
 }
 
+/// Output samples handed to the sampling thread at a time (one wake-up per batch, not per
+/// sample).
+const SAMPLE_BATCH: usize = 32;
+
 /// [`integrate`] with the output samples evaluated on `sample_model` by a second thread, in
 /// order, while the stepping goes on: the stepping thread only copies the observed components
-/// of each dense-output state (into buffers handed back for reuse).
+/// of each dense-output state (into buffers handed back for reuse), in batches.
 fn sample_in_parallel(
     mut sample_model: CoupledModel,
     model: &mut CoupledModel,
@@ -436,17 +440,20 @@ fn sample_in_parallel(
     let n = y0.len();
     let observed = model.observed_components();
     std::thread::scope(|scope| {
-        let (to_worker, inbox) = mpsc::channel::<(f64, Vec<f64>)>();
+        let (to_worker, inbox) = mpsc::channel::<Vec<(f64, Vec<f64>)>>();
         let (give_back, spare) = mpsc::channel::<Vec<f64>>();
         let worker = scope.spawn(move || {
             let mut out = Vec::with_capacity(times.len());
-            for (t, y) in inbox {
-                out.push(sample_model.sample_contact(t, &y));
-                // The stepping thread may have finished: then the buffer is simply dropped.
-                let _ = give_back.send(y);
+            for batch in inbox {
+                for (t, y) in batch {
+                    out.push(sample_model.sample_contact(t, &y));
+                    // The stepping thread may have finished: then the buffer is simply dropped.
+                    let _ = give_back.send(y);
+                }
             }
             out
         });
+        let mut batch = Vec::with_capacity(SAMPLE_BATCH);
         let stats = integrate(
             model,
             y0,
@@ -457,11 +464,18 @@ fn sample_in_parallel(
                 for r in &observed {
                     buf[r.clone()].copy_from_slice(&y[r.clone()]);
                 }
-                // The worker ends only when this sender is dropped, so the send cannot fail.
-                let _ = to_worker.send((t, buf));
+                batch.push((t, buf));
+                if batch.len() == SAMPLE_BATCH {
+                    // The worker ends only when this sender is dropped: the send cannot fail.
+                    let full = std::mem::replace(&mut batch, Vec::with_capacity(SAMPLE_BATCH));
+                    let _ = to_worker.send(full);
+                }
             },
             on_step,
         );
+        if !batch.is_empty() {
+            let _ = to_worker.send(batch);
+        }
         drop(to_worker);
         match worker.join() {
             Ok(out) => *samples = out,
