@@ -215,6 +215,17 @@ impl FlatContactSolver {
         )
     }
 
+    /// The cached solver for the aspect ratio of `pca` (a PCA this solver fitted: its
+    /// `dx / dy` is one of the quantised ratios), on the base grid of that ratio, and the scale
+    /// `lambda = pca.dy / base dy`. Influence coefficients grow with the element size, so on the
+    /// base grid the same gap and approach are met by pressures `lambda` times those on `pca`,
+    /// forces `1 / lambda` times, and a series compliance (m/N) enters `lambda` times.
+    pub(crate) fn base_solver(&mut self, pca: &Pca) -> Result<(&mut NormalSolver, f64)> {
+        let key = ((pca.dx / pca.dy).log2() * ASPECT_STEPS).round() as i64;
+        let lambda = pca.dy / BASE_DY;
+        Ok((self.solver(key)?, lambda))
+    }
+
     fn solver(&mut self, key: i64) -> Result<&mut NormalSolver> {
         let pos = match self.kernels.iter().position(|(k, _)| *k == key) {
             Some(p) => p,

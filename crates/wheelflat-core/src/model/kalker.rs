@@ -29,16 +29,20 @@
 //! In the dynamics the rail's residual flexibility is a spring in series with the contact: the
 //! law answers that series problem directly ([`ContactLaw::series_force`]) by one solve on the
 //! kept PCA with the spring as a uniform term of the influence coefficients
-//! ([`NormalSolver::solve_series`]). When the kept PCA no longer fits, the law refits it at the
-//! contact's own approach estimated from the last force, and solves the series problem on the new
-//! PCA; only if that does not fit either does it decline, and the caller iterates on the plain
-//! law (which refits).
+//! ([`crate::contact::NormalSolver::solve_series`]). When the kept PCA no longer fits, the law
+//! refits it at the contact's own approach estimated from the last force, and solves the series
+//! problem on the new PCA; only if that does not fit either does it decline, and the caller
+//! iterates on the plain law (which refits).
+//!
+//! The solves run on the fit's cached kernels (one per quantised aspect ratio of the PCA, on a
+//! base grid: [`FlatContactSolver`] scales pressures, forces and the series compliance), so a
+//! refit builds no new influence kernel.
 //!
 //! A failed solve makes the force NaN and is reported by [`ContactLaw::failure`], which the
 //! driver returns as the run's error.
 
 use super::contact::{hertz_constant, ContactLaw, Hertz};
-use crate::contact::{Grid, Load, NormalSolver};
+use crate::contact::Load;
 use crate::error::{check_non_negative, Error, Result};
 use crate::geometry::{FlatContactOptions, FlatContactSolver, Pca, WheelFlat};
 use std::sync::{Arc, Mutex};
@@ -55,7 +59,6 @@ pub const IN_LOOP_PCA_MARGIN: f64 = 0.2;
 /// The fitted PCA shared by the evaluation contexts, with each context's last pressures.
 struct Warm {
     pca: Pca,
-    solver: NormalSolver,
     /// Last pressure field, approach and force per context (all set to the fitted solution at a
     /// refit).
     pressure: [Vec<f64>; 2],
@@ -127,30 +130,35 @@ impl State {
         } else {
             0.0
         };
+        // The solve runs on the fit's cached kernel of this aspect ratio (base units: see
+        // FlatContactSolver::base_solver): pressures times lambda, compliance times lambda.
+        let (solver, lambda) = self.solver.base_solver(&w.pca)?;
         for ((i, p), q) in self
             .init
             .iter_mut()
             .zip(&w.pressure[c])
             .zip(&w.pressure_prev[c])
         {
-            *i = (p + x * (p - q)).max(0.0) * scale;
+            *i = (p + x * (p - q)).max(0.0) * scale * lambda;
         }
         let res = match series {
-            Some(g) => w
-                .solver
-                .solve_series(&self.gap, delta, g, &opts.solve, Some(&self.init)),
-            None => w.solver.solve(
+            Some(g) => {
+                solver.solve_series(&self.gap, delta, g * lambda, &opts.solve, Some(&self.init))
+            }
+            None => solver.solve(
                 &self.gap,
                 Load::Approach(delta),
                 &opts.solve,
                 Some(&self.init),
             ),
         };
-        let sol = match res {
+        let mut sol = match res {
             Ok(sol) => sol,
             Err(Error::PcaTooSmall { .. }) => return Ok(None),
             Err(e) => return Err(e),
         };
+        sol.pressure.iter_mut().for_each(|p| *p /= lambda);
+        sol.force *= lambda;
         let (nx, ny) = (w.pca.nx, w.pca.ny);
         let (mut i0, mut i1, mut j0, mut j1) = (nx, 0, ny, 0);
         for (k, p) in sol.pressure.iter().enumerate() {
@@ -184,24 +192,16 @@ impl State {
         if let Some((f, _)) = self.warm_solve(flat, s, delta, None, opts)? {
             return Ok(f);
         }
-        self.refit(flat, s, delta, opts)
+        self.refit(flat, s, delta)
     }
 
     /// A full fitted solve at the compression `delta`; its PCA and pressures become the warm
     /// start of both contexts. Returns the force.
-    fn refit(
-        &mut self,
-        flat: &WheelFlat,
-        s: f64,
-        delta: f64,
-        opts: &FlatContactOptions,
-    ) -> Result<f64> {
+    fn refit(&mut self, flat: &WheelFlat, s: f64, delta: f64) -> Result<f64> {
         self.refits += 1;
         let fit = self.solver.solve_approach(flat, s, delta, None)?;
-        let grid = Grid::new(fit.pca.nx, fit.pca.ny, fit.pca.dx, fit.pca.dy)?;
         self.warm = Some(Warm {
             pca: fit.pca,
-            solver: NormalSolver::new(grid, opts.e_star)?,
             pressure: [fit.pressure.clone(), fit.pressure.clone()],
             approach: [delta; 2],
             force: [fit.force; 2],
@@ -342,7 +342,7 @@ impl ContactLaw for KalkerContact {
             _ => d0,
         };
         st.solves += 1;
-        if let Err(e) = st.refit(&self.flat, s, own, &self.opts) {
+        if let Err(e) = st.refit(&self.flat, s, own) {
             st.error = Some(e);
             return Some((f64::NAN, d0));
         }
