@@ -803,16 +803,7 @@ mod tests {
     /// CPU has), on row lengths of 16 to 144 values (tiles of every width on some path).
     #[test]
     fn direct_product_same_bits_on_every_instruction_set() {
-        let mut arches = vec![pulp::Arch::Scalar];
-        #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-        {
-            if let Some(v3) = pulp::x86::V3::try_new() {
-                arches.push(pulp::Arch::V3(v3));
-            }
-            if let Some(v4) = pulp::x86::V4::try_new() {
-                arches.push(pulp::Arch::V4(v4));
-            }
-        }
+        let arches = crate::dispatch_arches();
         for &(nx, ny) in &[(3, 2), (7, 9), (24, 24), (13, 64), (32, 30)] {
             let grid = Grid::new(nx, ny, 1e-4, 1.3e-4).unwrap();
             let mut k = Kernel::new(grid, 1e11).unwrap();

@@ -844,16 +844,7 @@ mod tests {
     /// same operations: exactly), for lengths with and without a partial last block.
     #[test]
     fn error_sum_same_bits_on_every_instruction_set() {
-        let mut arches = vec![pulp::Arch::Scalar];
-        #[cfg(target_arch = "x86_64")]
-        {
-            if let Some(v3) = pulp::x86::V3::try_new() {
-                arches.push(pulp::Arch::V3(v3));
-            }
-            if let Some(v4) = pulp::x86::V4::try_new() {
-                arches.push(pulp::Arch::V4(v4));
-            }
-        }
+        let arches = crate::dispatch_arches();
         for n in [1usize, 7, 8, 9, 64, 2276, 2283] {
             let f = |a: f64, i: usize| ((i as f64 * a).sin() + 0.1 * a) * 1e-3;
             let ks: Vec<Vec<f64>> = (1..=6)

@@ -1612,16 +1612,7 @@ mod fused_tests {
     /// every tile width and the gathered last block.
     #[test]
     fn rhs_same_bits_on_every_instruction_set() {
-        let mut arches = vec![pulp::Arch::Scalar];
-        #[cfg(target_arch = "x86_64")]
-        {
-            if let Some(v3) = pulp::x86::V3::try_new() {
-                arches.push(pulp::Arch::V3(v3));
-            }
-            if let Some(v4) = pulp::x86::V4::try_new() {
-                arches.push(pulp::Arch::V4(v4));
-            }
-        }
+        let arches = crate::dispatch_arches();
         let mut odd = TrackParams::case_a();
         odd.n_bays = 23;
         let mut short = TrackParams::case_a();
