@@ -52,7 +52,7 @@ pub trait ContactLaw: Send + Sync {
     /// A fresh law of the same kind and settings for the recorded output samples, offered by
     /// laws whose evaluations are expensive (the in-loop Kalker solve): the run then evaluates
     /// its samples on that law, in order, on a thread of its own while the stepping goes on
-    /// (inline when the run itself is one task of a parallel sweep; the results are the same).
+    /// (inline when the run is itself a task of a rayon pool; the results are the same).
     /// `None` (the default): the samples use this law's [`CONTEXT_SAMPLE`].
     fn sampler(&self) -> Option<std::sync::Arc<dyn ContactLaw>> {
         None

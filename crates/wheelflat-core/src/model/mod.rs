@@ -278,7 +278,7 @@ pub fn simulate(
     };
     let mut samples: Vec<[ContactPoint; 2]> = Vec::with_capacity(n_out);
     let stats = match sample_model {
-        // Inside a parallel pool (a sweep) the pool's threads are busy already: inline.
+        // Inside a rayon pool the pool's threads are busy already: inline.
         Some(mut sm) if rayon::current_thread_index().is_some() => integrate(
             &mut model,
             &y0,

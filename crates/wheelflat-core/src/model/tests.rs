@@ -95,7 +95,7 @@ fn rk4_rejects_an_unresolving_step() {
 
 /// The output samples of an in-loop Kalker run, solved on a law of their own, are the same
 /// whether they are evaluated on a second thread (a run on its own) or inline (a run that is a
-/// task of a parallel pool, as in a sweep).
+/// task of a rayon pool).
 #[test]
 fn kalker_samples_same_on_a_thread_and_inline() {
     use crate::geometry::{FlatContactOptions, FlatShape, WheelFlat};
