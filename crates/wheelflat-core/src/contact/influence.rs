@@ -362,13 +362,15 @@ impl Circulant {
         let (planar_in, planar_out) = (&mut s.planar_in, &mut s.planar_out);
         let planar_in = &mut planar_in.0[planar_in.1..planar_in.1 + nx * len];
         let planar_out = &mut planar_out.0[planar_out.1..planar_out.1 + nx * len];
-        let mut live = [false; DIRECT_X_MAX_ROWS];
+        // Input rows with a nonzero spectrum (a row of zeros is skipped in the product).
+        let mut live = [0usize; DIRECT_X_MAX_ROWS];
+        let mut n_live = 0;
         for (i, row) in p.chunks_exact(ny).take(nx).enumerate() {
-            // A row of zeros has a zero spectrum: it is skipped in the product.
             if row.iter().all(|&v| v == 0.0) {
                 continue;
             }
-            live[i] = true;
+            live[n_live] = i;
+            n_live += 1;
             s.row_real[..ny].copy_from_slice(row);
             s.row_real[ny..].fill(0.0);
             let spec = &mut s.rows[..nc];
@@ -385,7 +387,7 @@ impl Circulant {
         self.arch.dispatch(DirectX {
             table,
             input: planar_in,
-            live: &live[..nx],
+            rows: &live[..n_live],
             out: planar_out,
             len,
         });
@@ -483,14 +485,16 @@ impl Circulant {
     }
 }
 
-/// The product of [`Circulant::apply_direct_x`]: `out[i] = sum over live k of T[|i - k|] * in[k]`
-/// on rows of `len` values (a multiple of 8), dispatched to the widest instruction set. Each
+/// The product of [`Circulant::apply_direct_x`]: `out[i] = sum over k in rows of T[|i - k|] *
+/// in[k]` for every row `i` of `out`, on rows of `len` values (a multiple of 8), dispatched to the
+/// widest instruction set. Each
 /// output value is one chain of fused multiply-adds over `k` in order, whatever the vector width
 /// and tiling: the same bits everywhere.
 struct DirectX<'a> {
     table: &'a [f64],
     input: &'a [f64],
-    live: &'a [bool],
+    /// The input rows taken (ascending).
+    rows: &'a [usize],
     out: &'a mut [f64],
     len: usize,
 }
@@ -508,20 +512,13 @@ impl pulp::WithSimd for DirectX<'_> {
         let DirectX {
             table,
             input,
-            live,
+            rows,
             out,
             len,
         } = self;
         let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
         let nv = len / lanes;
-        let mut rows = [0usize; DIRECT_X_MAX_ROWS];
-        let mut nl = 0;
-        for (k, _) in live.iter().enumerate().filter(|(_, &l)| l) {
-            rows[nl] = k;
-            nl += 1;
-        }
-        let rows = &rows[..nl];
-        let nx = live.len();
+        let nx = out.len() / len;
         // Output rows in pairs (each input row's vectors loaded once for both), in tiles of 8,
         // 4, 2 and 1 vectors held in registers over the whole sum.
         let mut i = 0;

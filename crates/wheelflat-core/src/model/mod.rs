@@ -278,22 +278,22 @@ pub fn simulate(
     };
     let mut samples: Vec<[ContactPoint; 2]> = Vec::with_capacity(n_out);
     let stats = match sample_model {
-        // Inside a rayon pool the pool's threads are busy already: inline.
-        Some(mut sm) if rayon::current_thread_index().is_some() => integrate(
+        Some(sm) if rayon::current_thread_index().is_none() => {
+            sample_in_parallel(sm, &mut model, &y0, &times, st, &mut on_step, &mut samples)
+        }
+        // Inline: on the sampling law's own model if there is one (inside a rayon pool its
+        // threads are busy already), else in the stepping model's sampling context.
+        mut own => integrate(
             &mut model,
             &y0,
             &times,
             st,
-            &mut |_, t, y| samples.push(sm.sample_contact(t, y)),
-            &mut on_step,
-        ),
-        Some(sm) => sample_in_parallel(sm, &mut model, &y0, &times, st, &mut on_step, &mut samples),
-        None => integrate(
-            &mut model,
-            &y0,
-            &times,
-            st,
-            &mut |m, t, y| samples.push(m.sample_contact(t, y)),
+            &mut |m, t, y| {
+                samples.push(match own.as_mut() {
+                    Some(sm) => sm.sample_contact(t, y),
+                    None => m.sample_contact(t, y),
+                })
+            },
             &mut on_step,
         ),
     };
