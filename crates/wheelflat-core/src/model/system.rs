@@ -370,6 +370,75 @@ struct SleeperConsts<'a> {
     seat: [&'a [f64]; 2],
     ballast: &'a [f64],
     ballast_t: &'a [f64],
+    /// The ballast products split by the modes' mirror parity, when they have one.
+    mirror: Option<&'a MirrorBallast>,
+}
+
+/// The ballast products of sleeper modes that are each symmetric or antisymmetric about the
+/// sleeper's centre. The ballast points come in mirrored pairs `b`, `nb - 1 - b` (and a middle
+/// point when `nb` is odd). With `C` the point values of the modes (`C[nb-1-b][k] = sign_k
+/// C[b][k]`) and `z` one sleeper's `k_b q + c_b q'`, the point forces are `B_b = U_b + D_b`,
+/// `B_{nb-1-b} = U_b - D_b` with `U = C_sym z_sym` (the pairs and the middle point) and `D =
+/// C_anti z_anti` (the pairs), and the modal loads `C^T B` are `2 C_sym^T U` (the middle point
+/// once) and `2 C_anti^T D`: half the multiply-adds of the full products, exactly.
+#[derive(Clone, Debug)]
+struct MirrorBallast {
+    /// The modes in the products' order: the `n_sym` symmetric ones, then the antisymmetric.
+    order: Vec<usize>,
+    n_sym: usize,
+    /// Mirrored pairs of points, and rows of `U` (the pairs and the middle point).
+    pairs: usize,
+    rows_sym: usize,
+    /// `C_sym` (`[i * rows_sym + b]`) and `C_anti` (`[i * pairs + b]`) column-major, and the
+    /// weighted transposes `w_b C_sym^T` (`[b * n_sym + i]`, `w_b` 2 for a pair, 1 for the
+    /// middle point) and `2 C_anti^T` (`[b * n_anti + i]`), `i` counting modes in `order`.
+    fwd_sym: Vec<f64>,
+    fwd_anti: Vec<f64>,
+    back_sym: Vec<f64>,
+    back_anti: Vec<f64>,
+}
+
+impl MirrorBallast {
+    /// From the point values `ballast[b][k]` and the parity `sign[k]` of each mode; `None`
+    /// without a pair of points or a mode of either parity.
+    fn new(ballast: &[Vec<f64>], sign: &[f64]) -> Option<Self> {
+        let nb = ballast.len();
+        let mut order: Vec<usize> = (0..sign.len()).filter(|&k| sign[k] > 0.0).collect();
+        let n_sym = order.len();
+        order.extend((0..sign.len()).filter(|&k| sign[k] < 0.0));
+        let (pairs, rows_sym) = (nb / 2, nb.div_ceil(2));
+        let n_anti = order.len() - n_sym;
+        if pairs == 0 || n_sym == 0 || n_anti == 0 {
+            return None;
+        }
+        let weight = |b: usize| if b < pairs { 2.0 } else { 1.0 };
+        let mut fwd_sym = vec![0.0; n_sym * rows_sym];
+        let mut back_sym = vec![0.0; n_sym * rows_sym];
+        for (i, &k) in order[..n_sym].iter().enumerate() {
+            for b in 0..rows_sym {
+                fwd_sym[i * rows_sym + b] = ballast[b][k];
+                back_sym[b * n_sym + i] = weight(b) * ballast[b][k];
+            }
+        }
+        let mut fwd_anti = vec![0.0; n_anti * pairs];
+        let mut back_anti = vec![0.0; n_anti * pairs];
+        for (i, &k) in order[n_sym..].iter().enumerate() {
+            for b in 0..pairs {
+                fwd_anti[i * pairs + b] = ballast[b][k];
+                back_anti[b * n_anti + i] = 2.0 * ballast[b][k];
+            }
+        }
+        Some(MirrorBallast {
+            order,
+            n_sym,
+            pairs,
+            rows_sym,
+            fwd_sym,
+            fwd_anti,
+            back_sym,
+            back_anti,
+        })
+    }
 }
 
 /// Number of `f64` lanes of `S`.
@@ -484,6 +553,9 @@ fn sleeper_block<S: pulp::Simd>(
     pad: [&mut [f64]; 2],
     (zb, fb, lb): (&mut [f64], &mut [f64], &mut [f64]),
 ) {
+    if let Some(mb) = c.mirror {
+        return sleeper_block_mirror(simd, c, mb, (stride, j0), q, p, dq, dp, pad, (zb, fb, lb));
+    }
     let w = lanes::<S>();
     let nm = c.nm;
     let nb = c.ballast.len() / nm.max(1);
@@ -635,6 +707,82 @@ impl pulp::WithSimd for SleeperPass<'_> {
             [&mut fg0[..nf], &mut fg1[..nf]],
         );
     }
+}
+
+/// [`sleeper_block`] for modes of mirror parity ([`MirrorBallast`]): the seat values of a
+/// symmetric mode are equal and those of an antisymmetric one opposite, so the sleeper side of
+/// the pad forces is `U_s + U_a` and `U_s - U_a` (`U` the sums over each parity), a mode's pad
+/// load is `s_0 (P_0 + P_1)` or `s_0 (P_0 - P_1)`, and the ballast runs on the split products.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn sleeper_block_mirror<S: pulp::Simd>(
+    simd: S,
+    c: SleeperConsts<'_>,
+    mb: &MirrorBallast,
+    (stride, j0): (usize, usize),
+    q: &[f64],
+    p: &[f64],
+    dq: &mut [f64],
+    dp: &mut [f64],
+    pad: [&mut [f64]; 2],
+    (zb, fb, lb): (&mut [f64], &mut [f64], &mut [f64]),
+) {
+    let w = lanes::<S>();
+    let (nm, n_sym) = (c.nm, mb.n_sym);
+    let [kp, cp, kb, cb] = c.laws.map(|v| simd.splat_f64s(v));
+    let seat = &c.seat[0][..nm];
+    let (two_zw, w2) = (&c.two_zw[..nm], &c.w2[..nm]);
+    let zero = simd.splat_f64s(0.0);
+    // Modal velocities, the ballast combinations and the seat sums of each parity (two
+    // alternating chains each, as in `sleeper_block`).
+    let (mut us, mut ua) = ([zero; 2], [zero; 2]);
+    macro_rules! velocities {
+        ($modes:expr, $acc:ident) => {
+            for (i, &k) in $modes {
+                let o = k * stride + j0;
+                let (qk, pk) = (vload::<S>(q, o), vload::<S>(p, o));
+                let v = simd.mul_add_f64s(simd.splat_f64s(-two_zw[k]), qk, pk);
+                vstore::<S>(dq, o, v);
+                let zs = simd.mul_add_f64s(kp, qk, simd.mul_f64s(cp, v));
+                vstore::<S>(zb, i * w, simd.mul_add_f64s(kb, qk, simd.mul_f64s(cb, v)));
+                $acc = [
+                    $acc[1],
+                    simd.mul_add_f64s(simd.splat_f64s(seat[k]), zs, $acc[0]),
+                ];
+            }
+        };
+    }
+    let (sym, anti) = mb.order.split_at(n_sym);
+    velocities!(sym.iter().enumerate(), us);
+    velocities!(anti.iter().enumerate().map(|(i, k)| (i + n_sym, k)), ua);
+    let (us, ua) = (simd.add_f64s(us[0], us[1]), simd.add_f64s(ua[0], ua[1]));
+    let [pad0, pad1] = pad;
+    let f0 = simd.sub_f64s(vload::<S>(pad0, j0), simd.add_f64s(us, ua));
+    let f1 = simd.sub_f64s(vload::<S>(pad1, j0), simd.sub_f64s(us, ua));
+    vstore::<S>(pad0, j0, f0);
+    vstore::<S>(pad1, j0, f1);
+    // Ballast: `U`, `D`, then the modal loads of each parity.
+    let (zs, za) = zb[..nm * w].split_at(n_sym * w);
+    let (fs, fa) = fb[..(mb.rows_sym + mb.pairs) * w].split_at_mut(mb.rows_sym * w);
+    lane_product(simd, &mb.fwd_sym, mb.rows_sym, zs, fs);
+    lane_product(simd, &mb.fwd_anti, mb.pairs, za, fa);
+    let (ls, la) = lb[..nm * w].split_at_mut(n_sym * w);
+    lane_product(simd, &mb.back_sym, n_sym, fs, ls);
+    lane_product(simd, &mb.back_anti, nm - n_sym, fa, la);
+    // Modal loads: pads push up (+P), ballast holds down (-B).
+    let (sum, diff) = (simd.add_f64s(f0, f1), simd.sub_f64s(f0, f1));
+    macro_rules! loads {
+        ($modes:expr, $f:expr) => {
+            for (i, &k) in $modes {
+                let o = k * stride + j0;
+                let pads = simd.mul_f64s(simd.splat_f64s(seat[k]), $f);
+                let a = simd.mul_add_f64s(simd.splat_f64s(-w2[k]), vload::<S>(q, o), pads);
+                vstore::<S>(dp, o, simd.sub_f64s(a, vload::<S>(lb, i * w)));
+            }
+        };
+    }
+    loads!(sym.iter().enumerate(), sum);
+    loads!(anti.iter().enumerate().map(|(i, k)| (i + n_sym, k)), diff);
 }
 
 /// The rail mode values at the sleepers, folded onto the first `n_bays` sine harmonics.
@@ -812,6 +960,8 @@ pub struct CoupledModel {
     ballast: Vec<f64>,
     /// `ballast` transposed, `[k * nb + b]`.
     ballast_t: Vec<f64>,
+    /// The split ballast products when the modes have a mirror parity (the fused path).
+    mirror: Option<MirrorBallast>,
     n_ballast: usize,
     // Work vectors.
     phi_c: Vec<f64>,
@@ -887,6 +1037,10 @@ impl CoupledModel {
         let ballast_t: Vec<f64> = (0..nm)
             .flat_map(|k| sl.ballast.iter().map(move |b| b[k]))
             .collect();
+        let mirror = sl
+            .parity
+            .as_ref()
+            .and_then(|sign| MirrorBallast::new(&sl.ballast, sign));
         let fold = SleeperFold::new(&track.rail, ns);
         let linear_supports = track.params.railpad.is_linear() && track.params.ballast.is_linear();
         Ok(CoupledModel {
@@ -917,6 +1071,7 @@ impl CoupledModel {
             seat,
             ballast,
             ballast_t,
+            mirror,
             n_ballast,
             phi_c: vec![0.0; nr],
             fold,
@@ -1407,13 +1562,19 @@ impl CoupledModel {
             let qd = &qd_rail[r * nr..(r + 1) * nr];
             for run in &fold.runs {
                 let m = run.m0..run.m0 + run.len;
-                let src = fold.weight[m.clone()].iter().zip(&q[m.clone()]).zip(&qd[m]);
-                let z = src.map(|((&w, &a), &b)| w * (kp * a + cp * b));
-                let dst = fq[run.targets()].iter_mut();
+                let dst = &mut fq[run.targets()];
+                let n = dst.len();
+                let (w, a, b) = (&fold.weight[m.clone()], &q[m.clone()], &qd[m]);
+                let (w, a, b) = (&w[..n], &a[..n], &b[..n]);
+                // Indexed loops over slices of one length: both directions vectorise.
                 if run.descending {
-                    dst.rev().zip(z).for_each(|(o, v)| *o += v);
+                    for t in 0..n {
+                        dst[n - 1 - t] += w[t] * (kp * a[t] + cp * b[t]);
+                    }
                 } else {
-                    dst.zip(z).for_each(|(o, v)| *o += v);
+                    for t in 0..n {
+                        dst[t] += w[t] * (kp * a[t] + cp * b[t]);
+                    }
                 }
             }
         }
@@ -1430,6 +1591,7 @@ impl CoupledModel {
                 seat: [seat0, seat1],
                 ballast: &self.ballast,
                 ballast_t: &self.ballast_t,
+                mirror: self.mirror.as_ref(),
             },
             s: &fold.s,
             st: &fold.st,
@@ -1447,12 +1609,18 @@ impl CoupledModel {
             let out = &mut rail_dp[r * nr..(r + 1) * nr];
             for run in &fold.runs {
                 let m = run.m0..run.m0 + run.len;
-                let dst = out[m.clone()].iter_mut().zip(&fold.weight[m]);
-                let src = fg[run.targets()].iter();
+                let src = &fg[run.targets()];
+                let n = src.len();
+                let (dst, w) = (&mut out[m.clone()], &fold.weight[m]);
+                let (dst, w) = (&mut dst[..n], &w[..n]);
                 if run.descending {
-                    dst.zip(src.rev()).for_each(|((o, &w), &g)| *o -= w * g);
+                    for t in 0..n {
+                        dst[t] -= w[t] * src[n - 1 - t];
+                    }
                 } else {
-                    dst.zip(src).for_each(|((o, &w), &g)| *o -= w * g);
+                    for t in 0..n {
+                        dst[t] -= w[t] * src[t];
+                    }
                 }
             }
         }
@@ -1541,7 +1709,9 @@ mod fused_tests {
 
     /// The folded map reproduces the rail mode values at the sleepers, and the fused linear
     /// right-hand side equals the point-by-point one on an arbitrary state; with more modes than
-    /// twice the bays (every aliasing branch) and fewer modes than bays.
+    /// twice the bays (every aliasing branch) and fewer modes than bays, with the ballast
+    /// products split by the modes' parity (an odd number of ballast points, rigid sleepers)
+    /// and without (a single ballast point).
     #[test]
     fn fused_supports_equal_pointwise() {
         let mut short = TrackParams::case_a();
@@ -1551,8 +1721,25 @@ mod fused_tests {
         // 23 sleepers: full vectors of sleepers and a gathered last block at every width.
         let mut odd = TrackParams::case_a();
         odd.n_bays = 23;
-        for p in [TrackParams::case_a(), short, coarse, odd] {
+        let mut seven = TrackParams::case_a();
+        seven.ballast_points = 7;
+        let mut rigid = TrackParams::case_b();
+        rigid.sleeper.model = crate::track::SleeperModel::Rigid;
+        let mut single = TrackParams::case_a();
+        single.ballast_points = 1;
+        single.sleeper.static_correction = false;
+        let cases = [
+            (TrackParams::case_a(), true),
+            (short, true),
+            (coarse, true),
+            (odd, true),
+            (seven, true),
+            (rigid, true),
+            (single, false),
+        ];
+        for (p, split) in cases {
             let mut m = model(&p);
+            assert_eq!(m.mirror.is_some(), split, "split ballast products");
             let (nr, ns, nf) = (m.nr, m.ns, m.fold.nf);
             for j in 0..ns {
                 for k in 0..nr {

@@ -211,12 +211,39 @@ pub(crate) fn beam_modes(fe: &BeamFe, dofs: &[usize]) -> Result<(Vec<f64>, Vec<V
     Ok((omegas, shapes))
 }
 
-/// Static-correction modes: the static shapes of the sleeper on its ballast under unit loads
-/// at the two rail seats, made mass-orthogonal to the kept modes and diagonalised between
-/// themselves (Rayleigh-Ritz). Kept modes are exact eigenvectors, so the new vectors are also
-/// stiffness-orthogonal to them and the modal equations stay uncoupled; with them in the basis
-/// the static response of the sleeper to any rail-seat loads is exact, which restores the local
-/// flexibility under the seats that the truncated modes leave out.
+/// The rigid modes of the element model, mass-normalised with its lumped mass: heave `w = c`,
+/// `psi = 0`, and pitch about the centre `w = (x - L/2) c'`, `psi = c'` (no shear strain, no
+/// bending: both in the null space of the stiffness exactly). They are mass-orthogonal to each
+/// other (the lumped mass is symmetric about the centre) and to every flexural mode; heave is
+/// symmetric and pitch antisymmetric about the centre.
+fn rigid_fe_modes(fe: &BeamFe) -> [Vec<f64>; 2] {
+    let n = fe.n_nodes;
+    let centre = 0.5 * fe.h * (n - 1) as f64;
+    let arm = |i: usize| i as f64 * fe.h - centre;
+    let mass: f64 = (0..n).map(|i| fe.mass[2 * i]).sum();
+    let inertia: f64 = (0..n)
+        .map(|i| fe.mass[2 * i] * arm(i).powi(2) + fe.mass[2 * i + 1])
+        .sum();
+    let (ch, cp) = (1.0 / mass.sqrt(), 1.0 / inertia.sqrt());
+    let mut heave = vec![0.0; 2 * n];
+    let mut pitch = vec![0.0; 2 * n];
+    for i in 0..n {
+        heave[2 * i] = ch;
+        pitch[2 * i] = arm(i) * cp;
+        pitch[2 * i + 1] = cp;
+    }
+    [heave, pitch]
+}
+
+/// Static-correction modes: the static shapes of the sleeper on its ballast under equal and
+/// opposite unit loads at the two rail seats, made mass-orthogonal to the kept modes and
+/// mass-normalised. Kept modes are exact eigenvectors, so the new vectors are also
+/// stiffness-orthogonal to them; the symmetric and the antisymmetric shape are mass- and
+/// stiffness-orthogonal to each other by the mirror symmetry of the sleeper (seats and ballast
+/// points placed symmetrically), so the two are the Rayleigh-Ritz modes of their span and the
+/// modal equations stay uncoupled. With them in the basis the static response of the sleeper
+/// to any rail-seat loads is exact, which restores the local flexibility under the seats that
+/// the truncated modes leave out.
 fn static_correction_modes(
     fe: &BeamFe,
     kept: &[Vec<f64>],
@@ -225,7 +252,7 @@ fn static_correction_modes(
     kb: f64,
     locate: &dyn Fn(f64) -> (usize, f64),
 ) -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
-    use nalgebra::{DMatrix, SymmetricEigen};
+    use nalgebra::DMatrix;
     let n = fe.mass.len();
     let k_fe = DMatrix::<f64>::from_fn(n, n, |i, j| fe.stiffness[(i, j)]);
     let mut kt = k_fe.clone();
@@ -239,11 +266,15 @@ fn static_correction_modes(
             }
         }
     }
+    // Column 0: both seats pushed down; column 1: the seats pushed in opposite directions.
     let mut f = DMatrix::<f64>::zeros(n, 2);
-    for (c, &x) in seats.iter().enumerate() {
-        let (i, w) = locate(x);
-        f[(2 * i, c)] += 1.0 - w;
-        f[(2 * i + 2, c)] += w;
+    for (c, sign) in [(0, 1.0), (1, -1.0)] {
+        for (r, &x) in seats.iter().enumerate() {
+            let (i, w) = locate(x);
+            let s = if r == 0 { 1.0 } else { sign };
+            f[(2 * i, c)] += s * (1.0 - w);
+            f[(2 * i + 2, c)] += s * w;
+        }
     }
     let fail = || Error::Integration {
         time: 0.0,
@@ -258,26 +289,20 @@ fn static_correction_modes(
             }
         }
     }
-    let mut mr = DMatrix::<f64>::zeros(2, 2);
-    for a in 0..2 {
-        for b in 0..2 {
-            mr[(a, b)] = (0..n).map(|i| x[(i, a)] * fe.mass[i] * x[(i, b)]).sum();
-        }
-    }
-    let kr = x.transpose() * &k_fe * &x;
-    let chol = mr.cholesky().ok_or_else(fail)?;
-    let linv = chol.l().try_inverse().ok_or_else(fail)?;
-    let a = &linv * kr * linv.transpose();
-    let a = (&a + a.transpose()) * 0.5;
-    let evd = SymmetricEigen::new(a);
-    let basis = &x * linv.transpose() * &evd.eigenvectors;
-    let mut omegas = vec![];
-    let mut shapes = vec![];
+    let kx = &k_fe * &x;
+    let mut modes = Vec::with_capacity(2);
     for c in 0..2 {
-        omegas.push(evd.eigenvalues[c].max(0.0).sqrt());
-        shapes.push((0..n).map(|i| basis[(i, c)]).collect());
+        let m: f64 = (0..n).map(|i| x[(i, c)] * fe.mass[i] * x[(i, c)]).sum();
+        let k: f64 = (0..n).map(|i| x[(i, c)] * kx[(i, c)]).sum();
+        if !(m > 0.0 && m.is_finite() && k.is_finite()) {
+            return Err(fail());
+        }
+        let scale = 1.0 / m.sqrt();
+        let shape: Vec<f64> = (0..n).map(|i| x[(i, c)] * scale).collect();
+        modes.push(((k / m).max(0.0).sqrt(), shape));
     }
-    Ok((omegas, shapes))
+    modes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(modes.into_iter().unzip())
 }
 
 /// The kept modes of one sleeper, evaluated where forces act.
@@ -295,6 +320,57 @@ pub struct SleeperModes {
     pub ballast_positions: Vec<f64>,
     /// Positions of the rail seats along the sleeper (m from its left end).
     pub seat_positions: [f64; 2],
+    /// The mirror parity of each mode about the sleeper's centre (`1` symmetric, `-1`
+    /// antisymmetric), when every mode has one; the seat and ballast values are then mirrored
+    /// exactly (see [`mirror_parity`]).
+    pub parity: Option<Vec<f64>>,
+}
+
+/// Relative tolerance of [`mirror_parity`]: far above the rounding of the element model's
+/// modes (about `1e-11` of their largest value) and far below any real asymmetry.
+const PARITY_TOL: f64 = 1e-8;
+
+/// The mirror parity of every mode from its values at the two seats and the ballast points
+/// (`values[point][mode]` with the points in mirrored pairs `b`, `n - 1 - b`), or `None` when a
+/// mode is neither symmetric nor antisymmetric to [`PARITY_TOL`] of its largest value. With a
+/// parity found, the values are replaced by their exactly mirrored parts (a change of the
+/// order of the rounding error), so that a model may use the symmetry exactly.
+fn mirror_parity(seat: &mut [Vec<f64>; 2], ballast: &mut [Vec<f64>]) -> Option<Vec<f64>> {
+    let nm = seat[0].len();
+    let nb = ballast.len();
+    let mut signs = Vec::with_capacity(nm);
+    for k in 0..nm {
+        let scale = ballast
+            .iter()
+            .map(|b| b[k])
+            .chain([seat[0][k], seat[1][k]])
+            .fold(0.0f64, |a, v| a.max(v.abs()));
+        let fits = |sign: f64| {
+            (seat[1][k] - sign * seat[0][k]).abs() <= PARITY_TOL * scale
+                && (0..nb).all(|b| {
+                    (ballast[nb - 1 - b][k] - sign * ballast[b][k]).abs() <= PARITY_TOL * scale
+                })
+        };
+        signs.push(if fits(1.0) {
+            1.0
+        } else if fits(-1.0) {
+            -1.0
+        } else {
+            return None;
+        });
+    }
+    for (k, &sign) in signs.iter().enumerate() {
+        let s0 = 0.5 * (seat[0][k] + sign * seat[1][k]);
+        seat[0][k] = s0;
+        seat[1][k] = sign * s0;
+        for b in 0..nb.div_ceil(2) {
+            let v = 0.5 * (ballast[b][k] + sign * ballast[nb - 1 - b][k]);
+            ballast[b][k] = v;
+            // The middle point of an odd count mirrors onto itself: 0 for an odd mode.
+            ballast[nb - 1 - b][k] = sign * v;
+        }
+    }
+    Some(signs)
 }
 
 impl SleeperModes {
@@ -357,12 +433,14 @@ impl SleeperModes {
                 let dofs: Vec<usize> = (0..2 * fe.n_nodes).collect();
                 let (om, sh) = beam_modes(&fe, &dofs)?;
                 let w_max = 2.0 * std::f64::consts::PI * p.max_frequency;
-                let mut keep_w = vec![];
-                let mut keep_s = vec![];
+                // The eigensolver returns some basis of the two-dimensional null space; the
+                // exact heave and pitch of the element span the same space and keep the
+                // mirror symmetry of the beam (see `rigid_fe_modes`).
+                let mut keep_w = vec![0.0, 0.0];
+                let mut keep_s = rigid_fe_modes(&fe).to_vec();
                 for (i, (w, s)) in om.into_iter().zip(sh).enumerate() {
                     if i < 2 {
-                        keep_w.push(0.0);
-                        keep_s.push(s);
+                        continue;
                     } else if w <= w_max {
                         keep_w.push(w);
                         keep_s.push(s);
@@ -376,6 +454,16 @@ impl SleeperModes {
                     (i, pos - i as f64)
                 };
                 if p.static_correction {
+                    if n_ballast < 2 {
+                        // One point at the centre leaves the sleeper on its ballast free to
+                        // pitch: its static shape under opposite seat loads does not exist.
+                        return Err(Error::invalid(
+                            "ballast.n_points",
+                            n_ballast,
+                            "at least 2 with sleeper.static_correction (a single point leaves \
+                             the sleeper free to pitch on the ballast)",
+                        ));
+                    }
                     let (w, s) = static_correction_modes(
                         &fe,
                         &keep_s,
@@ -417,13 +505,17 @@ impl SleeperModes {
         seat_positions: [f64; 2],
         ballast_positions: Vec<f64>,
     ) -> Self {
+        let mut seat = [eval(seat_positions[0]), eval(seat_positions[1])];
+        let mut ballast: Vec<Vec<f64>> = ballast_positions.iter().map(|&x| eval(x)).collect();
+        let parity = mirror_parity(&mut seat, &mut ballast);
         SleeperModes {
-            seat: [eval(seat_positions[0]), eval(seat_positions[1])],
-            ballast: ballast_positions.iter().map(|&x| eval(x)).collect(),
+            seat,
+            ballast,
             omega,
             damping_ratio,
             ballast_positions,
             seat_positions,
+            parity,
         }
     }
 
@@ -512,12 +604,90 @@ mod tests {
         .expect("rigid");
         let centre: f64 = r.ballast[0].iter().map(|v| v * v).sum();
         assert!((centre * m - 1.0).abs() < 1e-12);
-        let f = SleeperModes::new(&p, 1.5, 1, 1e7).expect("flex");
+        let f = SleeperModes::new(
+            &SleeperParams {
+                static_correction: false,
+                ..p.clone()
+            },
+            1.5,
+            1,
+            1e7,
+        )
+        .expect("flex");
+        let err = SleeperModes::new(&p, 1.5, 1, 1e7).expect_err("one point, corrected");
+        assert!(err.to_string().contains("ballast.n_points"), "{err}");
         let centre_rigid: f64 = f.ballast[0][..2].iter().map(|v| v * v).sum();
         assert!(
             (centre_rigid * m - 1.0).abs() < 1e-5,
             "{}",
             centre_rigid * m
         );
+    }
+
+    /// Every kept mode of the symmetric sleeper is symmetric or antisymmetric about its centre
+    /// (the rigid pair as heave and pitch, the flexural and static-correction modes by the
+    /// symmetry of the beam), with or without a middle ballast point, and the rigid pair is
+    /// stiffness-free and mass-orthonormal.
+    #[test]
+    fn modes_are_symmetric_or_antisymmetric() {
+        for p in [SleeperParams::wooden(), SleeperParams::concrete()] {
+            for nb in [2, 7, 8] {
+                for model in [SleeperModel::Flexible, SleeperModel::Rigid] {
+                    let p = SleeperParams { model, ..p.clone() };
+                    let m = SleeperModes::new(&p, 1.5, nb, 1e7).expect("modes");
+                    let signs = m.parity.as_ref().expect("a parity for every mode");
+                    // Heave is symmetric, pitch antisymmetric.
+                    assert_eq!(&signs[..2], &[1.0, -1.0]);
+                    if model == SleeperModel::Flexible {
+                        // Alternating flexural modes, then one of each correction.
+                        let nf = m.len() - 4;
+                        for (i, s) in signs[2..2 + nf].iter().enumerate() {
+                            assert_eq!(*s, if i % 2 == 0 { 1.0 } else { -1.0 }, "mode {i}");
+                        }
+                        assert_eq!(signs[2 + nf] * signs[3 + nf], -1.0);
+                    }
+                    for (k, &sign) in signs.iter().enumerate() {
+                        assert_eq!(m.seat[1][k], sign * m.seat[0][k]);
+                        for b in 0..nb {
+                            assert_eq!(m.ballast[nb - 1 - b][k], sign * m.ballast[b][k]);
+                        }
+                    }
+                }
+            }
+        }
+        // An asymmetric set of values has no parity and is left as it is.
+        let mut seat = [vec![1.0, 1.0], vec![1.0, 0.5]];
+        let mut ballast = vec![vec![1.0, 1.0], vec![1.0, -1.0]];
+        assert!(mirror_parity(&mut seat, &mut ballast).is_none());
+        assert_eq!(seat[1][1], 0.5);
+        let p = SleeperParams::wooden();
+        let fe = beam_fe(
+            p.length,
+            p.n_elements,
+            p.young * p.inertia,
+            p.shear_coefficient * p.shear_modulus * p.area,
+            p.density * p.area,
+            p.density * p.inertia,
+        );
+        let rigid = rigid_fe_modes(&fe);
+        let n = fe.mass.len();
+        for a in 0..2 {
+            let ka: f64 = (0..n)
+                .map(|i| {
+                    (0..n)
+                        .map(|j| fe.stiffness[(i, j)] * rigid[a][j])
+                        .sum::<f64>()
+                        .abs()
+                })
+                .fold(0.0, f64::max);
+            let kscale: f64 = (0..n).map(|i| fe.stiffness[(i, i)]).fold(0.0, f64::max);
+            let amp = rigid[a].iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            assert!(ka < 1e-10 * kscale * amp, "rigid mode {a} strained: {ka}");
+            for b in 0..2 {
+                let mab: f64 = (0..n).map(|i| rigid[a][i] * fe.mass[i] * rigid[b][i]).sum();
+                let want = if a == b { 1.0 } else { 0.0 };
+                assert!((mab - want).abs() < 1e-12, "{a} {b}: {mab}");
+            }
+        }
     }
 }
