@@ -27,8 +27,8 @@ pub trait OdeSystem {
     /// Writes `f(t, y)` to `dydt`.
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]);
     /// The ranges of state components that the `observe` callbacks of [`rk45`] read. Dense
-    /// output interpolates only these; the other components of the observed state hold the
-    /// values of the step's start. The default is the whole state.
+    /// output interpolates only these; the other components of the observed state are not
+    /// meaningful (they hold the initial state). The default is the whole state.
     fn observed_components(&self) -> Vec<std::ops::Range<usize>> {
         #[allow(clippy::single_range_in_vec_init)] // one range: the whole state
         let all = vec![0..self.dim()];
@@ -451,7 +451,8 @@ pub fn rk45<S: OdeSystem>(
     let mut k: Vec<Vec<f64>> = (0..7).map(|_| vec![0.0; n]).collect();
     let mut yt = vec![0.0; n];
     let mut ynew = vec![0.0; n];
-    let mut dense = vec![0.0; n];
+    // Outside the observed components the dense state keeps the initial values (not read).
+    let mut dense = y0.to_vec();
     let mut cont = vec![0.0; 4 * n];
     let observed = sys.observed_components();
     if let Some(r) = observed.iter().find(|r| r.start > r.end || r.end > n) {
@@ -461,8 +462,6 @@ pub fn rk45<S: OdeSystem>(
             format!("ranges inside 0..{n}"),
         ));
     }
-    // Whole-state output: `dense` is written completely each time.
-    let partial = !(observed.len() == 1 && observed[0] == (0..n));
     let mut t = t0;
     let mut next_out = 0usize;
     while next_out < t_out.len() && t_out[next_out] <= t0 {
@@ -575,10 +574,6 @@ pub fn rk45<S: OdeSystem>(
                     h,
                     ks,
                 );
-            }
-            if partial {
-                // Outside the observed ranges: the step's start.
-                dense[..n].copy_from_slice(yv);
             }
         }
         while next_out < t_out.len() && t_out[next_out] <= t_new {
@@ -695,7 +690,7 @@ mod tests {
         for (f, p) in full.iter().zip(&part) {
             assert_eq!(f[..2], p[..2]);
         }
-        // Unobserved: a state the integration passed through at a step (not interpolated).
+        // Unobserved: not interpolated (the initial state).
         let exact3 = |t: f64| 0.5 * (3.0 * t).cos();
         let interpolated = full
             .iter()
