@@ -104,6 +104,18 @@ impl SleeperParams {
         self.density * self.area * self.length
     }
 
+    /// The element model of this sleeper's beam.
+    pub(crate) fn beam_fe(&self) -> BeamFe {
+        beam_fe(
+            self.length,
+            self.n_elements,
+            self.young * self.inertia,
+            self.shear_coefficient * self.shear_modulus * self.area,
+            self.density * self.area,
+            self.density * self.inertia,
+        )
+    }
+
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
         check_positive("sleeper.length", self.length)?;
@@ -422,14 +434,7 @@ impl SleeperModes {
                 ))
             }
             SleeperModel::Flexible => {
-                let fe = beam_fe(
-                    p.length,
-                    p.n_elements,
-                    p.young * p.inertia,
-                    p.shear_coefficient * p.shear_modulus * p.area,
-                    p.density * p.area,
-                    p.density * p.inertia,
-                );
+                let fe = p.beam_fe();
                 let dofs: Vec<usize> = (0..2 * fe.n_nodes).collect();
                 let (om, sh) = beam_modes(&fe, &dofs)?;
                 let w_max = 2.0 * std::f64::consts::PI * p.max_frequency;
@@ -661,14 +666,7 @@ mod tests {
         assert!(mirror_parity(&mut seat, &mut ballast).is_none());
         assert_eq!(seat[1][1], 0.5);
         let p = SleeperParams::wooden();
-        let fe = beam_fe(
-            p.length,
-            p.n_elements,
-            p.young * p.inertia,
-            p.shear_coefficient * p.shear_modulus * p.area,
-            p.density * p.area,
-            p.density * p.inertia,
-        );
+        let fe = p.beam_fe();
         let rigid = rigid_fe_modes(&fe);
         let n = fe.mass.len();
         for a in 0..2 {
