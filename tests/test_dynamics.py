@@ -265,6 +265,12 @@ def test_bad_parameters_are_value_errors(case_a):
         wf.Rail(density=float("nan"))
     with pytest.raises(ValueError, match="positive definite"):
         wf.Vehicle.from_matrices(-np.eye(2), np.zeros((2, 2)), np.eye(2), [0, 0], np.eye(2))
+    # One ballast point cannot hold the sleeper's pitch: no static correction exists for it.
+    t = dataclasses.replace(case_a, ballast=dataclasses.replace(case_a.ballast, n_points=1))
+    with pytest.raises(ValueError, match=r"ballast\.n_points.*at least 2"):
+        t.sleeper_frequencies()
+    t.sleeper = dataclasses.replace(case_a.sleeper, static_correction=False)
+    assert len(t.sleeper_frequencies()) == len(case_a.sleeper_frequencies()) - 2
 
 
 def test_bad_run_inputs(case_a):
