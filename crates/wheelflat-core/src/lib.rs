@@ -18,24 +18,8 @@ pub mod error;
 pub mod geometry;
 pub mod integrate;
 pub mod model;
+mod simd;
 pub mod track;
 pub mod vehicle;
 
 pub use error::{Error, Result};
-
-/// The instruction sets of the run-time dispatch that this CPU has (scalar always, then AVX2
-/// and AVX-512), for the tests that check the same bits on every one.
-#[cfg(test)]
-pub(crate) fn dispatch_arches() -> Vec<pulp::Arch> {
-    let mut arches = vec![pulp::Arch::Scalar];
-    #[cfg(target_arch = "x86_64")]
-    {
-        if let Some(v3) = pulp::x86::V3::try_new() {
-            arches.push(pulp::Arch::V3(v3));
-        }
-        if let Some(v4) = pulp::x86::V4::try_new() {
-            arches.push(pulp::Arch::V4(v4));
-        }
-    }
-    arches
-}

@@ -303,10 +303,7 @@ impl Circulant {
                     dst.fill(Complex::default());
                     return;
                 }
-                rr[..ny].copy_from_slice(row);
-                rr[ny..].fill(0.0);
-                // Lengths are fixed by construction, so the transform cannot fail.
-                let _ = self.r2c.process_with_scratch(rr, dst, rs);
+                self.row_forward(row, dst, rr, rs);
             };
         let threads = self.threads(s);
         let rows = &mut s.rows[..nx * nc];
@@ -348,6 +345,41 @@ impl Circulant {
         }
     }
 
+    /// The real FFT of one row of `ny` values, zero-padded to `my` in `rr`, into `dst` (`my/2 + 1`
+    /// bins).
+    fn row_forward(
+        &self,
+        row: &[f64],
+        dst: &mut [Complex<f64>],
+        rr: &mut [f64],
+        rs: &mut [Complex<f64>],
+    ) {
+        let ny = row.len();
+        rr[..ny].copy_from_slice(row);
+        rr[ny..].fill(0.0);
+        // Lengths are fixed by construction, so the transform cannot fail.
+        let _ = self.r2c.process_with_scratch(rr, dst, rs);
+    }
+
+    /// The inverse real FFT of one row spectrum (`my/2 + 1` bins, overwritten), cropped to
+    /// `out_row` (`ny` values), through `rr`.
+    fn row_inverse(
+        &self,
+        spec: &mut [Complex<f64>],
+        out_row: &mut [f64],
+        rr: &mut [f64],
+        rs: &mut [Complex<f64>],
+    ) {
+        // The result is real: the DC (and Nyquist) bins have zero imaginary part up to rounding.
+        let nc = spec.len();
+        spec[0].im = 0.0;
+        if self.my % 2 == 0 {
+            spec[nc - 1].im = 0.0;
+        }
+        let _ = self.c2r.process_with_scratch(spec, rr, rs);
+        out_row.copy_from_slice(&rr[..out_row.len()]);
+    }
+
     /// The x direction as a direct product in the y-frequency domain: real FFTs of the rows,
     /// then for every output row `i` the sum over input rows `k` of `K(|i - k|, c)` times row
     /// `k`'s spectrum (real times complex, on planar real and imaginary parts: whole vectors
@@ -371,13 +403,8 @@ impl Circulant {
             }
             live[n_live] = i;
             n_live += 1;
-            s.row_real[..ny].copy_from_slice(row);
-            s.row_real[ny..].fill(0.0);
             let spec = &mut s.rows[..nc];
-            // Lengths are fixed by construction, so the transform cannot fail.
-            let _ = self
-                .r2c
-                .process_with_scratch(&mut s.row_real, spec, &mut s.rscratch);
+            self.row_forward(row, spec, &mut s.row_real, &mut s.rscratch);
             let (re, im) = planar_in[i * len..(i + 1) * len].split_at_mut(half);
             for ((r, m), z) in re.iter_mut().zip(im.iter_mut()).zip(spec.iter()) {
                 *r = z.re;
@@ -397,15 +424,7 @@ impl Circulant {
             for ((z, &r), &m) in spec.iter_mut().zip(re).zip(im) {
                 *z = Complex::new(r, m);
             }
-            // The result is real: the DC (and Nyquist) bins have zero imaginary part.
-            spec[0].im = 0.0;
-            if my % 2 == 0 {
-                spec[nc - 1].im = 0.0;
-            }
-            let _ = self
-                .c2r
-                .process_with_scratch(spec, &mut s.row_real, &mut s.rscratch);
-            out_row.copy_from_slice(&s.row_real[..ny]);
+            self.row_inverse(spec, out_row, &mut s.row_real, &mut s.rscratch);
         }
     }
 
@@ -453,14 +472,7 @@ impl Circulant {
                 }
             }
             for (row, out_row) in src.chunks_mut(nc).zip(dst.chunks_mut(ny)) {
-                // The result is real: the DC (and Nyquist) bins have zero imaginary part up to
-                // rounding.
-                row[0].im = 0.0;
-                if my % 2 == 0 {
-                    row[nc - 1].im = 0.0;
-                }
-                let _ = self.c2r.process_with_scratch(row, rr, rs);
-                out_row.copy_from_slice(&rr[..ny]);
+                self.row_inverse(row, out_row, rr, rs);
             }
         };
         let rows = &mut s.rows[..nx * nc];
@@ -516,8 +528,7 @@ impl pulp::WithSimd for DirectX<'_> {
             out,
             len,
         } = self;
-        let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
-        let nv = len / lanes;
+        let nv = len / crate::simd::lanes::<S>();
         let nx = out.len() / len;
         // Output rows in pairs (each input row's vectors loaded once for both), in tiles of 8,
         // 4, 2 and 1 vectors held in registers over the whole sum.
@@ -800,7 +811,7 @@ mod tests {
     /// CPU has), on row lengths of 16 to 144 values (tiles of every width on some path).
     #[test]
     fn direct_product_same_bits_on_every_instruction_set() {
-        let arches = crate::dispatch_arches();
+        let arches = crate::simd::dispatch_arches();
         for &(nx, ny) in &[(3, 2), (7, 9), (24, 24), (13, 64), (32, 30)] {
             let grid = Grid::new(nx, ny, 1e-4, 1.3e-4).unwrap();
             let mut k = Kernel::new(grid, 1e11).unwrap();

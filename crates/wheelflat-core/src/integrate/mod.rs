@@ -19,6 +19,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::error::{check_positive, Error, Result};
+use crate::simd::{lanes, vload, vstore};
 
 /// A first-order system `y' = f(t, y)`.
 pub trait OdeSystem {
@@ -303,7 +304,7 @@ impl pulp::WithSimd for ErrorSum<'_> {
             yn,
         } = self;
         let n = y.len();
-        let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
+        let lanes = lanes::<S>();
         // Whole vectors per block of ERROR_LANES elements (a width that does not divide it
         // falls back to the scalar loop below: no such instruction set is dispatched).
         let per = if ERROR_LANES % lanes == 0 {
@@ -321,7 +322,7 @@ impl pulp::WithSimd for ErrorSum<'_> {
         let vh = simd.splat_f64s(h);
         let vr = simd.splat_f64s(rtol);
         let vc = c.map(|v| simd.splat_f64s(v));
-        let load = |x: &[f64], o: usize| S::as_simd_f64s(&x[o..o + lanes]).0[0];
+        let load = vload::<S>;
         let mut acc = [simd.splat_f64s(0.0); ERROR_LANES];
         let mut b = 0;
         while b < whole {
@@ -341,7 +342,7 @@ impl pulp::WithSimd for ErrorSum<'_> {
         }
         let mut part = [0.0f64; ERROR_LANES];
         for (v, a) in acc.iter().enumerate().take(per) {
-            S::as_mut_simd_f64s(&mut part[v * lanes..(v + 1) * lanes]).0[0] = *a;
+            vstore::<S>(&mut part, v * lanes, *a);
         }
         for i in whole..n {
             let mut s = c[0] * k[0][i];
@@ -839,7 +840,7 @@ mod tests {
     /// same operations: exactly), for lengths with and without a partial last block.
     #[test]
     fn error_sum_same_bits_on_every_instruction_set() {
-        let arches = crate::dispatch_arches();
+        let arches = crate::simd::dispatch_arches();
         for n in [1usize, 7, 8, 9, 64, 2276, 2283] {
             let f = |a: f64, i: usize| ((i as f64 * a).sin() + 0.1 * a) * 1e-3;
             let ks: Vec<Vec<f64>> = (1..=6)

@@ -81,6 +81,18 @@ struct State {
     error: Option<Error>,
 }
 
+/// The contact's own approach under the total compression `d0` in series with a spring of
+/// compliance `g`, estimated from context `c`'s last force; `d0` itself (an upper bound) when
+/// that estimate is not positive (after a loss of contact the last force says nothing).
+fn own_approach(w: &Warm, c: usize, d0: f64, g: f64) -> f64 {
+    let own = d0 - g * w.force[c];
+    if own > 0.0 {
+        own
+    } else {
+        d0
+    }
+}
+
 impl State {
     /// The solve on the kept PCA, warm-started: for the compression `delta`, or with `series =
     /// Some(g)` for the total compression `delta` shared with a series spring of compliance `g`.
@@ -107,12 +119,10 @@ impl State {
                 .iter()
                 .any(|(a, b)| *b < pw.x_min || *a > pw.x_max))
         };
-        // The contact's own approach: given, or estimated from the last force through the spring
-        // (the total itself, an upper bound, when that estimate is not positive: after a loss of
-        // contact the last force says nothing).
+        // The contact's own approach: given, or estimated through the spring.
         let own = match series {
-            Some(g) if delta - g * w.force[c] > 0.0 => delta - g * w.force[c],
-            _ => delta,
+            Some(g) => own_approach(w, c, delta, g),
+            None => delta,
         };
         if elsewhere(own)? {
             return Ok(None);
@@ -332,14 +342,12 @@ impl ContactLaw for KalkerContact {
         if let Some(r) = attempt(&mut st) {
             return Some(r);
         }
-        // The kept PCA no longer fits: refit it at the contact's own approach estimated from
-        // the last force through the spring (the total when that is not positive), then solve
-        // the series problem on it. Should the new PCA not fit the series solution either, the
+        // The kept PCA no longer fits: refit it at the contact's own approach estimated through
+        // the spring, then solve the series problem on it. Should the new PCA not fit the series solution either, the
         // caller iterates on the plain law.
-        let c = st.context;
         let own = match st.warm.as_ref() {
-            Some(w) if d0 - g * w.force[c] > 0.0 => d0 - g * w.force[c],
-            _ => d0,
+            Some(w) => own_approach(w, st.context, d0, g),
+            None => d0,
         };
         st.solves += 1;
         if let Err(e) = st.refit(&self.flat, s, own) {

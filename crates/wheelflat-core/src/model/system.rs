@@ -36,6 +36,7 @@ use super::contact::{ContactLaw, CONTEXT_SAMPLE, CONTEXT_STEP};
 use super::irregularity::SampledIrregularity;
 use crate::error::{Error, Result};
 use crate::integrate::OdeSystem;
+use crate::simd::{lanes, vload, vstore};
 use crate::track::TrackModel;
 use crate::vehicle::Vehicle;
 use nalgebra::{DMatrix, DVector};
@@ -439,23 +440,6 @@ impl MirrorBallast {
             back_anti,
         })
     }
-}
-
-/// Number of `f64` lanes of `S`.
-#[inline(always)]
-fn lanes<S: pulp::Simd>() -> usize {
-    std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>()
-}
-
-/// The vector at `x[o..o + lanes]`.
-#[inline(always)]
-fn vload<S: pulp::Simd>(x: &[f64], o: usize) -> S::f64s {
-    S::as_simd_f64s(&x[o..o + lanes::<S>()]).0[0]
-}
-
-#[inline(always)]
-fn vstore<S: pulp::Simd>(x: &mut [f64], o: usize, v: S::f64s) {
-    S::as_mut_simd_f64s(&mut x[o..o + lanes::<S>()]).0[0] = v;
 }
 
 /// `out_r[o] = sum_i m[i * stride + o] x_r[i]` for two vectors `x_0`, `x_1` at once, in tiles of
@@ -1799,7 +1783,7 @@ mod fused_tests {
     /// every tile width and the gathered last block.
     #[test]
     fn rhs_same_bits_on_every_instruction_set() {
-        let arches = crate::dispatch_arches();
+        let arches = crate::simd::dispatch_arches();
         let mut odd = TrackParams::case_a();
         odd.n_bays = 23;
         let mut short = TrackParams::case_a();
