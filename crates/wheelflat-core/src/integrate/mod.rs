@@ -359,39 +359,67 @@ impl pulp::WithSimd for ErrorSum<'_> {
 }
 
 /// Coefficients of the continuous extension over one step, from `y`, `y_new` and the stages
-/// `k = [k1, k3, k4, k5, k6, k7]`.
-#[inline(never)]
+/// `k = [k1, k3, k4, k5, k6, k7]` (vectorised at the widest instruction set the CPU has, like
+/// [`stage`]: the same bits on every one).
 fn continuous_coeffs(c: [&mut [f64]; 4], y: &[f64], yn: &[f64], h: f64, k: [&[f64]; 6]) {
-    let [c1, c2, c3, c4] = c;
-    let n = c1.len();
-    let (c2, c3, c4, y, yn) = (&mut c2[..n], &mut c3[..n], &mut c4[..n], &y[..n], &yn[..n]);
-    let k = k.map(|v| &v[..n]);
-    for i in 0..n {
-        let ydiff = yn[i] - y[i];
-        let bspl = h * k[0][i] - ydiff;
-        c1[i] = ydiff;
-        c2[i] = bspl;
-        c3[i] = ydiff - h * k[5][i] - bspl;
-        c4[i] = h
-            * (D1 * k[0][i]
-                + D3 * k[1][i]
-                + D4 * k[2][i]
-                + D5 * k[3][i]
-                + D6 * k[4][i]
-                + D7 * k[5][i]);
+    struct Op<'a> {
+        c: [&'a mut [f64]; 4],
+        y: &'a [f64],
+        yn: &'a [f64],
+        h: f64,
+        k: [&'a [f64]; 6],
     }
+    impl pulp::WithSimd for Op<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _simd: S) {
+            let Op { c, y, yn, h, k } = self;
+            let [c1, c2, c3, c4] = c;
+            let n = c1.len();
+            let (c2, c3, c4, y, yn) = (&mut c2[..n], &mut c3[..n], &mut c4[..n], &y[..n], &yn[..n]);
+            let k = k.map(|v| &v[..n]);
+            for i in 0..n {
+                let ydiff = yn[i] - y[i];
+                let bspl = h * k[0][i] - ydiff;
+                c1[i] = ydiff;
+                c2[i] = bspl;
+                c3[i] = ydiff - h * k[5][i] - bspl;
+                c4[i] = h
+                    * (D1 * k[0][i]
+                        + D3 * k[1][i]
+                        + D4 * k[2][i]
+                        + D5 * k[3][i]
+                        + D6 * k[4][i]
+                        + D7 * k[5][i]);
+            }
+        }
+    }
+    pulp::Arch::new().dispatch(Op { c, y, yn, h, k });
 }
 
-/// The continuous extension at the fraction `th` of the step.
-#[inline(never)]
+/// The continuous extension at the fraction `th` of the step (vectorised as [`stage`]).
 fn dense_eval(out: &mut [f64], y: &[f64], c: [&[f64]; 4], th: f64) {
-    let n = out.len();
-    let y = &y[..n];
-    let [c1, c2, c3, c4] = c.map(|v| &v[..n]);
-    let th1 = 1.0 - th;
-    for i in 0..n {
-        out[i] = y[i] + th * (c1[i] + th1 * (c2[i] + th * (c3[i] + th1 * c4[i])));
+    struct Op<'a> {
+        out: &'a mut [f64],
+        y: &'a [f64],
+        c: [&'a [f64]; 4],
+        th: f64,
     }
+    impl pulp::WithSimd for Op<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _simd: S) {
+            let Op { out, y, c, th } = self;
+            let n = out.len();
+            let y = &y[..n];
+            let [c1, c2, c3, c4] = c.map(|v| &v[..n]);
+            let th1 = 1.0 - th;
+            for i in 0..n {
+                out[i] = y[i] + th * (c1[i] + th1 * (c2[i] + th * (c3[i] + th1 * c4[i])));
+            }
+        }
+    }
+    pulp::Arch::new().dispatch(Op { out, y, c, th });
 }
 
 /// Adaptive Dormand-Prince RK45 from `t0` to the last of `t_out`, reporting the dense-output
