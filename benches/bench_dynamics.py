@@ -60,6 +60,19 @@ def numpy_model(track, vehicle, flat):
     bal = np.asarray(a["sleeper_ballast"])  # (nb, nm)
     kp, cp = a["railpad"]
     kb, cb = a["ballast_point"]
+    # With linear supports the core's state holds each sleeper in the real coordinates of its
+    # damped modes on the ballast (pairs (a, b) in the q and p slots): the same equations in
+    # other coordinates, which the baseline integrates too, so that both sides step alike.
+    pairs = a["sleeper_pairs"]
+    if pairs is not None:
+        pm = np.asarray(pairs["m"])  # (nm, 4): [[m11, m12], [m21, m22]] per pair
+        pg = np.asarray(pairs["g"])  # (nm, 2)
+        sym = np.arange(w_s.size) < pairs["n_sym"]
+        # Sleeper side of the pad forces, left and right seats: (2, nm) weights of a and of b.
+        sgn = np.where(sym, 1.0, -1.0)
+        h = kp * np.asarray(pairs["disp"]) + cp * np.asarray(pairs["vel"])  # (nm, 2)
+        ha = np.stack([h[:, 0], sgn * h[:, 0]])
+        hb = np.stack([h[:, 1], sgn * h[:, 1]])
     r2zw = 2 * a["rail_damping_ratio"] * w_r
     s2zw = 2 * z_s * w_s
     m = veh.system_matrices()
@@ -114,13 +127,19 @@ def numpy_model(track, vehicle, flat):
         ps = y[o_sp:o_vw].reshape(nm, ns)
         w, wd = y[o_vw:o_vv], y[o_vv:]
         qdr = -r2zw * qr + pr
-        qds = -s2zw[:, None] * qs + ps
         ur, vr = qr @ phi.T, qdr @ phi.T  # (2, ns)
-        us, vs = seat @ qs, seat @ qds  # (2, ns)
-        pad = kp * (ur - us) + cp * (vr - vs)  # (2, ns)
+        if pairs is None:
+            qds = -s2zw[:, None] * qs + ps
+            us, vs = seat @ qs, seat @ qds  # (2, ns)
+            pad = kp * (ur - us) + cp * (vr - vs)  # (2, ns)
+            bf = kb * (bal @ qs) + cb * (bal @ qds)  # (nb, ns)
+            a_s = -(w_s**2)[:, None] * qs + seat.T @ pad - bal.T @ bf
+        else:
+            pad = kp * ur + cp * vr - (ha @ qs + hb @ ps)  # (2, ns)
+            u = np.where(sym[:, None], pad[0] + pad[1], pad[0] - pad[1])  # (nm, ns)
+            qds = pm[:, 0:1] * qs + pm[:, 1:2] * ps + pg[:, 0:1] * u
+            a_s = pm[:, 2:3] * qs + pm[:, 3:4] * ps + pg[:, 1:2] * u
         ar = -(w_r**2) * qr - pad @ phi
-        bf = kb * (bal @ qs) + cb * (bal @ qds)  # (nb, ns)
-        a_s = -(w_s**2)[:, None] * qs + seat.T @ pad - bal.T @ bf
         f, phic = contact(t, y)
         ar += np.outer(f, phic)
         acc = mf - mc @ wd - mk @ w - mbt @ f

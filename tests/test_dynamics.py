@@ -90,9 +90,19 @@ def test_low_speed_is_quasi_static(case_a):
     """At very low speed the force stays at the static load and the wheel follows r(s)."""
     dip = CosineDip()
     devs = []
+    # Tight tolerances: over these long runs the default ones leave an integration noise of
+    # some tens of newtons, the size of the increments compared here.
     for v in (2.0, 1.0):
         r = wf.simulate(
-            case_a, None, dip, speed_kmh=v, time_before=0.0, time_after=0.0, output_step=1e-3
+            case_a,
+            None,
+            dip,
+            speed_kmh=v,
+            time_before=0.0,
+            time_after=0.0,
+            output_step=1e-3,
+            rtol=1e-8,
+            atol=1e-12,
         )
         f = r.contact_force[0]
         devs.append(np.max(np.abs(f - r.static_force[0])))
@@ -100,8 +110,7 @@ def test_low_speed_is_quasi_static(case_a):
             r.rail_displacement[0] - r.static_rail_displacement[0]
         )
         np.testing.assert_allclose(rel_wheel, r.irregularity, atol=0.02 * dip.depth)
-    # The dynamic increment vanishes with the speed: at these speeds it is the primary
-    # suspension damper's force (proportional to v), halving v about halves it.
+    # The dynamic increment vanishes with the speed: halving v cuts it by more than 30 %.
     assert devs[1] < 0.7 * devs[0], devs
     assert devs[0] < 0.01 * 100e3
 
@@ -196,6 +205,28 @@ def test_nonlinear_supports_run(case_a):
     # The ballast far from the wheel lifts off: the track is slightly softer statically.
     assert r.static_rail_displacement[0] >= lin.static_rail_displacement[0]
     assert r.peak_force == pytest.approx(lin.peak_force, rel=0.1)
+
+
+@pytest.mark.parametrize("name", ["case_a", "case_b", "rigid"])
+def test_pair_coordinates_equal_modal_coordinates(name):
+    """With linear supports the sleepers are integrated in the coordinates of their damped
+    modes on the ballast; a cubic ballast law with k3 = 0 (the same forces) takes the modal
+    coordinates and the point-wise supports instead: the two runs agree to the tolerance."""
+    track = wf.Track.case_b() if name == "case_b" else wf.Track.case_a()
+    if name == "rigid":
+        track.sleeper = dataclasses.replace(track.sleeper, model="rigid")
+    assert track.model().arrays()["sleeper_pairs"] is not None
+    modal = dataclasses.replace(track)
+    modal.ballast = dataclasses.replace(track.ballast, law="cubic", k3=0.0)
+    assert modal.model().arrays()["sleeper_pairs"] is None
+    run = dict(speed_kmh=50, rtol=1e-9, atol=1e-13, time_after=0.01)
+    a = wf.simulate(track, None, FreshFlat(), **run)
+    b = wf.simulate(modal, None, FreshFlat(), **run)
+    assert a.static_force[0] == pytest.approx(b.static_force[0], rel=1e-9)
+    assert a.static_rail_displacement[0] == pytest.approx(b.static_rail_displacement[0], rel=1e-9)
+    np.testing.assert_allclose(a.contact_force, b.contact_force, atol=1e-5 * b.peak_force)
+    # The sampled peak (the step-wise one depends on where each run's steps fall).
+    assert a.contact_force[0].max() == pytest.approx(b.contact_force[0].max(), rel=5e-6)
 
 
 def test_rigid_sleeper_option_and_case_b():

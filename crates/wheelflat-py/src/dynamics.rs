@@ -317,6 +317,20 @@ impl DynTrackModel {
             "ballast_point",
             (t.ballast_point.stiffness, t.ballast_point.damping),
         )?;
+        // The sleepers' pair coordinates of the time model's state, when it uses them.
+        match t.pair_blocks() {
+            Some(b) => {
+                let p = PyDict::new(py);
+                let rows = |v: &[[f64; 2]]| v.iter().map(|r| r.to_vec()).collect::<Vec<_>>();
+                p.set_item("n_sym", b.n_sym)?;
+                p.set_item("m", b.m.iter().map(|r| r.to_vec()).collect::<Vec<_>>())?;
+                p.set_item("g", rows(&b.g))?;
+                p.set_item("disp", rows(&b.disp))?;
+                p.set_item("vel", rows(&b.vel))?;
+                d.set_item("sleeper_pairs", p)?;
+            }
+            None => d.set_item("sleeper_pairs", py.None())?,
+        }
         Ok(d)
     }
 

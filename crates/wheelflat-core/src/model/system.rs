@@ -12,6 +12,14 @@
 //! sleeper index fastest (`[k * ns + j]` for mode `k` of sleeper `j`), the layout in which the
 //! support loads of all sleepers vectorise.
 //!
+//! Sleeper coordinates: with linear railpads and ballast and sleeper modes of mirror parity
+//! (the defaults), the sleeper slots hold each sleeper's pair coordinates on its ballast
+//! ([`crate::track::SleeperBlocks`]: pair `c`'s `a` in the `q` slot and its `b` in the `p` slot
+//! of mode `c`), the same equations in the coordinates of the damped modes, with the ballast
+//! inside the 2 x 2 blocks; otherwise they hold the modal `q`, `p` of eq. 3
+//! ([`CoupledModel::sleeper_pairs`] tells which; [`CoupledModel::sleepers_to_modal`] changes a
+//! state back).
+//!
 //! Forces (down positive displacements; a compressive element force `P` pushes the upper body up):
 //! railpad `P = pad(u_rail(x_j) - u_seat, rate)`, on the rail `-P`, on the sleeper `+P`; ballast
 //! point `B = ballast(u_point, rate)`, on the sleeper `-B`; contact on wheel `i`
@@ -373,6 +381,106 @@ struct SleeperConsts<'a> {
     ballast_t: &'a [f64],
     /// The ballast products split by the modes' mirror parity, when they have one.
     mirror: Option<&'a MirrorBallast>,
+    /// The sleepers in pair coordinates (the state's sleeper slots hold `(a, b)`), when so.
+    pairs: Option<&'a PairConsts>,
+}
+
+/// The constants of [`sleeper_block_pairs`]: a sleeper on its ballast in the coordinates of its
+/// damped modes ([`crate::track::SleeperBlocks`]), pair `c` in the state's mode slot `c` (`a` in
+/// the `q` block, `b` in the `p` block), with the pad law folded into the seat weights.
+#[derive(Clone, Debug)]
+struct PairConsts {
+    /// Pairs `0..n_sym` are symmetric (loaded by `P_0 + P_1`), the others antisymmetric
+    /// (`P_0 - P_1`).
+    n_sym: usize,
+    /// The 2 x 2 blocks `[[m11, m12], [m21, m22]]` and the input gains, per pair.
+    m11: Vec<f64>,
+    m12: Vec<f64>,
+    m21: Vec<f64>,
+    m22: Vec<f64>,
+    ga: Vec<f64>,
+    gb: Vec<f64>,
+    /// The sleeper side of the left pad force per unit of `a` and `b`, `k_p d + c_p v`.
+    ha: Vec<f64>,
+    hb: Vec<f64>,
+}
+
+impl PairConsts {
+    fn new(b: &crate::track::SleeperBlocks, kp: f64, cp: f64) -> Self {
+        let col = |f: &dyn Fn(usize) -> f64| (0..b.len()).map(f).collect::<Vec<f64>>();
+        PairConsts {
+            n_sym: b.n_sym,
+            m11: col(&|c| b.m[c][0]),
+            m12: col(&|c| b.m[c][1]),
+            m21: col(&|c| b.m[c][2]),
+            m22: col(&|c| b.m[c][3]),
+            ga: col(&|c| b.g[c][0]),
+            gb: col(&|c| b.g[c][1]),
+            ha: col(&|c| kp * b.disp[c][0] + cp * b.vel[c][0]),
+            hb: col(&|c| kp * b.disp[c][1] + cp * b.vel[c][1]),
+        }
+    }
+}
+
+/// [`sleeper_block`] in pair coordinates ([`PairConsts`]): the sleeper side of the pad forces
+/// from the seat weights (four chains per parity), the pad forces, then per pair `a' = m11 a +
+/// m12 b + g_a u` and `b' = m21 a + m22 b + g_b u` with `u = P_0 +- P_1`. The ballast is inside
+/// the blocks: no point products.
+#[inline(always)]
+fn sleeper_block_pairs<S: pulp::Simd>(
+    simd: S,
+    pc: &PairConsts,
+    (stride, j0): (usize, usize),
+    (a, b): (&[f64], &[f64]),
+    (da, db): (&mut [f64], &mut [f64]),
+    pad: [&mut [f64]; 2],
+) {
+    let nm = pc.m11.len();
+    let n_sym = pc.n_sym;
+    let zero = simd.splat_f64s(0.0);
+    let (ha, hb) = (&pc.ha[..nm], &pc.hb[..nm]);
+    let mut parts = [zero; 2];
+    for (part, range) in parts.iter_mut().zip([0..n_sym, n_sym..nm]) {
+        let mut acc = [zero; 4];
+        for c in range {
+            let o = c * stride + j0;
+            let (ac, bc) = (vload::<S>(a, o), vload::<S>(b, o));
+            acc = [
+                acc[2],
+                acc[3],
+                simd.mul_add_f64s(simd.splat_f64s(ha[c]), ac, acc[0]),
+                simd.mul_add_f64s(simd.splat_f64s(hb[c]), bc, acc[1]),
+            ];
+        }
+        *part = simd.add_f64s(simd.add_f64s(acc[0], acc[1]), simd.add_f64s(acc[2], acc[3]));
+    }
+    let [zs, za] = parts;
+    let [pad0, pad1] = pad;
+    let f0 = simd.sub_f64s(vload::<S>(pad0, j0), simd.add_f64s(zs, za));
+    let f1 = simd.sub_f64s(vload::<S>(pad1, j0), simd.sub_f64s(zs, za));
+    vstore::<S>(pad0, j0, f0);
+    vstore::<S>(pad1, j0, f1);
+    let (us, ua) = (simd.add_f64s(f0, f1), simd.sub_f64s(f0, f1));
+    let (m11, m12, m21, m22) = (&pc.m11[..nm], &pc.m12[..nm], &pc.m21[..nm], &pc.m22[..nm]);
+    let (ga, gb) = (&pc.ga[..nm], &pc.gb[..nm]);
+    for c in 0..nm {
+        let u = if c < n_sym { us } else { ua };
+        let o = c * stride + j0;
+        let (ac, bc) = (vload::<S>(a, o), vload::<S>(b, o));
+        let splat = |v: f64| simd.splat_f64s(v);
+        let dac = simd.mul_add_f64s(
+            splat(m11[c]),
+            ac,
+            simd.mul_add_f64s(splat(m12[c]), bc, simd.mul_f64s(splat(ga[c]), u)),
+        );
+        let dbc = simd.mul_add_f64s(
+            splat(m21[c]),
+            ac,
+            simd.mul_add_f64s(splat(m22[c]), bc, simd.mul_f64s(splat(gb[c]), u)),
+        );
+        vstore::<S>(da, o, dac);
+        vstore::<S>(db, o, dbc);
+    }
 }
 
 /// The ballast products of sleeper modes that are each symmetric or antisymmetric about the
@@ -537,6 +645,9 @@ fn sleeper_block<S: pulp::Simd>(
     pad: [&mut [f64]; 2],
     (zb, fb, lb): (&mut [f64], &mut [f64], &mut [f64]),
 ) {
+    if let Some(pc) = c.pairs {
+        return sleeper_block_pairs(simd, pc, (stride, j0), (q, p), (dq, dp), pad);
+    }
     if let Some(mb) = c.mirror {
         return sleeper_block_mirror(simd, c, mb, (stride, j0), q, p, dq, dp, pad, (zb, fb, lb));
     }
@@ -946,6 +1057,11 @@ pub struct CoupledModel {
     ballast_t: Vec<f64>,
     /// The split ballast products when the modes have a mirror parity (the fused path).
     mirror: Option<MirrorBallast>,
+    /// The sleepers' pair coordinates when they apply (linear supports and the track's
+    /// [`crate::track::SleeperBlocks`]), and whether the state holds them (`sleeper_pairs`;
+    /// otherwise the sleeper slots hold the modal `q`, `p`).
+    pairs: Option<PairConsts>,
+    sleeper_pairs: bool,
     n_ballast: usize,
     // Work vectors.
     phi_c: Vec<f64>,
@@ -1027,6 +1143,12 @@ impl CoupledModel {
             .and_then(|sign| MirrorBallast::new(&sl.ballast, sign));
         let fold = SleeperFold::new(&track.rail, ns);
         let linear_supports = track.params.railpad.is_linear() && track.params.ballast.is_linear();
+        let pad = track.params.railpad;
+        let pairs = match (&track.sleeper_blocks, linear_supports) {
+            (Some(b), true) => Some(PairConsts::new(b, pad.stiffness, pad.damping)),
+            _ => None,
+        };
+        let sleeper_pairs = pairs.is_some();
         Ok(CoupledModel {
             track,
             vehicle,
@@ -1056,6 +1178,8 @@ impl CoupledModel {
             ballast,
             ballast_t,
             mirror,
+            pairs,
+            sleeper_pairs,
             n_ballast,
             phi_c: vec![0.0; nr],
             fold,
@@ -1173,7 +1297,8 @@ impl CoupledModel {
 
     /// Absolute tolerances per state component for a displacement tolerance `atol` (m):
     /// modal coordinates are scaled by their mode amplitude, velocity-like components by
-    /// `max(w, 2 pi 100 Hz)`.
+    /// `max(w, 2 pi 100 Hz)`; sleeper pair coordinates, scaled to the seat displacement, take
+    /// `atol` itself.
     pub fn atol_vector(&self, atol: f64) -> Vec<f64> {
         let (_, rp, sq, sp, vw, vv) = self.offsets();
         let n = self.dim();
@@ -1197,6 +1322,12 @@ impl CoupledModel {
         }
         for j in 0..self.ns {
             for k in 0..self.nm {
+                if self.sleeper_pairs {
+                    // Pair coordinates are scaled to the seat displacement (both of them).
+                    a[sq + k * self.ns + j] = atol;
+                    a[sp + k * self.ns + j] = atol;
+                    continue;
+                }
                 let aq = atol / sl_amp[k];
                 a[sq + k * self.ns + j] = aq;
                 a[sp + k * self.ns + j] = aq * sl.omega[k].max(w_floor);
@@ -1278,6 +1409,66 @@ impl CoupledModel {
     /// `N`, and a 2x2 Newton iteration settles `delta = delta_lin + H N(delta)`. Nonlinear
     /// supports then get full Newton iterations from that start.
     pub fn static_state(&mut self, t: f64) -> Result<Vec<f64>> {
+        // Solved and checked in modal coordinates, then changed to pairs if the state has them.
+        let pairs = std::mem::replace(&mut self.sleeper_pairs, false);
+        let r = self.static_state_modal(t);
+        self.sleeper_pairs = pairs;
+        let mut y = r?;
+        if pairs {
+            self.sleepers_to_pairs(&mut y);
+        }
+        Ok(y)
+    }
+
+    /// Whether the state's sleeper slots hold pair coordinates ([`crate::track::SleeperBlocks`])
+    /// rather than the modal `q`, `p`.
+    pub fn sleeper_pairs(&self) -> bool {
+        self.sleeper_pairs
+    }
+
+    /// Changes the sleeper part of a state (or of a derivative: the map is linear) from modal
+    /// to pair coordinates, in place (nothing without pairs).
+    pub fn sleepers_to_pairs(&self, y: &mut [f64]) {
+        self.map_sleepers(y, false);
+    }
+
+    /// Changes the sleeper part of a state (or of a derivative) from pair to modal coordinates,
+    /// in place (nothing without pairs).
+    pub fn sleepers_to_modal(&self, y: &mut [f64]) {
+        self.map_sleepers(y, true);
+    }
+
+    fn map_sleepers(&self, y: &mut [f64], to_modal: bool) {
+        let Some(b) = self
+            .track
+            .sleeper_blocks
+            .as_ref()
+            .filter(|_| self.pairs.is_some())
+        else {
+            return;
+        };
+        let (_, _, sq, sp, _, _) = self.offsets();
+        let (ns, nm) = (self.ns, self.nm);
+        let (mut x0, mut x1, mut z0, mut z1) =
+            (vec![0.0; nm], vec![0.0; nm], vec![0.0; nm], vec![0.0; nm]);
+        for j in 0..ns {
+            for k in 0..nm {
+                x0[k] = y[sq + k * ns + j];
+                x1[k] = y[sp + k * ns + j];
+            }
+            if to_modal {
+                b.to_modal(&x0, &x1, &mut z0, &mut z1);
+            } else {
+                b.to_pairs(&x0, &x1, &mut z0, &mut z1);
+            }
+            for k in 0..nm {
+                y[sq + k * ns + j] = z0[k];
+                y[sp + k * ns + j] = z1[k];
+            }
+        }
+    }
+
+    fn static_state_modal(&mut self, t: f64) -> Result<Vec<f64>> {
         let n = self.static_len();
         let dim = self.dim();
         let (mut y, mut dy) = (vec![0.0; dim], vec![0.0; dim]);
@@ -1576,6 +1767,11 @@ impl CoupledModel {
                 ballast: &self.ballast,
                 ballast_t: &self.ballast_t,
                 mirror: self.mirror.as_ref(),
+                pairs: if self.sleeper_pairs {
+                    self.pairs.as_ref()
+                } else {
+                    None
+                },
             },
             s: &fold.s,
             st: &fold.st,
@@ -1762,7 +1958,11 @@ mod fused_tests {
                     ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e-3
                 })
                 .collect();
-            let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+            // Pair coordinates wherever the ballast products split (not on one point).
+            assert_eq!(m.sleeper_pairs(), split, "pair coordinates");
+            let pairs = m.sleeper_pairs;
+            let (mut a, mut b, mut c) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            m.sleeper_pairs = false;
             m.rhs(0.001, &y, &mut a);
             m.linear_supports = false;
             m.rhs(0.001, &y, &mut b);
@@ -1772,6 +1972,21 @@ mod fused_tests {
                     (a[i] - b[i]).abs() <= 1e-11 * scale,
                     "{i}: {} {}",
                     a[i],
+                    b[i]
+                );
+            }
+            // The same state in pair coordinates: the same derivative after the change back.
+            let mut yp = y.clone();
+            m.sleepers_to_pairs(&mut yp);
+            m.linear_supports = true;
+            m.sleeper_pairs = pairs;
+            m.rhs(0.001, &yp, &mut c);
+            m.sleepers_to_modal(&mut c);
+            for i in 0..n {
+                assert!(
+                    (c[i] - b[i]).abs() <= 1e-9 * scale,
+                    "pairs, {i}: {} {}",
+                    c[i],
                     b[i]
                 );
             }

@@ -10,6 +10,7 @@
 //!
 //! - [`rail`]: Timoshenko rail modes (closed form, lower branch);
 //! - [`sleeper`]: free-free Timoshenko sleeper modes (finite elements) or a rigid sleeper;
+//! - [`sleeper_blocks`]: a sleeper on linear ballast in the coordinates of its damped modes;
 //! - [`support`]: spring-damper laws;
 //! - [`receptance`]: the point receptance of the linear(ised) track from the same modes.
 
@@ -19,11 +20,13 @@
 pub mod rail;
 pub mod receptance;
 pub mod sleeper;
+pub mod sleeper_blocks;
 pub mod support;
 
 use crate::error::{check_positive, Error, Result};
 pub use rail::{RailModes, RailSection};
 pub use sleeper::{SleeperModel, SleeperModes, SleeperParams};
+pub use sleeper_blocks::SleeperBlocks;
 pub use support::{Support, SupportLaw};
 
 /// Everything that defines a track.
@@ -117,6 +120,9 @@ pub struct TrackModel {
     pub rail_at_sleepers: Vec<f64>,
     /// One ballast point's spring-damper.
     pub ballast_point: Support,
+    /// One sleeper on its ballast in the coordinates of its damped modes, when they apply
+    /// (linear ballast, modes of mirror parity).
+    pub sleeper_blocks: Option<SleeperBlocks>,
     /// Factorised static problem of the linear(ised) track.
     pub(crate) statics: StaticTrack,
 }
@@ -255,14 +261,24 @@ impl TrackModel {
             &params.railpad,
             &ballast_point,
         )?;
+        let sleeper_blocks = SleeperBlocks::new(&sleeper, &ballast_point);
         Ok(TrackModel {
             ballast_point,
+            sleeper_blocks,
             statics,
             params: params.clone(),
             rail,
             sleeper,
             rail_at_sleepers: phi,
         })
+    }
+
+    /// The sleeper blocks a time model integrates in (its state then holds the sleepers' pair
+    /// coordinates): the track's [`SleeperBlocks`] when the railpads are linear too.
+    pub fn pair_blocks(&self) -> Option<&SleeperBlocks> {
+        self.sleeper_blocks
+            .as_ref()
+            .filter(|_| self.params.railpad.is_linear())
     }
 
     /// Number of sleepers (one per bay).
