@@ -289,7 +289,11 @@ impl DynTrackModel {
     }
 
     /// The modal data the time model uses, as plain arrays (for inspection and for
-    /// independent re-implementations such as the benchmark's numpy baseline).
+    /// independent re-implementations such as the benchmark's numpy baseline). With linear
+    /// supports `sleeper_pairs` holds the sleepers' pair coordinates of the state (`n_sym`, and
+    /// per pair the block `m = [m11, m12, m21, m22]`, the input gains `g`, the left-seat
+    /// displacement and velocity weights `disp`, `vel`); otherwise it is `None` and the sleeper
+    /// slots hold the modal `q`, `p`.
     fn arrays<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let t = &self.inner;
         let d = PyDict::new(py);
