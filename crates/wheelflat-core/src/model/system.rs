@@ -1305,15 +1305,7 @@ impl CoupledModel {
         let mut a = vec![atol; n];
         let w_floor = 2.0 * std::f64::consts::PI * 100.0;
         let sl = &self.track.sleeper;
-        // Typical sleeper mode amplitude at the seats (at least the heave value).
-        let sl_amp: Vec<f64> = (0..self.nm)
-            .map(|k| {
-                sl.seat[0][k]
-                    .abs()
-                    .max(sl.seat[1][k].abs())
-                    .max(sl.seat[0][0].abs())
-            })
-            .collect();
+        let sl_amp = sl.seat_amplitude();
         for i in 0..2 * self.nr {
             let m = i % self.nr;
             let aq = atol / self.track.rail.amplitude[m];

@@ -524,6 +524,19 @@ impl SleeperModes {
         }
     }
 
+    /// Typical amplitude of each mode at the rail seats: the larger of its two seat values, at
+    /// least the heave mode's (the scale of the model's tolerances).
+    pub fn seat_amplitude(&self) -> Vec<f64> {
+        (0..self.omega.len())
+            .map(|k| {
+                self.seat[0][k]
+                    .abs()
+                    .max(self.seat[1][k].abs())
+                    .max(self.seat[0][0].abs())
+            })
+            .collect()
+    }
+
     /// Number of kept modes.
     pub fn len(&self) -> usize {
         self.omega.len()

@@ -72,15 +72,7 @@ impl SleeperBlocks {
             (0..nm).filter(|&k| sign[k] > 0.0).collect(),
             (0..nm).filter(|&k| sign[k] < 0.0).collect(),
         ];
-        // Seat amplitude of each mode (at least the heave value), as the model's tolerances.
-        let amp: Vec<f64> = (0..nm)
-            .map(|k| {
-                sl.seat[0][k]
-                    .abs()
-                    .max(sl.seat[1][k].abs())
-                    .max(sl.seat[0][0].abs())
-            })
-            .collect();
+        let amp = sl.seat_amplitude();
         let mut out = SleeperBlocks {
             n_sym: modes[0].len(),
             m: Vec::with_capacity(nm),
