@@ -1144,10 +1144,10 @@ impl CoupledModel {
         let fold = SleeperFold::new(&track.rail, ns);
         let linear_supports = track.params.railpad.is_linear() && track.params.ballast.is_linear();
         let pad = track.params.railpad;
-        let pairs = match (&track.sleeper_blocks, linear_supports) {
-            (Some(b), true) => Some(PairConsts::new(b, pad.stiffness, pad.damping)),
-            _ => None,
-        };
+        // The track's blocks need linear ballast, and the pair kernel linear pads.
+        let pairs = track
+            .pair_blocks()
+            .map(|b| PairConsts::new(b, pad.stiffness, pad.damping));
         let sleeper_pairs = pairs.is_some();
         Ok(CoupledModel {
             track,
@@ -1431,12 +1431,7 @@ impl CoupledModel {
     }
 
     fn map_sleepers(&self, y: &mut [f64], to_modal: bool) {
-        let Some(b) = self
-            .track
-            .sleeper_blocks
-            .as_ref()
-            .filter(|_| self.pairs.is_some())
-        else {
+        let Some(b) = self.track.pair_blocks() else {
             return;
         };
         let (_, _, sq, sp, _, _) = self.offsets();
