@@ -5,8 +5,9 @@ sleeper modes up to 3 kHz, Dormand-Prince RK45 (rtol 1e-6, displacement atol 1e-
 ceiling 1e-4 s), from static equilibrium through the impact and 25 ms of its decay.
 
 1. wheelflat_rs.simulate (Rust core, GIL released);
-2. the same model (same modes, same initial state, same tolerances) integrated by
-   scipy.integrate.solve_ivp(method="RK45") with a vectorised numpy right-hand side written here;
+2. the same model (same modes, same coordinates, same initial state, same tolerances)
+   integrated by scipy.integrate.solve_ivp(method="RK45") with a vectorised numpy right-hand
+   side written here;
 3. the same run with the in-loop Kalker contact (wheelflat_rs.geometry.FreshFlat, default
    24 x 24 fitted PCA, warm-started), against the Hertz run (target: under 10x).
 
