@@ -86,8 +86,7 @@ impl SleeperBlocks {
         for (par, ks) in modes.iter().enumerate() {
             let n = ks.len();
             if n == 0 {
-                out.t[par] = DMatrix::zeros(0, 0);
-                out.t_inv[par] = DMatrix::zeros(0, 0);
+                // No mode of this parity: its maps stay empty.
                 continue;
             }
             let two_zw: Vec<f64> = ks
