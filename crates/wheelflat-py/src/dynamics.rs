@@ -326,7 +326,7 @@ impl DynTrackModel {
             Some(b) => {
                 let p = PyDict::new(py);
                 let rows = |v: &[[f64; 2]]| v.iter().map(|r| r.to_vec()).collect::<Vec<_>>();
-                p.set_item("n_sym", b.n_sym)?;
+                p.set_item("n_sym", b.n_sym())?;
                 p.set_item("m", b.m.iter().map(|r| r.to_vec()).collect::<Vec<_>>())?;
                 p.set_item("g", rows(&b.g))?;
                 p.set_item("disp", rows(&b.disp))?;

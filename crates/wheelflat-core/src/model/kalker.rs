@@ -343,8 +343,8 @@ impl ContactLaw for KalkerContact {
             return Some(r);
         }
         // The kept PCA no longer fits: refit it at the contact's own approach estimated through
-        // the spring, then solve the series problem on it. Should the new PCA not fit the series solution either, the
-        // caller iterates on the plain law.
+        // the spring, then solve the series problem on it. Should the new PCA not fit the
+        // series solution either, the caller iterates on the plain law.
         let own = match st.warm.as_ref() {
             Some(w) => own_approach(w, st.context, d0, g),
             None => d0,

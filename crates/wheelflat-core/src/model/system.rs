@@ -409,7 +409,7 @@ impl PairConsts {
     fn new(b: &crate::track::SleeperBlocks, kp: f64, cp: f64) -> Self {
         let col = |f: &dyn Fn(usize) -> f64| (0..b.len()).map(f).collect::<Vec<f64>>();
         PairConsts {
-            n_sym: b.n_sym,
+            n_sym: b.n_sym(),
             m11: col(&|c| b.m[c][0]),
             m12: col(&|c| b.m[c][1]),
             m21: col(&|c| b.m[c][2]),

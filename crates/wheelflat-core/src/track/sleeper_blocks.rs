@@ -40,8 +40,6 @@ const REAL_TOL: f64 = 1e-12;
 /// One sleeper's damped-mode coordinates (see the module documentation).
 #[derive(Clone, Debug)]
 pub struct SleeperBlocks {
-    /// The first `n_sym` pairs belong to the symmetric modes, the others to the antisymmetric.
-    pub n_sym: usize,
     /// `[m11, m12, m21, m22]` of each pair.
     pub m: Vec<[f64; 4]>,
     /// Input gains `[g_a, g_b]` of each pair (per unit of `P_0 +- P_1`).
@@ -74,7 +72,6 @@ impl SleeperBlocks {
         ];
         let amp = sl.seat_amplitude();
         let mut out = SleeperBlocks {
-            n_sym: modes[0].len(),
             m: Vec::with_capacity(nm),
             g: Vec::with_capacity(nm),
             disp: Vec::with_capacity(nm),
@@ -166,9 +163,14 @@ impl SleeperBlocks {
         self.m.is_empty()
     }
 
+    /// Number of pairs of the symmetric modes: they come first, the antisymmetric ones after.
+    pub fn n_sym(&self) -> usize {
+        self.modes[0].len()
+    }
+
     /// Parity of pair `c`: 1 symmetric, -1 antisymmetric.
     pub fn sign(&self, c: usize) -> f64 {
-        if c < self.n_sym {
+        if c < self.n_sym() {
             1.0
         } else {
             -1.0
