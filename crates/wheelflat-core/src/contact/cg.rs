@@ -86,41 +86,58 @@ fn not_converged(iterations: usize, residual: f64, tol: f64) -> Error {
 // The lane helpers stay in this module: moved to a module of their own they were no longer
 // inlined into the dispatched solve (64 x 64 1.2 -> 1.7 ms).
 
-/// Calls `f(lane, j)` for every `j < n` in order: lane `j % 4` in the whole groups of four, lane
-/// 0 for the tail. Accumulating per lane gives four independent chains (no add-latency chain)
-/// combined in a fixed order by the caller: the same bits on every run.
+/// Lanes of the fixed-order sums and extremes (see [`for_lanes`]).
+const LANES: usize = 8;
+
+/// Calls `f(lane, j)` for every `j < n` in order: lane `j % 8` in the whole groups of eight,
+/// lanes `0, 1, ...` for the tail. Accumulating per lane gives eight independent chains (no
+/// add-latency chain, and plain per-lane arithmetic that the compiler may vectorise but not
+/// reorder) combined in a fixed order by the caller: the same bits on every run and
+/// instruction set.
 #[inline(always)]
 fn for_lanes(n: usize, mut f: impl FnMut(usize, usize)) {
+    let full = n - n % LANES;
     let mut j = 0;
-    while j + 4 <= n {
-        for l in 0..4 {
+    while j < full {
+        for l in 0..LANES {
             f(l, j + l);
         }
-        j += 4;
+        j += LANES;
     }
-    while j < n {
-        f(0, j);
-        j += 1;
+    for (l, jj) in (full..n).enumerate() {
+        f(l, jj);
     }
 }
 
-/// `K` sums of `f(j)` over `j < n` in four interleaved lanes, combined in a fixed order: the same
-/// bits on every run and thread count, without the latency chain of one running sum (the loops of
-/// an iteration are otherwise bound by floating-point add latency).
+/// The eight lanes of a sum, combined in a fixed order.
 #[inline(always)]
-fn sums<const K: usize>(n: usize, mut f: impl FnMut(usize) -> [f64; K]) -> [f64; K] {
-    let mut acc = [[0.0; K]; 4];
-    for_lanes(n, |l, j| {
-        let v = f(j);
+fn fold_lanes(a: [f64; LANES], f: impl Fn(f64, f64) -> f64) -> f64 {
+    f(
+        f(f(a[0], a[1]), f(a[2], a[3])),
+        f(f(a[4], a[5]), f(a[6], a[7])),
+    )
+}
+
+/// `K` sums of `f(x_0[j], ..., x_{M-1}[j])` over the elements `j` of the slices `xs` (of the
+/// first one's length) in eight interleaved lanes, combined in a fixed order: the same bits on
+/// every run, thread count and instruction set, without the latency chain of one running sum
+/// (the loops of an iteration are otherwise bound by floating-point add latency).
+#[inline(always)]
+fn sums<const M: usize, const K: usize>(
+    xs: [&[f64]; M],
+    f: impl Fn([f64; M]) -> [f64; K],
+) -> [f64; K] {
+    let n = xs[0].len();
+    let xs = xs.map(|x| &x[..n]);
+    let mut acc = [[0.0; LANES]; K];
+    let mut add = |l: usize, j: usize| {
+        let v = f(std::array::from_fn(|m| xs[m][j]));
         for k in 0..K {
-            acc[l][k] += v[k];
+            acc[k][l] += v[k];
         }
-    });
-    let mut out = [0.0; K];
-    for (k, o) in out.iter_mut().enumerate() {
-        *o = (acc[0][k] + acc[1][k]) + (acc[2][k] + acc[3][k]);
-    }
-    out
+    };
+    for_lanes(n, &mut add);
+    acc.map(|a| fold_lanes(a, |x, y| x + y))
 }
 
 /// Approach estimate: given for a prescribed approach, else the mean of `h + u` over the contact.
@@ -160,30 +177,44 @@ impl GapStats {
     fn of(h: &[f64], u: &[f64], p: &[f64]) -> GapStats {
         let n = h.len();
         let (u, p) = (&u[..n], &p[..n]);
-        // Four lanes of every accumulator, branch-free (selects), combined in a fixed order.
-        let mut sum = [0.0f64; 4];
-        let mut count = [0.0f64; 4];
-        let mut max_in = [f64::NEG_INFINITY; 4];
-        let mut min_in = [f64::INFINITY; 4];
-        let mut min_out = [f64::INFINITY; 4];
-        let lane = |l: usize, j: usize| {
-            let v = h[j] + u[j];
-            let inside = p[j] > 0.0;
-            sum[l] += if inside { v } else { 0.0 };
-            count[l] += if inside { 1.0 } else { 0.0 };
-            max_in[l] = max_in[l].max(if inside { v } else { f64::NEG_INFINITY });
-            min_in[l] = min_in[l].min(if inside { v } else { f64::INFINITY });
-            min_out[l] = min_out[l].min(if inside { f64::INFINITY } else { v });
+        // Eight lanes of every accumulator (as `for_lanes`), branch-free, combined in a fixed
+        // order; written over whole chunks of the slices, which the compiler vectorises (at
+        // 24 x 24 on AVX-512 1.65 -> 0.17 us against four lanes by index).
+        let mut sum = [0.0f64; LANES];
+        let mut count = [0.0f64; LANES];
+        let mut max_in = [f64::NEG_INFINITY; LANES];
+        let mut min_in = [f64::INFINITY; LANES];
+        let mut min_out = [f64::INFINITY; LANES];
+        let mut lanes = |hh: &[f64], uu: &[f64], pp: &[f64]| {
+            for l in 0..hh.len() {
+                let v = hh[l] + uu[l];
+                let inside = pp[l] > 0.0;
+                sum[l] += if inside { v } else { 0.0 };
+                count[l] += if inside { 1.0 } else { 0.0 };
+                let hi = if inside { v } else { f64::NEG_INFINITY };
+                max_in[l] = if hi > max_in[l] { hi } else { max_in[l] };
+                let lo = if inside { v } else { f64::INFINITY };
+                min_in[l] = if lo < min_in[l] { lo } else { min_in[l] };
+                let out = if inside { f64::INFINITY } else { v };
+                min_out[l] = if out < min_out[l] { out } else { min_out[l] };
+            }
         };
-        for_lanes(n, lane);
-        let fold_max = |a: [f64; 4]| a[0].max(a[1]).max(a[2].max(a[3]));
-        let fold_min = |a: [f64; 4]| a[0].min(a[1]).min(a[2].min(a[3]));
+        let (hc, uc, pc) = (
+            h.chunks_exact(LANES),
+            u.chunks_exact(LANES),
+            p.chunks_exact(LANES),
+        );
+        let (ht, ut, pt) = (hc.remainder(), uc.remainder(), pc.remainder());
+        for ((hh, uu), pp) in hc.zip(uc).zip(pc) {
+            lanes(hh, uu, pp);
+        }
+        lanes(ht, ut, pt);
         GapStats {
-            sum: (sum[0] + sum[1]) + (sum[2] + sum[3]),
-            count: ((count[0] + count[1]) + (count[2] + count[3])) as usize,
-            max_in: fold_max(max_in),
-            min_in: fold_min(min_in),
-            min_out: fold_min(min_out),
+            sum: fold_lanes(sum, |a, b| a + b),
+            count: fold_lanes(count, |a, b| a + b) as usize,
+            max_in: fold_lanes(max_in, f64::max),
+            min_in: fold_lanes(min_in, f64::min),
+            min_out: fold_lanes(min_out, f64::min),
         }
     }
 
@@ -230,7 +261,7 @@ fn masked_gap(r: &mut [f64], p: &[f64], h: &[f64], u: &[f64], delta: f64) {
 fn centre_and_dots(z: &mut [f64], r: &[f64], t: &[f64], p: &[f64], zbar: f64) -> [f64; 2] {
     let n = z.len();
     let (r, t, p) = (&r[..n], &t[..n], &p[..n]);
-    let mut a = [[0.0f64; 4]; 2];
+    let mut a = [[0.0f64; LANES]; 2];
     let lane = |l: usize, j: usize| {
         let inside = p[j] > 0.0;
         let zj = if inside { z[j] - zbar } else { z[j] };
@@ -239,7 +270,7 @@ fn centre_and_dots(z: &mut [f64], r: &[f64], t: &[f64], p: &[f64], zbar: f64) ->
         a[1][l] += if inside { r[j] * t[j] } else { 0.0 };
     };
     for_lanes(n, lane);
-    a.map(|v| (v[0] + v[1]) + (v[2] + v[3]))
+    a.map(|v| fold_lanes(v, |x, y| x + y))
 }
 
 /// The new conjugate direction `t = z + beta t` on the contact set, 0 off it.
@@ -274,7 +305,7 @@ impl Operator<'_> {
     fn apply(&self, p: &[f64], out: &mut [f64], conv: &mut ConvScratch) {
         self.kernel.apply(p, out, conv);
         if self.c != 0.0 {
-            let [sp] = sums(p.len(), |j| [p[j]]);
+            let [sp] = sums([p], |[v]| [v]);
             let add = self.c * sp;
             out.iter_mut().for_each(|v| *v += add);
         }
@@ -427,7 +458,7 @@ fn solve_impl(problem: Problem<'_>) -> Result<(Vec<f64>, f64, usize)> {
         kernel.precondition(r, z, conv);
         // For a prescribed force the direction keeps the total force: zero mean on the set.
         let zbar = if force {
-            let [s] = sums(n, |j| [if p[j] > 0.0 { z[j] } else { 0.0 }]);
+            let [s] = sums([&p, z], |[pj, zj]| [if pj > 0.0 { zj } else { 0.0 }]);
             s / stats.count.max(1) as f64
         } else {
             0.0
@@ -445,9 +476,9 @@ fn solve_impl(problem: Problem<'_>) -> Result<(Vec<f64>, f64, usize)> {
         new_direction(t, z, &p, beta);
         op.apply(t, w, conv);
         // t'(w - wbar) over the set, wbar the mean of w there (force kept), in one pass.
-        let [sw, swt, st] = sums(n, |j| {
-            if p[j] > 0.0 {
-                [w[j], w[j] * t[j], t[j]]
+        let [sw, swt, st] = sums([&p, w, t], |[pj, wj, tj]| {
+            if pj > 0.0 {
+                [wj, wj * tj, tj]
             } else {
                 [0.0, 0.0, 0.0]
             }
@@ -495,7 +526,7 @@ fn solve_impl(problem: Problem<'_>) -> Result<(Vec<f64>, f64, usize)> {
                 }
             }
         }
-        let [psum] = sums(n, |j| [p[j]]);
+        let [psum] = sums([&p], |[v]| [v]);
         restart = entered;
         // Scale to the prescribed force: u_new = s (u - tau w + A d) = s u - s tau w + A (s d).
         let s = match load {
@@ -528,4 +559,39 @@ fn solve_impl(problem: Problem<'_>) -> Result<(Vec<f64>, f64, usize)> {
         }
     }
     Err(not_converged(opts.max_iter, last, opts.tol))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lane sums and the gap statistics take every element once, the tail included, for
+    /// lengths around the lane count.
+    #[test]
+    fn lane_sums_and_gap_statistics_cover_every_element() {
+        for n in (0..20).chain([575, 576, 577]) {
+            let h: Vec<f64> = (0..n).map(|j| ((j * 37) % 11) as f64 * 1e-6).collect();
+            let u: Vec<f64> = (0..n).map(|j| ((j * 13) % 5) as f64 * 1e-7).collect();
+            let p: Vec<f64> = (0..n)
+                .map(|j| if j % 3 == 1 { 0.0 } else { 1.0 + j as f64 })
+                .collect();
+            let [sp, sh] = sums([&p, &h], |[pj, hj]| [pj, if pj > 0.0 { hj } else { 0.0 }]);
+            let plain_p: f64 = p.iter().sum();
+            let plain_h: f64 = h.iter().zip(&p).filter(|e| *e.1 > 0.0).map(|e| e.0).sum();
+            assert!((sp - plain_p).abs() <= 1e-14 * plain_p.max(1.0), "{n}");
+            assert!((sh - plain_h).abs() <= 1e-14 * plain_h.max(1e-6), "{n}");
+            let st = GapStats::of(&h, &u, &p);
+            let g: Vec<(f64, bool)> = (0..n).map(|j| (h[j] + u[j], p[j] > 0.0)).collect();
+            let inside: Vec<f64> = g.iter().filter(|e| e.1).map(|e| e.0).collect();
+            let outside: Vec<f64> = g.iter().filter(|e| !e.1).map(|e| e.0).collect();
+            assert_eq!(st.count, inside.len(), "{n}");
+            let s: f64 = inside.iter().sum();
+            assert!((st.sum - s).abs() <= 1e-14 * s.max(1e-6), "{n}");
+            let fold =
+                |v: &[f64], init: f64, f: fn(f64, f64) -> f64| v.iter().copied().fold(init, f);
+            assert_eq!(st.max_in, fold(&inside, f64::NEG_INFINITY, f64::max), "{n}");
+            assert_eq!(st.min_in, fold(&inside, f64::INFINITY, f64::min), "{n}");
+            assert_eq!(st.min_out, fold(&outside, f64::INFINITY, f64::min), "{n}");
+        }
+    }
 }
