@@ -325,9 +325,11 @@ impl DynTrackModel {
         match t.pair_blocks() {
             Some(b) => {
                 let p = PyDict::new(py);
-                let rows = |v: &[[f64; 2]]| v.iter().map(|r| r.to_vec()).collect::<Vec<_>>();
+                fn rows<const N: usize>(v: &[[f64; N]]) -> Vec<Vec<f64>> {
+                    v.iter().map(|r| r.to_vec()).collect()
+                }
                 p.set_item("n_sym", b.n_sym())?;
-                p.set_item("m", b.m.iter().map(|r| r.to_vec()).collect::<Vec<_>>())?;
+                p.set_item("m", rows(&b.m))?;
                 p.set_item("g", rows(&b.g))?;
                 p.set_item("disp", rows(&b.disp))?;
                 p.set_item("vel", rows(&b.vel))?;

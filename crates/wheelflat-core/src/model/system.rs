@@ -1954,14 +1954,13 @@ mod fused_tests {
             m.linear_supports = false;
             m.rhs(0.001, &y, &mut b);
             let scale = b.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-            for i in 0..n {
-                assert!(
-                    (a[i] - b[i]).abs() <= 1e-11 * scale,
-                    "{i}: {} {}",
-                    a[i],
-                    b[i]
-                );
-            }
+            let close = |x: &[f64], tol: f64, what: &str| {
+                for i in 0..n {
+                    let (xi, bi) = (x[i], b[i]);
+                    assert!((xi - bi).abs() <= tol * scale, "{what}, {i}: {xi} {bi}");
+                }
+            };
+            close(&a, 1e-11, "fused");
             // The same state in pair coordinates: the same derivative after the change back.
             let mut yp = y.clone();
             m.sleepers_to_pairs(&mut yp);
@@ -1969,14 +1968,7 @@ mod fused_tests {
             m.sleeper_pairs = pairs;
             m.rhs(0.001, &yp, &mut c);
             m.sleepers_to_modal(&mut c);
-            for i in 0..n {
-                assert!(
-                    (c[i] - b[i]).abs() <= 1e-9 * scale,
-                    "pairs, {i}: {} {}",
-                    c[i],
-                    b[i]
-                );
-            }
+            close(&c, 1e-9, "pairs");
         }
     }
 

@@ -189,54 +189,31 @@ impl SleeperBlocks {
 
     fn map(&self, to_modal: bool, x: (&[f64], &[f64]), y: (&mut [f64], &mut [f64])) {
         let mut c0 = 0;
-        for par in 0..2 {
-            let ks = &self.modes[par];
+        for (par, ks) in self.modes.iter().enumerate() {
             let n = ks.len();
-            if n == 0 {
-                continue;
-            }
-            // The parity's vector in the layout of `T`'s rows or columns.
-            let src = if to_modal {
-                DMatrix::from_fn(2 * n, 1, |i, _| {
-                    let c = c0 + i / 2;
-                    if i % 2 == 0 {
-                        x.0[c]
-                    } else {
-                        x.1[c]
-                    }
-                })
-            } else {
-                DMatrix::from_fn(
-                    2 * n,
-                    1,
-                    |i, _| {
-                        if i < n {
-                            x.0[ks[i]]
-                        } else {
-                            x.1[ks[i - n]]
-                        }
-                    },
-                )
-            };
-            let dst = if to_modal {
-                &self.t[par] * src
-            } else {
-                &self.t_inv[par] * src
-            };
-            for i in 0..2 * n {
-                if to_modal {
-                    if i < n {
-                        y.0[ks[i]] = dst[i];
-                    } else {
-                        y.1[ks[i - n]] = dst[i];
-                    }
+            // Where entry `i` of the parity's vector lives, as (0 for q or a, 1 for p or b,
+            // index): in the modal layout `[q_P; p_P]` or in the pair layout `[a_0, b_0, ...]`.
+            let slot = |modal: bool, i: usize| {
+                if modal {
+                    (i / n, ks[i % n])
                 } else {
-                    let c = c0 + i / 2;
-                    if i % 2 == 0 {
-                        y.0[c] = dst[i];
-                    } else {
-                        y.1[c] = dst[i];
-                    }
+                    (i % 2, c0 + i / 2)
+                }
+            };
+            let src = DMatrix::from_fn(2 * n, 1, |i, _| match slot(!to_modal, i) {
+                (0, k) => x.0[k],
+                (_, k) => x.1[k],
+            });
+            let map = if to_modal {
+                &self.t[par]
+            } else {
+                &self.t_inv[par]
+            };
+            let dst = map * src;
+            for i in 0..2 * n {
+                match slot(to_modal, i) {
+                    (0, k) => y.0[k] = dst[i],
+                    (_, k) => y.1[k] = dst[i],
                 }
             }
             c0 += n;
