@@ -23,8 +23,13 @@
 //! A series compliance `c` (see [`super::NormalSolver::solve_series`]) adds `c sum p` to every
 //! deflection: the operator becomes `A + c 1 1'`, still symmetric positive definite, and every
 //! product with it is the convolution plus that uniform term.
+//!
+//! The solve is generic over the operator ([`Influence`]): the whole grid's, or the same
+//! operator on fields symmetric across the rolling direction with the half grid as unknowns
+//! ([`super::influence::Mirrored`]); each unknown then carries twice an element's area, in the
+//! force and in the series term.
 
-use super::influence::{ConvScratch, Kernel};
+use super::influence::{ConvScratch, Influence};
 use super::norm::hertz_level;
 use super::{complementarity, Load, SolveOptions};
 use crate::error::{Error, Result};
@@ -295,12 +300,12 @@ fn rescaled_update(u: &mut [f64], p: &mut [f64], w: &[f64], s: f64, st: f64) {
 }
 
 /// The operator of the solve: Love's coefficients plus the uniform series term `c`.
-struct Operator<'a> {
-    kernel: &'a Kernel,
+struct Operator<'a, K> {
+    kernel: &'a K,
     c: f64,
 }
 
-impl Operator<'_> {
+impl<K: Influence> Operator<'_, K> {
     /// `out = (A + c 1 1') p`.
     fn apply(&self, p: &[f64], out: &mut [f64], conv: &mut ConvScratch) {
         self.kernel.apply(p, out, conv);
@@ -323,8 +328,8 @@ impl Operator<'_> {
 
 /// Scales the pressure shape `p` (with `u = A p`) to the multiple that minimises the energy
 /// along it under the approach `d`; a shape with no overlap becomes the first point of contact.
-fn scale_to_approach(
-    op: &Operator<'_>,
+fn scale_to_approach<K: Influence>(
+    op: &Operator<'_, K>,
     conv: &mut ConvScratch,
     h: &[f64],
     d: f64,
@@ -346,8 +351,8 @@ fn scale_to_approach(
 /// One normal problem for [`solve`]: the operator, the work buffers, the gap, the load, the
 /// series compliance (m/Pa, added to every influence coefficient; 0 for the plain problem), the
 /// options and the warm start.
-pub(crate) struct Problem<'a> {
-    pub(crate) kernel: &'a Kernel,
+pub(crate) struct Problem<'a, K> {
+    pub(crate) kernel: &'a K,
     pub(crate) conv: &'a mut ConvScratch,
     pub(crate) buf: &'a mut CgBuffers,
     pub(crate) h: &'a [f64],
@@ -357,7 +362,7 @@ pub(crate) struct Problem<'a> {
     pub(crate) init: Option<&'a [f64]>,
 }
 
-impl pulp::WithSimd for Problem<'_> {
+impl<K: Influence> pulp::WithSimd for Problem<'_, K> {
     type Output = Result<(Vec<f64>, f64, usize)>;
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
@@ -369,12 +374,12 @@ impl pulp::WithSimd for Problem<'_> {
 ///
 /// The element-wise passes are compiled once more for AVX2 and for AVX-512 and chosen at run time
 /// (the same operations in the same order on every instruction set: the same bits).
-pub(crate) fn solve(problem: Problem<'_>) -> Result<(Vec<f64>, f64, usize)> {
+pub(crate) fn solve<K: Influence>(problem: Problem<'_, K>) -> Result<(Vec<f64>, f64, usize)> {
     pulp::Arch::new().dispatch(problem)
 }
 
 #[inline(always)]
-fn solve_impl(problem: Problem<'_>) -> Result<(Vec<f64>, f64, usize)> {
+fn solve_impl<K: Influence>(problem: Problem<'_, K>) -> Result<(Vec<f64>, f64, usize)> {
     let Problem {
         kernel,
         conv,
@@ -390,7 +395,7 @@ fn solve_impl(problem: Problem<'_>) -> Result<(Vec<f64>, f64, usize)> {
         c: compliance,
     };
     let n = h.len();
-    let area = kernel.grid.element_area();
+    let area = kernel.unknown_area();
     let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
     let CgBuffers {
         u,
@@ -404,11 +409,7 @@ fn solve_impl(problem: Problem<'_>) -> Result<(Vec<f64>, f64, usize)> {
     let warm = init.filter(|p0| p0.iter().any(|&v| v > 0.0));
     match (load, warm) {
         (_, Some(p0)) => p.copy_from_slice(p0),
-        (Load::Force(f), None) => shape_guess(
-            h,
-            hertz_level(h, f, kernel.e_star, kernel.grid.element_area()),
-            &mut p,
-        ),
+        (Load::Force(f), None) => shape_guess(h, hertz_level(h, f, kernel.e_star(), area), &mut p),
         (Load::Approach(d), None) => shape_guess(h, h_min + 0.5 * (d - h_min), &mut p),
     }
     op.apply(&p, u, conv);

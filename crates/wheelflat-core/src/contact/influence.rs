@@ -25,6 +25,7 @@ use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::{Fft, FftPlanner};
 
 use super::material::Grid;
+use super::mirror::{MirrorConv, MirrorScratch};
 use crate::error::{check_positive, Error, Result};
 
 /// Largest grid for which the dense matrix is built (its size is `(nx*ny)^2` doubles).
@@ -137,7 +138,7 @@ struct Circulant {
 /// padded product: 7.6 -> 5.5 us (one CG solve 178 -> 137 us); at 32 x 32 about even. The
 /// unpadded preconditioner keeps its column transforms (length `nx` only: there the direct
 /// product was slower, 3.6 -> 4.0 us).
-const DIRECT_X_MAX_ROWS: usize = 32;
+pub(super) const DIRECT_X_MAX_ROWS: usize = 32;
 
 /// Block size of the transpositions (complex values: two cache lines).
 const TILE: usize = 8;
@@ -147,7 +148,7 @@ const PARALLEL_MIN_POINTS: usize = 1 << 15;
 
 /// A zeroed buffer of `len` doubles whose data starts on a 64-byte boundary (whole vectors
 /// never straddle a cache line): the vector and the offset of its aligned part.
-fn aligned_zeros(len: usize) -> (Vec<f64>, usize) {
+pub(super) fn aligned_zeros(len: usize) -> (Vec<f64>, usize) {
     let v = vec![0.0; len + 8];
     let off = v.as_ptr().align_offset(64).min(8);
     (v, off)
@@ -239,24 +240,50 @@ impl Circulant {
     /// circulant is even in x (so `K(d) = K(mx - d)`, and an output row `i` sees input row `k`
     /// through `K(|i - k|)`).
     fn x_offsets(&self, s: &mut CircScratch) -> (Vec<f64>, usize) {
-        let (nx, mx) = (self.nx, self.mx);
         let nc = self.my / 2 + 1;
+        let k = self.x_kernel(self.nx, nc, s);
         let len = self.planar_len();
         let half = len / 2;
-        let (mut buf, off) = aligned_zeros(nx * len);
-        let table = &mut buf[off..off + nx * len];
+        let (mut buf, off) = aligned_zeros(self.nx * len);
+        let table = &mut buf[off..off + self.nx * len];
+        for (d, row) in k.chunks_exact(nc).enumerate() {
+            table[d * len..d * len + nc].copy_from_slice(row);
+            table[d * len + half..d * len + half + nc].copy_from_slice(row);
+        }
+        (buf, off)
+    }
+
+    /// `K(d, c) = sum_k S(k, c) exp(2 pi i k d / mx)` for `d < rows` and `c < cols` (row-major,
+    /// `cols` per row): the circulant's x direction at each y frequency, real because the
+    /// circulant is even in x.
+    fn x_kernel(&self, rows: usize, cols: usize, s: &mut CircScratch) -> Vec<f64> {
+        let mx = self.mx;
+        let mut out = vec![0.0; rows * cols];
         let mut col = vec![Complex::default(); mx];
-        for c in 0..nc {
+        for c in 0..cols {
             for (z, &k) in col.iter_mut().zip(&self.spectrum[c * mx..(c + 1) * mx]) {
                 *z = Complex::new(k, 0.0);
             }
             self.inv.process_with_scratch(&mut col, &mut s.cscratch);
-            for (d, z) in col.iter().take(nx).enumerate() {
-                table[d * len + c] = z.re;
-                table[d * len + half + c] = z.re;
+            for (d, z) in col.iter().take(rows).enumerate() {
+                out[d * cols + c] = z.re;
             }
         }
-        (buf, off)
+        out
+    }
+
+    /// The restriction of this circulant to fields symmetric in y (see [`MirrorConv`]), for
+    /// even `ny` and at most [`DIRECT_X_MAX_ROWS`] rows.
+    fn mirrored(&self) -> Option<MirrorConv> {
+        if self.ny % 2 != 0 || self.nx > DIRECT_X_MAX_ROWS {
+            return None;
+        }
+        let nc = self.my / 2;
+        let mut s = self.scratch();
+        let k = self.x_kernel(self.nx, nc, &mut s);
+        Some(MirrorConv::new(self.nx, self.ny, self.my, |d, c| {
+            k[d * nc + c]
+        }))
     }
 
     fn scratch(&self) -> CircScratch {
@@ -502,13 +529,13 @@ impl Circulant {
 /// widest instruction set. Each
 /// output value is one chain of fused multiply-adds over `k` in order, whatever the vector width
 /// and tiling: the same bits everywhere.
-struct DirectX<'a> {
-    table: &'a [f64],
-    input: &'a [f64],
+pub(super) struct DirectX<'a> {
+    pub(super) table: &'a [f64],
+    pub(super) input: &'a [f64],
     /// The input rows taken (ascending).
-    rows: &'a [usize],
-    out: &'a mut [f64],
-    len: usize,
+    pub(super) rows: &'a [usize],
+    pub(super) out: &'a mut [f64],
+    pub(super) len: usize,
 }
 
 /// Row `r` of `len` values of `x`, as vectors.
@@ -594,12 +621,41 @@ pub(crate) struct Kernel {
     pub(crate) coeff: Vec<f64>,
     conv: Circulant,
     precond: Circulant,
+    /// The product and the preconditioner on symmetric fields (even `ny`, at most
+    /// [`DIRECT_X_MAX_ROWS`] rows): see [`Mirrored`].
+    mirror: Option<(MirrorConv, MirrorConv)>,
 }
 
 /// Work buffers of one [`Kernel`].
 pub(crate) struct ConvScratch {
     conv: CircScratch,
     precond: CircScratch,
+    /// Empty without mirrored operators.
+    mirror: MirrorScratch,
+}
+
+/// What the conjugate-gradient solve needs of an influence operator: the product, the
+/// preconditioner and direct sums of a few columns, on its unknowns.
+pub(crate) trait Influence {
+    /// `out = A p`.
+    fn apply(&self, p: &[f64], out: &mut [f64], s: &mut ConvScratch);
+    /// `out = C^-1 r`.
+    fn precondition(&self, r: &[f64], out: &mut [f64], s: &mut ConvScratch);
+    /// `out += A d` for a sparse `d` of `(index, value)` pairs.
+    fn add_sparse(&self, d: &[(usize, f64)], out: &mut [f64]);
+    /// Contact area of one unknown (m^2): the force is this times the sum of the pressures.
+    fn unknown_area(&self) -> f64;
+    /// Combined modulus (Pa).
+    fn e_star(&self) -> f64;
+}
+
+/// A [`Kernel`] on fields symmetric across the rolling direction, `p(i, j) = p(i, ny - 1 - j)`:
+/// the unknowns are the half `j >= ny/2` (`nx x ny/2`, row-major), each standing for itself and
+/// its mirror image (see [`super::mirror`]).
+pub(crate) struct Mirrored<'a> {
+    kernel: &'a Kernel,
+    conv: &'a MirrorConv,
+    precond: &'a MirrorConv,
 }
 
 impl Kernel {
@@ -631,12 +687,14 @@ impl Kernel {
             |i, j| coeff[fold_per(i, nx) * ny + fold_per(j, ny)],
             true,
         );
+        let mirror = conv.mirrored().zip(precond.mirrored());
         Ok(Kernel {
             grid,
             e_star,
             coeff,
             conv,
             precond,
+            mirror,
         })
     }
 
@@ -644,7 +702,20 @@ impl Kernel {
         ConvScratch {
             conv: self.conv.scratch(),
             precond: self.precond.scratch(),
+            mirror: match &self.mirror {
+                Some((c, p)) => MirrorScratch::new(&[c, p]),
+                None => MirrorScratch::new(&[]),
+            },
         }
+    }
+
+    /// This operator on symmetric fields, when the grid allows it.
+    pub(crate) fn mirrored(&self) -> Option<Mirrored<'_>> {
+        self.mirror.as_ref().map(|(conv, precond)| Mirrored {
+            kernel: self,
+            conv,
+            precond,
+        })
     }
 
     /// Work buffers whose transforms always run on the calling thread.
@@ -683,6 +754,65 @@ impl Kernel {
                 }
             }
         }
+    }
+}
+
+impl Influence for Kernel {
+    fn apply(&self, p: &[f64], out: &mut [f64], s: &mut ConvScratch) {
+        Kernel::apply(self, p, out, s);
+    }
+
+    fn precondition(&self, r: &[f64], out: &mut [f64], s: &mut ConvScratch) {
+        Kernel::precondition(self, r, out, s);
+    }
+
+    fn add_sparse(&self, d: &[(usize, f64)], out: &mut [f64]) {
+        Kernel::add_sparse(self, d, out);
+    }
+
+    fn unknown_area(&self) -> f64 {
+        self.grid.element_area()
+    }
+
+    fn e_star(&self) -> f64 {
+        self.e_star
+    }
+}
+
+impl Influence for Mirrored<'_> {
+    fn apply(&self, p: &[f64], out: &mut [f64], s: &mut ConvScratch) {
+        let arch = self.kernel.conv.arch;
+        self.conv.apply(arch, p, out, &mut s.mirror);
+    }
+
+    fn precondition(&self, r: &[f64], out: &mut [f64], s: &mut ConvScratch) {
+        let arch = self.kernel.conv.arch;
+        self.precond.apply(arch, r, out, &mut s.mirror);
+    }
+
+    /// Each unknown `(i, k)` stands for the elements `(i, ny/2 + k)` and `(i, ny/2 - 1 - k)`: at
+    /// `(i', k')` the first is `k' - k` columns away and the second `k' + k + 1`.
+    fn add_sparse(&self, d: &[(usize, f64)], out: &mut [f64]) {
+        let Grid { nx, ny, .. } = self.kernel.grid;
+        let nh = ny / 2;
+        for &(k, v) in d {
+            let (ki, kk) = (k / nh, k % nh);
+            for i in 0..nx {
+                let krow = &self.kernel.coeff[ki.abs_diff(i) * ny..(ki.abs_diff(i) + 1) * ny];
+                let o = &mut out[i * nh..(i + 1) * nh];
+                for (m, om) in o.iter_mut().enumerate() {
+                    *om += v * (krow[m.abs_diff(kk)] + krow[m + kk + 1]);
+                }
+            }
+        }
+    }
+
+    fn unknown_area(&self) -> f64 {
+        2.0 * self.kernel.grid.element_area()
+    }
+
+    fn e_star(&self) -> f64 {
+        self.kernel.e_star
     }
 }
 
@@ -832,6 +962,116 @@ mod tests {
                     .zip(&results[0])
                     .all(|(a, b)| a.to_bits() == b.to_bits());
                 assert!(same, "{nx} x {ny}");
+            }
+        }
+    }
+
+    /// A symmetric field `p(i, j) = p(i, ny - 1 - j)` of the grid from its half `q`, with rows
+    /// of zeros (some of them skipped in the products).
+    fn mirror_pair(nx: usize, ny: usize) -> (Vec<f64>, Vec<f64>) {
+        let nh = ny / 2;
+        let q: Vec<f64> = (0..nx * nh)
+            .map(|k| {
+                if (k / nh) % 5 == 2 {
+                    0.0
+                } else {
+                    ((k * 7919) % 23) as f64 * 1e6 - 4e6
+                }
+            })
+            .collect();
+        let mut p = vec![0.0; nx * ny];
+        for i in 0..nx {
+            for m in 0..nh {
+                p[i * ny + nh + m] = q[i * nh + m];
+                p[i * ny + nh - 1 - m] = q[i * nh + m];
+            }
+        }
+        (p, q)
+    }
+
+    /// On symmetric fields the mirrored product, preconditioner and direct sums are the
+    /// whole grid's (cropped to the half) up to rounding, on grids with and without zero-padded
+    /// tails of every vector tile; grids with odd `ny` or too many rows have none.
+    #[test]
+    fn mirrored_operators_match_the_whole_grid_on_symmetric_fields() {
+        for &(nx, ny) in &[
+            (1, 2),
+            (3, 4),
+            (7, 10),
+            (24, 24),
+            (13, 30),
+            (32, 64),
+            (20, 6),
+        ] {
+            let grid = Grid::new(nx, ny, 1e-4, 1.3e-4).unwrap();
+            let k = Kernel::new(grid, 1e11).unwrap();
+            let half = k.mirrored().unwrap();
+            let (p, q) = mirror_pair(nx, ny);
+            let nh = ny / 2;
+            let mut s = k.scratch();
+            let crop = |full: &[f64]| -> Vec<f64> {
+                full.chunks_exact(ny)
+                    .flat_map(|r| r[nh..].to_vec())
+                    .collect()
+            };
+            let close = |a: &[f64], b: &[f64], what: &str| {
+                let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                assert!(scale > 0.0, "{what}");
+                for (x, y) in a.iter().zip(b) {
+                    assert!((x - y).abs() <= 1e-12 * scale, "{what} {nx}x{ny}: {x} {y}");
+                }
+            };
+            let mut full = vec![0.0; grid.len()];
+            let mut out = vec![0.0; q.len()];
+            k.apply(&p, &mut full, &mut s);
+            Influence::apply(&half, &q, &mut out, &mut s);
+            close(&out, &crop(&full), "product");
+            k.precondition(&p, &mut full, &mut s);
+            Influence::precondition(&half, &q, &mut out, &mut s);
+            close(&out, &crop(&full), "preconditioner");
+            let pairs: Vec<(usize, f64)> = q
+                .iter()
+                .copied()
+                .enumerate()
+                .filter(|e| e.1 != 0.0)
+                .collect();
+            let mut direct = vec![0.0; q.len()];
+            half.add_sparse(&pairs, &mut direct);
+            k.apply(&p, &mut full, &mut s);
+            close(&direct, &crop(&full), "direct sums");
+            assert_eq!(half.unknown_area(), 2.0 * grid.element_area());
+        }
+        for &(nx, ny) in &[(4, 5), (33, 8)] {
+            let k = Kernel::new(Grid::new(nx, ny, 1e-4, 1e-4).unwrap(), 1e11).unwrap();
+            assert!(k.mirrored().is_none(), "{nx} x {ny}");
+        }
+    }
+
+    /// The mirrored product and preconditioner give the same bits on every instruction set.
+    #[test]
+    fn mirrored_operators_same_bits_on_every_instruction_set() {
+        let arches = crate::simd::dispatch_arches();
+        for &(nx, ny) in &[(3, 4), (24, 24), (13, 30), (32, 64)] {
+            let grid = Grid::new(nx, ny, 1e-4, 1.3e-4).unwrap();
+            let mut k = Kernel::new(grid, 1e11).unwrap();
+            let (_, q) = mirror_pair(nx, ny);
+            let mut results = Vec::new();
+            for &arch in &arches {
+                k.conv.arch = arch;
+                let half = k.mirrored().unwrap();
+                let mut s = k.scratch();
+                let (mut a, mut b) = (vec![0.0; q.len()], vec![0.0; q.len()]);
+                Influence::apply(&half, &q, &mut a, &mut s);
+                Influence::precondition(&half, &q, &mut b, &mut s);
+                results.push((a, b));
+            }
+            for r in &results[1..] {
+                let same =
+                    |x: &[f64], y: &[f64]| x.iter().zip(y).all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(
+                    same(&r.0, &results[0].0) && same(&r.1, &results[0].1),
+                    "{nx} x {ny}"
+                );
             }
         }
     }

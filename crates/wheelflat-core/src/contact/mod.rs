@@ -24,6 +24,7 @@ mod cg;
 mod hertz;
 mod influence;
 mod material;
+mod mirror;
 mod norm;
 
 use std::sync::Arc;
@@ -140,6 +141,50 @@ pub struct NormalSolver {
     kernel: Arc<Kernel>,
     conv: ConvScratch,
     cg: cg::CgBuffers,
+    /// The buffers of the half-grid solves of symmetric gaps (made at the first one).
+    half: Option<HalfBuffers>,
+    /// Whether symmetric gaps are solved on the half grid (the tests compare both ways).
+    use_mirror: bool,
+}
+
+/// Work buffers of a solve on the half grid: the CG's, the half gap and the half warm start.
+struct HalfBuffers {
+    cg: cg::CgBuffers,
+    gap: Vec<f64>,
+    init: Vec<f64>,
+}
+
+/// Whether every row of the `ny`-column field `h` is its own mirror image, `h(i, j) = h(i, ny -
+/// 1 - j)` exactly (`ny` even).
+fn mirror_symmetric(h: &[f64], ny: usize) -> bool {
+    ny % 2 == 0
+        && h.chunks_exact(ny)
+            .all(|row| row.iter().zip(row.iter().rev()).all(|(a, b)| a == b))
+}
+
+/// The half `j >= ny/2` of each row of `full` into `half` (`ny/2` per row); with `average`, the
+/// mean of each element and its mirror image.
+fn fold_half(full: &[f64], ny: usize, average: bool, half: &mut Vec<f64>) {
+    let nh = ny / 2;
+    half.clear();
+    for row in full.chunks_exact(ny) {
+        let (lo, hi) = row.split_at(nh);
+        if average {
+            half.extend(hi.iter().zip(lo.iter().rev()).map(|(a, b)| 0.5 * (a + b)));
+        } else {
+            half.extend_from_slice(hi);
+        }
+    }
+}
+
+/// The mirrored field of the half `half` (`ny/2` per row) into `full` (`ny` per row).
+fn unfold_half(half: &[f64], ny: usize, full: &mut [f64]) {
+    let nh = ny / 2;
+    for (row, h) in full.chunks_exact_mut(ny).zip(half.chunks_exact(nh)) {
+        let (lo, hi) = row.split_at_mut(nh);
+        hi.copy_from_slice(h);
+        lo.iter_mut().rev().zip(h).for_each(|(l, &v)| *l = v);
+    }
 }
 
 impl NormalSolver {
@@ -151,7 +196,13 @@ impl NormalSolver {
     pub(crate) fn from_kernel(kernel: Arc<Kernel>) -> Self {
         let conv = kernel.scratch();
         let cg = cg::CgBuffers::new(kernel.grid.len());
-        NormalSolver { kernel, conv, cg }
+        NormalSolver {
+            kernel,
+            conv,
+            cg,
+            half: None,
+            use_mirror: true,
+        }
     }
 
     /// As [`Self::from_kernel`], with every transform on the calling thread (for solvers that
@@ -159,7 +210,26 @@ impl NormalSolver {
     pub(crate) fn from_kernel_serial(kernel: Arc<Kernel>) -> Self {
         let conv = kernel.serial_scratch();
         let cg = cg::CgBuffers::new(kernel.grid.len());
-        NormalSolver { kernel, conv, cg }
+        NormalSolver {
+            kernel,
+            conv,
+            cg,
+            half: None,
+            use_mirror: true,
+        }
+    }
+
+    /// The same solver, with every CG solve on the whole grid (symmetric gaps included).
+    #[cfg(test)]
+    pub(crate) fn whole_grid_only(mut self) -> Self {
+        self.use_mirror = false;
+        self
+    }
+
+    /// Whether the last solves of symmetric gaps ran on the half grid.
+    #[cfg(test)]
+    pub(crate) fn solved_on_half(&self) -> bool {
+        self.half.is_some()
     }
 
     /// The grid of this solver.
@@ -213,6 +283,48 @@ impl NormalSolver {
             opts,
             initial_pressure,
         )
+    }
+
+    /// The CG solve of a gap symmetric across the rolling direction on the half grid `j >=
+    /// ny/2` (see [`influence::Mirrored`]): the same iterates as on the whole grid up to
+    /// rounding, at about half the cost. A warm start is folded by averaging each element with
+    /// its mirror image. Leaves the whole-grid `(A + c 1 1') p` in `self.cg.u`, as the
+    /// whole-grid solve does.
+    fn solve_half(
+        &mut self,
+        op: &influence::Mirrored<'_>,
+        gap: &[f64],
+        load: Load,
+        compliance: f64,
+        opts: &SolveOptions,
+        initial_pressure: Option<&[f64]>,
+    ) -> Result<(Vec<f64>, f64, usize)> {
+        let ny = self.kernel.grid.ny;
+        let n = self.kernel.grid.len();
+        let hb = self.half.get_or_insert_with(|| HalfBuffers {
+            cg: cg::CgBuffers::new(n / 2),
+            gap: Vec::with_capacity(n / 2),
+            init: Vec::with_capacity(n / 2),
+        });
+        fold_half(gap, ny, false, &mut hb.gap);
+        if let Some(p0) = initial_pressure {
+            fold_half(p0, ny, true, &mut hb.init);
+        }
+        let c = compliance * influence::Influence::unknown_area(op);
+        let (ph, approach, iterations) = cg::solve(cg::Problem {
+            kernel: op,
+            conv: &mut self.conv,
+            buf: &mut hb.cg,
+            h: &hb.gap,
+            load,
+            compliance: c,
+            opts,
+            init: initial_pressure.map(|_| hb.init.as_slice()),
+        })?;
+        let mut pressure = vec![0.0; n];
+        unfold_half(&ph, ny, &mut pressure);
+        unfold_half(&hb.cg.u, ny, &mut self.cg.u);
+        Ok((pressure, approach, iterations))
     }
 
     fn solve_with_compliance(
@@ -282,16 +394,25 @@ impl NormalSolver {
         }
         let (pressure, approach, iterations) = match method {
             Method::Norm => norm::solve(&self.kernel, gap, load, c, opts, initial_pressure)?,
-            _ => cg::solve(cg::Problem {
-                kernel: &self.kernel,
-                conv: &mut self.conv,
-                buf: &mut self.cg,
-                h: gap,
-                load,
-                compliance: c,
-                opts,
-                init: initial_pressure,
-            })?,
+            _ => {
+                let kernel = Arc::clone(&self.kernel);
+                let half = kernel.mirrored().filter(|_| self.use_mirror);
+                match half.filter(|_| mirror_symmetric(gap, grid.ny)) {
+                    Some(op) => {
+                        self.solve_half(&op, gap, load, compliance, opts, initial_pressure)?
+                    }
+                    None => cg::solve(cg::Problem {
+                        kernel: &*kernel,
+                        conv: &mut self.conv,
+                        buf: &mut self.cg,
+                        h: gap,
+                        load,
+                        compliance: c,
+                        opts,
+                        init: initial_pressure,
+                    })?,
+                }
+            }
         };
         let u = &mut self.cg.u;
         if method == Method::Norm {

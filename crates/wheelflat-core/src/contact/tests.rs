@@ -284,3 +284,67 @@ fn series_compliance_splits_the_approach() {
         }
     }
 }
+
+/// One solve of a test problem, cold or from a warm start.
+type Solve<'a> = dyn Fn(&mut NormalSolver, Option<&[f64]>) -> NormalSolution + 'a;
+
+/// A gap symmetric across the rolling direction is solved on the half grid, with the whole
+/// grid's answer (an independent solve of the same problem on every element): for a prescribed
+/// force and approach, in series with a spring, from a warm start, on grids with padded vector
+/// tails. A gap off by one part in 1e15 in one element is solved on the whole grid.
+#[test]
+fn symmetric_gaps_solve_on_the_half_grid_as_on_the_whole() {
+    for &(n, ratio) in &[(24usize, 1.0 / 0.6), (26, 0.4), (32, 3.0)] {
+        let (gap, grid, h) = hertz_problem(n, 1e5, 1.0, ratio, 1.4);
+        let o = SolveOptions {
+            tol: 1e-10,
+            ..opts(Method::Cg)
+        };
+        let g = 0.3 * h.approach / 1e5;
+        let mut half = NormalSolver::new(grid, steel()).unwrap();
+        let mut whole = NormalSolver::new(grid, steel()).unwrap().whole_grid_only();
+        let cases: [(&str, Box<Solve<'_>>); 3] = [
+            (
+                "force",
+                Box::new(|s, p0| s.solve(&gap, Load::Force(1e5), &o, p0).unwrap()),
+            ),
+            (
+                "approach",
+                Box::new(|s, p0| s.solve(&gap, Load::Approach(h.approach), &o, p0).unwrap()),
+            ),
+            (
+                "series",
+                Box::new(|s, p0| s.solve_series(&gap, 1.2 * h.approach, g, &o, p0).unwrap()),
+            ),
+        ];
+        for (what, solve) in &cases {
+            let a = solve(&mut half, None);
+            let b = solve(&mut whole, None);
+            assert!(half.solved_on_half() && !whole.solved_on_half());
+            let pmax = b.pressure.iter().copied().fold(0.0, f64::max);
+            for (x, y) in a.pressure.iter().zip(&b.pressure) {
+                assert!((x - y).abs() < 1e-8 * pmax, "{n} {what}: {x} vs {y}");
+            }
+            assert!((a.force - b.force).abs() < 1e-9 * b.force, "{n} {what}");
+            assert!(
+                (a.approach - b.approach).abs() < 1e-9 * b.approach,
+                "{n} {what}"
+            );
+            assert_eq!(a.contact_mask, b.contact_mask, "{n} {what}");
+            // The symmetric answer really is symmetric, element by element.
+            for row in a.pressure.chunks_exact(n) {
+                assert!(row.iter().zip(row.iter().rev()).all(|(l, r)| l == r));
+            }
+            let warm = solve(&mut half, Some(&a.pressure));
+            assert!((warm.force - a.force).abs() < 1e-9 * a.force, "{n} {what}");
+            assert!(warm.iterations <= 2, "{n} {what}: {}", warm.iterations);
+        }
+    }
+    let (mut gap, grid, _) = hertz_problem(24, 1e5, 1.0, 1.0, 1.4);
+    gap[5 * 24 + 3] *= 1.0 + 1e-15;
+    let mut solver = NormalSolver::new(grid, steel()).unwrap();
+    solver
+        .solve(&gap, Load::Force(1e5), &opts(Method::Cg), None)
+        .unwrap();
+    assert!(!solver.solved_on_half());
+}

@@ -334,7 +334,7 @@ pub struct SleeperModes {
     pub seat_positions: [f64; 2],
     /// The mirror parity of each mode about the sleeper's centre (`1` symmetric, `-1`
     /// antisymmetric), when every mode has one; the seat and ballast values are then mirrored
-    /// exactly (see [`mirror_parity`]).
+    /// exactly (see `mirror_parity`).
     pub parity: Option<Vec<f64>>,
 }
 
