@@ -481,6 +481,22 @@ impl WheelFlat {
         }
         self.check_window(&pca.window())?;
         let r = self.irregularity(s);
+        self.fill_gap(s, r, pca, out);
+        Ok(r)
+    }
+
+    /// As [`Self::gap_into`] with `r = r(s)` given (computed once by a caller that needs it
+    /// more than once at the same `s`); `s` finite and `out` of the PCA's length.
+    pub(crate) fn gap_into_at(&self, s: f64, r: f64, pca: &Pca, out: &mut [f64]) -> Result<()> {
+        if !s.is_finite() || out.len() != pca.len() {
+            return self.gap_into(s, pca, out).map(|_| ());
+        }
+        self.check_window(&pca.window())?;
+        self.fill_gap(s, r, pca, out);
+        Ok(())
+    }
+
+    fn fill_gap(&self, s: f64, r: f64, pca: &Pca, out: &mut [f64]) {
         for j in 0..pca.ny {
             let y = pca.y(j);
             let sec = self.section(y);
@@ -489,7 +505,6 @@ impl WheelFlat {
                 out[i * pca.ny + j] = (self.raw_gap(&sec, s, pca.x(i), y) - r).max(0.0);
             }
         }
-        Ok(r)
     }
 
     /// The gap of flat position `s` on the PCA spanning `window` with `nx x ny` elements.
@@ -522,12 +537,37 @@ impl WheelFlat {
         Ok(self.sublevel(s, approach, false)?.0)
     }
 
-    fn sublevel(&self, s: f64, approach: f64, with_y: bool) -> Result<(Vec<(f64, f64)>, f64)> {
+    /// Whether the set `{x : min_y h(x, y) < approach}` at flat position `s` has a basin
+    /// entirely outside `[x_lo, x_hi]`: the answer of [`Self::sublevel_intervals`] (some
+    /// interval ending left of `x_lo` or starting right of `x_hi`), from the same samples, but
+    /// with only those outside the window evaluated and the edges refined only where they decide
+    /// it. `r = r(s)`.
+    pub(crate) fn basin_outside_at(
+        &self,
+        s: f64,
+        r: f64,
+        approach: f64,
+        (x_lo, x_hi): (f64, f64),
+    ) -> Result<bool> {
+        let (xl, yl) = self.sublevel_range(s, r, approach)?;
+        let gx = self.lowest_gap(s, r, yl);
+        Ok(basin_outside(
+            &gx,
+            -xl,
+            xl,
+            approach,
+            SUBLEVEL_SAMPLES,
+            x_lo,
+            x_hi,
+        ))
+    }
+
+    /// The half-ranges `(xl, yl)` outside which the gap is at least `approach` (`r = r(s)`).
+    fn sublevel_range(&self, s: f64, r: f64, approach: f64) -> Result<(f64, f64)> {
         check_positive("approach", approach)?;
         if !s.is_finite() {
             return Err(Error::invalid("s", s, "a finite flat position"));
         }
-        let r = self.irregularity(s);
         let rw = self.wheel_radius;
         // Delta >= 0 and c_Rr >= 0: h < approach needs c_R(x) < approach + r and
         // c_Rr(y) < approach + r.
@@ -540,10 +580,13 @@ impl WheelFlat {
                 "an approach small against the radii (the contact must stay small)",
             ));
         }
-        let xl = circle_inverse(rw, t);
-        let yl = circle_inverse(self.rail_radius, t);
-        // Lowest gap over y at each x: the centre section, or (when it does not govern) a scan.
-        let gx = |x: f64| -> f64 {
+        Ok((circle_inverse(rw, t), circle_inverse(self.rail_radius, t)))
+    }
+
+    /// The lowest gap over y at each x (up to `|y| <= yl`): the centre section's, or (when it
+    /// does not govern) a scan over the sections. `r = r(s)`.
+    fn lowest_gap(&self, s: f64, r: f64, yl: f64) -> impl Fn(f64) -> f64 + '_ {
+        move |x: f64| -> f64 {
             if self.centre_governs {
                 self.raw_gap(&self.centre, s, x, 0.0) - r
             } else {
@@ -555,8 +598,17 @@ impl WheelFlat {
                 }
                 m
             }
-        };
-        let iv = sublevel_intervals(&gx, -xl, xl, approach, 512);
+        }
+    }
+
+    fn sublevel(&self, s: f64, approach: f64, with_y: bool) -> Result<(Vec<(f64, f64)>, f64)> {
+        if !s.is_finite() {
+            return Err(Error::invalid("s", s, "a finite flat position"));
+        }
+        let r = self.irregularity(s);
+        let (xl, yl) = self.sublevel_range(s, r, approach)?;
+        let gx = self.lowest_gap(s, r, yl);
+        let iv = sublevel_intervals(&gx, -xl, xl, approach, SUBLEVEL_SAMPLES);
         let y_max = if with_y {
             let gy = |y: f64| -> f64 {
                 self.section_irregularity(s, y).0 + circle(self.rail_radius, y) - r
@@ -572,6 +624,119 @@ impl WheelFlat {
     }
 }
 
+/// Samples of the lowest gap along x in [`WheelFlat::sublevel_intervals`].
+const SUBLEVEL_SAMPLES: usize = 512;
+
+/// The edge of `{g < level}` between `inside` (below) and `outside` (not), to below 1e-14 m
+/// (44 halvings of a cell of at most 0.15 m / 16): the first point not below.
+fn bisect_edge<F: Fn(f64) -> f64>(g: &F, level: f64, mut inside: f64, mut outside: f64) -> f64 {
+    for _ in 0..44 {
+        let m = 0.5 * (inside + outside);
+        if g(m) < level {
+            inside = m;
+        } else {
+            outside = m;
+        }
+    }
+    outside
+}
+
+/// Whether [`sublevel_intervals`] of the same arguments has an interval ending left of `x_lo`
+/// or starting right of `x_hi`, evaluating `g` only at the samples outside `[x_lo, x_hi]` (and
+/// the nearest one inside on each side). A run of samples below the level that starts (ends)
+/// at the first sample right (left) of the window, with the sample before it above the level,
+/// is the only one whose refined edge decides; every later run lies clear of the window.
+fn basin_outside<F: Fn(f64) -> f64>(
+    g: &F,
+    a: f64,
+    b: f64,
+    level: f64,
+    n: usize,
+    x_lo: f64,
+    x_hi: f64,
+) -> bool {
+    let h = (b - a) / n as f64;
+    let xs = |k: usize| if k == n { b } else { a + k as f64 * h };
+    let below = |k: usize| g(xs(k)) < level;
+    let mut seen_below = false;
+    // Right of the window: from the first sample beyond x_hi up.
+    // The first sample past `t` (`> t`, or `>= t` when not strict; n + 1 if none), from the
+    // nearest index corrected for rounding.
+    let first = |t: f64, strict: bool| -> usize {
+        let past = |k: usize| if strict { xs(k) > t } else { xs(k) >= t };
+        let guess = ((t - a) / h).floor();
+        let mut k = if guess.is_finite() {
+            (guess.clamp(-1.0, n as f64) + 1.0) as usize
+        } else {
+            0
+        };
+        while k > 0 && past(k - 1) {
+            k -= 1;
+        }
+        while k <= n && !past(k) {
+            k += 1;
+        }
+        k
+    };
+    let k_r = Some(first(x_hi, true)).filter(|&k| k <= n);
+    if let Some(k_r) = k_r {
+        // Below at the last sample up to x_hi: the run crossing into the window is its own.
+        let mut in_run = k_r > 0 && below(k_r - 1);
+        seen_below |= in_run;
+        for k in k_r..=n {
+            if !below(k) {
+                in_run = false;
+                continue;
+            }
+            seen_below = true;
+            if in_run {
+                continue;
+            }
+            let lo = if k == 0 {
+                a
+            } else if k > k_r {
+                return true;
+            } else {
+                bisect_edge(g, level, xs(k), xs(k - 1))
+            };
+            if lo > x_hi {
+                return true;
+            }
+            in_run = true;
+        }
+    }
+    // Left of the window: from the last sample before x_lo down.
+    let k_l = first(x_lo, false).checked_sub(1);
+    if let Some(k_l) = k_l {
+        let mut in_run = k_l < n && below(k_l + 1);
+        seen_below |= in_run;
+        for k in (0..=k_l).rev() {
+            if !below(k) {
+                in_run = false;
+                continue;
+            }
+            seen_below = true;
+            if in_run {
+                continue;
+            }
+            let hi = if k == n {
+                b
+            } else if k < k_l {
+                return true;
+            } else {
+                bisect_edge(g, level, xs(k), xs(k + 1))
+            };
+            if hi < x_lo {
+                return true;
+            }
+            in_run = true;
+        }
+    }
+    // No sample below anywhere (all of them seen, the window clear of the range):
+    // sublevel_intervals gives the whole range, which is then outside the window.
+    (k_r == Some(0) || k_l == Some(n)) && !seen_below
+}
+
 /// Intervals of `{g < level}` on `[a, b]` from `n` samples, edges refined by bisection. A set
 /// below the sampling resolution is returned as the whole range (conservative).
 fn sublevel_intervals<F: Fn(f64) -> f64>(
@@ -583,18 +748,7 @@ fn sublevel_intervals<F: Fn(f64) -> f64>(
 ) -> Vec<(f64, f64)> {
     let h = (b - a) / n as f64;
     let xs = |k: usize| if k == n { b } else { a + k as f64 * h };
-    let bisect = |mut inside: f64, mut outside: f64| {
-        // 44 halvings of a cell of at most 0.15 m / 16: below 1e-14 m.
-        for _ in 0..44 {
-            let m = 0.5 * (inside + outside);
-            if g(m) < level {
-                inside = m;
-            } else {
-                outside = m;
-            }
-        }
-        outside
-    };
+    let bisect = |inside: f64, outside: f64| bisect_edge(g, level, inside, outside);
     let mut out = Vec::new();
     let mut start: Option<usize> = None;
     for k in 0..=n {
@@ -797,5 +951,92 @@ mod tests {
             assert!(r <= brute + 1e-12, "{r} {brute}");
             assert!(f.gap_at(s, x, eta) < 1e-15);
         }
+    }
+
+    /// The basin check of the in-loop contact gives the answer of the intervals it replaces
+    /// (some interval of `{min_y h < level}` clear of the window), on every shape (a rounded
+    /// flat whose centre does not govern, a two-basin sampled perimeter among them), flat
+    /// positions across the flat, levels from a graze to a deep contact, and windows inside,
+    /// across and clear of the sampled range; and both answers occur.
+    #[test]
+    fn basin_check_agrees_with_the_sublevel_intervals() {
+        let d = 0.625e-3;
+        let n = 200;
+        let xi: Vec<f64> = (0..n)
+            .map(|k| -0.03 + 0.06 * k as f64 / (n - 1) as f64)
+            .collect();
+        // Two dents 30 mm apart: two basins for a range of positions.
+        let removed: Vec<f64> = xi
+            .iter()
+            .map(|&x| {
+                let dent = |c: f64| (0.4e-3 - (x - c).powi(2) / 0.25).max(0.0);
+                dent(-0.015) + dent(0.015)
+            })
+            .collect();
+        let flats = [
+            fresh(),
+            WheelFlat::new(
+                FlatShape::Rounded {
+                    depth: d,
+                    length: 0.1,
+                },
+                R,
+                RR,
+                true,
+            )
+            .unwrap(),
+            WheelFlat::new(
+                FlatShape::Intermediate {
+                    depth: d,
+                    length: 0.1,
+                },
+                R,
+                RR,
+                true,
+            )
+            .unwrap(),
+            WheelFlat::new(
+                FlatShape::Cosine {
+                    depth: d,
+                    length: 0.06,
+                },
+                R,
+                RR,
+                false,
+            )
+            .unwrap(),
+            WheelFlat::new(FlatShape::Sampled { xi, removed }, R, RR, false).unwrap(),
+        ];
+        assert!(!flats[1].centre_governs);
+        let (mut yes, mut no) = (0, 0);
+        for f in &flats {
+            for ks in -12..=12 {
+                let s = ks as f64 * 0.0025;
+                let r = f.irregularity(s);
+                for level in [1e-6, 2e-5, 1e-4, 4e-4] {
+                    let iv = f.sublevel_intervals(s, level).unwrap();
+                    for (c, w) in [
+                        (0.0, 0.004),
+                        (0.01, 0.003),
+                        (-0.02, 0.01),
+                        (0.05, 0.01),
+                        (-0.05, 0.01),
+                        (0.0, 0.2),
+                        (0.012, 0.0),
+                    ] {
+                        let (lo, hi) = (c - w, c + w);
+                        let expect = iv.iter().any(|(a, b)| *b < lo || *a > hi);
+                        let got = f.basin_outside_at(s, r, level, (lo, hi)).unwrap();
+                        assert_eq!(got, expect, "s {s} level {level} window {lo}..{hi}: {iv:?}");
+                        if got {
+                            yes += 1;
+                        } else {
+                            no += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(yes > 50 && no > 50, "{yes} {no}");
     }
 }

@@ -110,14 +110,13 @@ impl State {
             return Ok(None);
         };
         let pw = w.pca.window();
+        // r(s), shared by the checks and the gap.
+        let r = flat.irregularity(s);
         // A basin of the gap below the contact's approach outside the PCA would carry contact
         // the PCA cannot see. In series the approach is known after the solve only: checked
         // at the estimate first (no solve wasted), and at the solution's approach after.
         let elsewhere = |level: f64| -> Result<bool> {
-            Ok(flat
-                .sublevel_intervals(s, level)?
-                .iter()
-                .any(|(a, b)| *b < pw.x_min || *a > pw.x_max))
+            flat.basin_outside_at(s, r, level, (pw.x_min, pw.x_max))
         };
         // The contact's own approach: given, or estimated through the spring.
         let own = match series {
@@ -130,7 +129,7 @@ impl State {
         let n = w.pca.len();
         self.gap.resize(n, 0.0);
         self.init.resize(n, 0.0);
-        flat.gap_into(s, &w.pca, &mut self.gap)?;
+        flat.gap_into_at(s, r, &w.pca, &mut self.gap)?;
         let scale = (own / w.approach[c]).max(0.0).sqrt();
         // Linear extrapolation in s from the context's last two solutions (the field shifts as
         // the flat passes), limited to twice their spacing.
