@@ -25,7 +25,7 @@ use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::{Fft, FftPlanner};
 
 use super::material::Grid;
-use super::mirror::{MirrorConv, MirrorScratch};
+use super::mirror::{MirrorConv, MirrorScratch, MIRROR_MAX_ROWS};
 use crate::error::{check_positive, Error, Result};
 
 /// Largest grid for which the dense matrix is built (its size is `(nx*ny)^2` doubles).
@@ -273,9 +273,9 @@ impl Circulant {
     }
 
     /// The restriction of this circulant to fields symmetric in y (see [`MirrorConv`]), for
-    /// even `ny` and at most [`DIRECT_X_MAX_ROWS`] rows.
+    /// even `ny` and at most [`MIRROR_MAX_ROWS`] rows.
     fn mirrored(&self) -> Option<MirrorConv> {
-        if self.ny % 2 != 0 || self.nx > DIRECT_X_MAX_ROWS {
+        if self.ny % 2 != 0 || self.nx > MIRROR_MAX_ROWS {
             return None;
         }
         let nc = self.my / 2;
@@ -622,7 +622,7 @@ pub(crate) struct Kernel {
     conv: Circulant,
     precond: Circulant,
     /// The product and the preconditioner on symmetric fields (even `ny`, at most
-    /// [`DIRECT_X_MAX_ROWS`] rows): see [`Mirrored`].
+    /// [`MIRROR_MAX_ROWS`] rows): see [`Mirrored`].
     mirror: Option<(MirrorConv, MirrorConv)>,
 }
 
@@ -1041,7 +1041,7 @@ mod tests {
             close(&direct, &crop(&full), "direct sums");
             assert_eq!(half.unknown_area(), 2.0 * grid.element_area());
         }
-        for &(nx, ny) in &[(4, 5), (33, 8)] {
+        for &(nx, ny) in &[(4, 5), (65, 8)] {
             let k = Kernel::new(Grid::new(nx, ny, 1e-4, 1e-4).unwrap(), 1e11).unwrap();
             assert!(k.mirrored().is_none(), "{nx} x {ny}");
         }

@@ -20,6 +20,13 @@
 
 use super::influence::{aligned_zeros, DirectX};
 
+/// Most rows of a mirrored operator: its x direction is a direct product (`nx^2` row products)
+/// and its y transforms matrix products (`ny^2 / 2` per row), against the whole grid's FFTs.
+/// Measured per product and preconditioning (full -> mirrored, us): 24 x 24 4.67 -> 2.15 and
+/// 3.08 -> 1.30; 50 x 50 49.4 -> 16.7 and 17.8 -> 7.8; 64 x 64 43.9 -> 27.5 and 16.2 -> 13.0;
+/// from 80 x 80 the mirrored preconditioner is the slower (34 -> 36 us).
+pub(crate) const MIRROR_MAX_ROWS: usize = 64;
+
 /// `n` rounded up to whole vectors of every instruction set (8 lanes).
 pub(crate) fn padded(n: usize) -> usize {
     n.next_multiple_of(8)
@@ -110,7 +117,7 @@ impl MirrorConv {
         let spec = &mut s.spec.0[s.spec.1..s.spec.1 + nx * ncp];
         let prod = &mut s.prod.0[s.prod.1..s.prod.1 + nx * ncp];
         let half = &mut s.half.0[s.half.1..s.half.1 + nx * nhp];
-        let mut live = [0usize; super::influence::DIRECT_X_MAX_ROWS];
+        let mut live = [0usize; MIRROR_MAX_ROWS];
         let mut n_live = 0;
         for (i, row) in q.chunks_exact(nh).take(nx).enumerate() {
             if row.iter().any(|&v| v != 0.0) {
@@ -134,7 +141,7 @@ impl MirrorConv {
             out: prod,
             len: ncp,
         });
-        let all: [usize; super::influence::DIRECT_X_MAX_ROWS] = std::array::from_fn(|i| i);
+        let all: [usize; MIRROR_MAX_ROWS] = std::array::from_fn(|i| i);
         arch.dispatch(RowsTimes {
             input: prod,
             stride: ncp,

@@ -294,7 +294,7 @@ type Solve<'a> = dyn Fn(&mut NormalSolver, Option<&[f64]>) -> NormalSolution + '
 /// tails. A gap off by one part in 1e15 in one element is solved on the whole grid.
 #[test]
 fn symmetric_gaps_solve_on_the_half_grid_as_on_the_whole() {
-    for &(n, ratio) in &[(24usize, 1.0 / 0.6), (26, 0.4), (32, 3.0)] {
+    for &(n, ratio) in &[(24usize, 1.0 / 0.6), (26, 0.4), (32, 3.0), (50, 1.0)] {
         let (gap, grid, h) = hertz_problem(n, 1e5, 1.0, ratio, 1.4);
         let o = SolveOptions {
             tol: 1e-10,
