@@ -138,3 +138,24 @@ def test_auto_method_and_batch_api():
     )
     assert mixed[0].pressure.shape == (30, 30) and mixed[1].pressure.shape == (20, 20)
     assert wf.solve_normal_contact_batch([], dx, dy, forces=[]) == []
+
+
+@pytest.mark.parametrize("shape", [(48, 48), (50, 36), (64, 20)])
+def test_symmetric_gap_half_grid_matches_the_whole_grid(shape):
+    # A gap exactly symmetric across y is solved on the half grid; the same gap with one
+    # element off by a few ulps is solved on the whole grid: the answers agree.
+    nx, ny = shape
+    h = wf.hertz(1e5, 0.5, 0.3)
+    gap, dx, dy = quadric_gap(nx, h.a, h.b, 1.0, 1 / 0.6, margin=1.4, ny=ny)
+    assert np.array_equal(gap, gap[:, ::-1])
+    broken = gap.copy()
+    broken[nx // 3, 1] *= 1 + 4e-16
+    assert not np.array_equal(broken, broken[:, ::-1])
+    for load in ({"force": 1e5}, {"approach": h.approach}):
+        half = wf.solve_normal_contact(gap, dx, dy, method="cg", **load)
+        whole = wf.solve_normal_contact(broken, dx, dy, method="cg", **load)
+        peak = whole.pressure.max()
+        assert np.abs(half.pressure - whole.pressure).max() < 1e-7 * peak
+        assert half.force == pytest.approx(whole.force, rel=1e-8)
+        assert half.approach == pytest.approx(whole.approach, rel=1e-8)
+        assert np.array_equal(half.pressure, half.pressure[:, ::-1])

@@ -172,6 +172,10 @@ def solve_normal_contact(
     Give exactly one of ``force`` (N) or ``approach`` (m). ``initial_pressure`` (Pa, ``(nx, ny)``)
     warm-starts the solver. Raises ``ValueError`` for bad input, ``PcaTooSmallError`` when the
     contact reaches the grid border, ``ConvergenceError`` at the iteration limit.
+
+    A gap that is exactly symmetric across the rolling direction, ``gap[:, j] == gap[:, ny - 1 -
+    j]`` (even ``ny``, up to 64 rows), is solved by the "cg" method on the half grid, at about
+    half the cost; the result is the whole grid's up to rounding.
     """
     h = _field("gap", gap)
     p0 = None if initial_pressure is None else _field("initial_pressure", initial_pressure, h.shape)

@@ -226,7 +226,7 @@ impl NormalSolver {
         self
     }
 
-    /// Whether the last solves of symmetric gaps ran on the half grid.
+    /// Whether any solve so far ran on the half grid.
     #[cfg(test)]
     pub(crate) fn solved_on_half(&self) -> bool {
         self.half.is_some()
