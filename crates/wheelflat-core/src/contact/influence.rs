@@ -138,7 +138,7 @@ struct Circulant {
 /// padded product: 7.6 -> 5.5 us (one CG solve 178 -> 137 us); at 32 x 32 about even. The
 /// unpadded preconditioner keeps its column transforms (length `nx` only: there the direct
 /// product was slower, 3.6 -> 4.0 us).
-pub(super) const DIRECT_X_MAX_ROWS: usize = 32;
+const DIRECT_X_MAX_ROWS: usize = 32;
 
 /// Block size of the transpositions (complex values: two cache lines).
 const TILE: usize = 8;
