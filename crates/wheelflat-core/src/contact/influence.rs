@@ -791,7 +791,10 @@ impl Influence for Mirrored<'_> {
     }
 
     /// Each unknown `(i, k)` stands for the elements `(i, ny/2 + k)` and `(i, ny/2 - 1 - k)`: at
-    /// `(i', k')` the first is `k' - k` columns away and the second `k' + k + 1`.
+    /// `(i', k')` the first is `|k' - k|` columns away and the second `k' + k + 1`. Contiguous
+    /// runs of the kernel row each (the mirror image's in order), and inlined into the
+    /// dispatched solve, so that they are vectorised at its width.
+    #[inline(always)]
     fn add_sparse(&self, d: &[(usize, f64)], out: &mut [f64]) {
         let Grid { nx, ny, .. } = self.kernel.grid;
         let nh = ny / 2;
@@ -800,8 +803,15 @@ impl Influence for Mirrored<'_> {
             for i in 0..nx {
                 let krow = &self.kernel.coeff[ki.abs_diff(i) * ny..(ki.abs_diff(i) + 1) * ny];
                 let o = &mut out[i * nh..(i + 1) * nh];
-                for (m, om) in o.iter_mut().enumerate() {
-                    *om += v * (krow[m.abs_diff(kk)] + krow[m + kk + 1]);
+                for (om, &c) in o.iter_mut().zip(&krow[kk + 1..kk + 1 + nh]) {
+                    *om += v * c;
+                }
+                let (left, right) = o.split_at_mut(kk);
+                for (om, &c) in left.iter_mut().rev().zip(&krow[1..]) {
+                    *om += v * c;
+                }
+                for (om, &c) in right.iter_mut().zip(krow) {
+                    *om += v * c;
                 }
             }
         }
