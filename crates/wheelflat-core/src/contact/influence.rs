@@ -25,7 +25,7 @@ use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::{Fft, FftPlanner};
 
 use super::material::Grid;
-use super::mirror::{MirrorConv, MirrorScratch, MIRROR_MAX_ROWS};
+use super::mirror::{padded, MirrorConv, MirrorScratch, MIRROR_MAX_ROWS};
 use crate::error::{check_positive, Error, Result};
 
 /// Largest grid for which the dense matrix is built (its size is `(nx*ny)^2` doubles).
@@ -232,7 +232,7 @@ impl Circulant {
     /// Values per row of the planar spectra: the `nc` real parts padded to a multiple of 8
     /// (whole vectors on every instruction set), then as many imaginary parts.
     fn planar_len(&self) -> usize {
-        2 * (self.my / 2 + 1).next_multiple_of(8)
+        2 * padded(self.my / 2 + 1)
     }
 
     /// The table of [`Circulant::direct_x`]: the unnormalised inverse x transform of each

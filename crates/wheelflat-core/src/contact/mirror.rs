@@ -98,11 +98,6 @@ impl MirrorConv {
         }
     }
 
-    /// Width of the spectra rows.
-    fn width(&self) -> usize {
-        self.ncp
-    }
-
     /// `out = K q` for the half field `q` (`nx x nh`, row-major), as the full circulant on the
     /// mirrored field, cropped to the half.
     pub(crate) fn apply(
@@ -167,7 +162,7 @@ pub(crate) struct MirrorScratch {
 impl MirrorScratch {
     pub(crate) fn new(ops: &[&MirrorConv]) -> MirrorScratch {
         let rows = ops.iter().map(|o| o.nx).max().unwrap_or(0);
-        let width = ops.iter().map(|o| o.width()).max().unwrap_or(0);
+        let width = ops.iter().map(|o| o.ncp).max().unwrap_or(0);
         let nhp = ops.iter().map(|o| padded(o.nh)).max().unwrap_or(0);
         MirrorScratch {
             spec: aligned_zeros(rows * width),

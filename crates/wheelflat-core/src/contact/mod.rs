@@ -195,20 +195,17 @@ impl NormalSolver {
 
     pub(crate) fn from_kernel(kernel: Arc<Kernel>) -> Self {
         let conv = kernel.scratch();
-        let cg = cg::CgBuffers::new(kernel.grid.len());
-        NormalSolver {
-            kernel,
-            conv,
-            cg,
-            half: None,
-            use_mirror: true,
-        }
+        Self::with_scratch(kernel, conv)
     }
 
     /// As [`Self::from_kernel`], with every transform on the calling thread (for solvers that
     /// are themselves run in parallel; the result has the same bits either way).
     pub(crate) fn from_kernel_serial(kernel: Arc<Kernel>) -> Self {
         let conv = kernel.serial_scratch();
+        Self::with_scratch(kernel, conv)
+    }
+
+    fn with_scratch(kernel: Arc<Kernel>, conv: ConvScratch) -> Self {
         let cg = cg::CgBuffers::new(kernel.grid.len());
         NormalSolver {
             kernel,

@@ -469,6 +469,13 @@ impl WheelFlat {
     /// Writes the gap of flat position `s` on `pca` into `out` (length `nx * ny`, `k = i * ny +
     /// j`), without allocating; returns `r(s)`.
     pub fn gap_into(&self, s: f64, pca: &Pca, out: &mut [f64]) -> Result<f64> {
+        self.check_gap_args(s, pca, out)?;
+        let r = self.irregularity(s);
+        self.fill_gap(s, r, pca, out);
+        Ok(r)
+    }
+
+    fn check_gap_args(&self, s: f64, pca: &Pca, out: &[f64]) -> Result<()> {
         if !s.is_finite() {
             return Err(Error::invalid("s", s, "a finite flat position"));
         }
@@ -479,19 +486,13 @@ impl WheelFlat {
                 format!("nx * ny = {} values", pca.len()),
             ));
         }
-        self.check_window(&pca.window())?;
-        let r = self.irregularity(s);
-        self.fill_gap(s, r, pca, out);
-        Ok(r)
+        self.check_window(&pca.window())
     }
 
     /// As [`Self::gap_into`] with `r = r(s)` given (computed once by a caller that needs it
     /// more than once at the same `s`); `s` finite and `out` of the PCA's length.
     pub(crate) fn gap_into_at(&self, s: f64, r: f64, pca: &Pca, out: &mut [f64]) -> Result<()> {
-        if !s.is_finite() || out.len() != pca.len() {
-            return self.gap_into(s, pca, out).map(|_| ());
-        }
-        self.check_window(&pca.window())?;
+        self.check_gap_args(s, pca, out)?;
         self.fill_gap(s, r, pca, out);
         Ok(())
     }
@@ -657,9 +658,6 @@ fn basin_outside<F: Fn(f64) -> f64>(
 ) -> bool {
     let h = (b - a) / n as f64;
     let xs = |k: usize| if k == n { b } else { a + k as f64 * h };
-    let below = |k: usize| g(xs(k)) < level;
-    let mut seen_below = false;
-    // Right of the window: from the first sample beyond x_hi up.
     // The first sample past `t` (`> t`, or `>= t` when not strict; n + 1 if none), from the
     // nearest index corrected for rounding.
     let first = |t: f64, strict: bool| -> usize {
@@ -679,62 +677,78 @@ fn basin_outside<F: Fn(f64) -> f64>(
         k
     };
     let k_r = Some(first(x_hi, true)).filter(|&k| k <= n);
-    if let Some(k_r) = k_r {
-        // Below at the last sample up to x_hi: the run crossing into the window is its own.
-        let mut in_run = k_r > 0 && below(k_r - 1);
-        seen_below |= in_run;
-        for k in k_r..=n {
-            if !below(k) {
-                in_run = false;
-                continue;
-            }
-            seen_below = true;
-            if in_run {
-                continue;
-            }
-            let lo = if k == 0 {
-                a
-            } else if k > k_r {
-                return true;
-            } else {
-                bisect_edge(g, level, xs(k), xs(k - 1))
-            };
-            if lo > x_hi {
-                return true;
-            }
-            in_run = true;
-        }
-    }
-    // Left of the window: from the last sample before x_lo down.
     let k_l = first(x_lo, false).checked_sub(1);
-    if let Some(k_l) = k_l {
-        let mut in_run = k_l < n && below(k_l + 1);
-        seen_below |= in_run;
-        for k in (0..=k_l).rev() {
-            if !below(k) {
-                in_run = false;
-                continue;
-            }
-            seen_below = true;
-            if in_run {
-                continue;
-            }
-            let hi = if k == n {
-                b
-            } else if k < k_l {
-                return true;
-            } else {
-                bisect_edge(g, level, xs(k), xs(k + 1))
-            };
-            if hi < x_lo {
-                return true;
-            }
-            in_run = true;
-        }
-    }
+    let mut seen_below = false;
+    // Right of the window walked up from the first sample beyond x_hi, left of it walked down
+    // from the last sample before x_lo.
+    let outside = k_r.is_some_and(|k0| {
+        basin_beside(
+            g,
+            level,
+            &xs,
+            k0..=n,
+            k0.checked_sub(1),
+            a,
+            |lo| lo > x_hi,
+            &mut seen_below,
+        )
+    }) || k_l.is_some_and(|k0| {
+        let inner = (k0 < n).then_some(k0 + 1);
+        basin_beside(
+            g,
+            level,
+            &xs,
+            (0..=k0).rev(),
+            inner,
+            b,
+            |hi| hi < x_lo,
+            &mut seen_below,
+        )
+    });
     // No sample below anywhere (all of them seen, the window clear of the range):
     // sublevel_intervals gives the whole range, which is then outside the window.
-    (k_r == Some(0) || k_l == Some(n)) && !seen_below
+    outside || ((k_r == Some(0) || k_l == Some(n)) && !seen_below)
+}
+
+/// One side of the window for [`basin_outside`]: the sample indices `ks` walk away from the
+/// window, `inner` is the sample before the first of them (toward the window; none when the
+/// side is the whole range, whose end is then `end`). A run of samples below the level that is
+/// not the continuation of one at `inner` is clear of the window if it starts after the first
+/// sample, or else if its refined edge is (`clear`). Records in `seen` whether any sample, or
+/// `inner`, is below.
+#[allow(clippy::too_many_arguments)]
+fn basin_beside<F: Fn(f64) -> f64>(
+    g: &F,
+    level: f64,
+    xs: &impl Fn(usize) -> f64,
+    ks: impl Iterator<Item = usize>,
+    inner: Option<usize>,
+    end: f64,
+    clear: impl Fn(f64) -> bool,
+    seen: &mut bool,
+) -> bool {
+    let below = |k: usize| g(xs(k)) < level;
+    let mut in_run = inner.is_some_and(below);
+    *seen |= in_run;
+    for (step, k) in ks.enumerate() {
+        if !below(k) {
+            in_run = false;
+            continue;
+        }
+        *seen = true;
+        if in_run {
+            continue;
+        }
+        if step > 0 {
+            return true;
+        }
+        let edge = inner.map_or(end, |j| bisect_edge(g, level, xs(k), xs(j)));
+        if clear(edge) {
+            return true;
+        }
+        in_run = true;
+    }
+    false
 }
 
 /// Intervals of `{g < level}` on `[a, b]` from `n` samples, edges refined by bisection. A set
@@ -973,39 +987,31 @@ mod tests {
                 dent(-0.015) + dent(0.015)
             })
             .collect();
+        let flat = |shape: FlatShape, lateral: bool| WheelFlat::new(shape, R, RR, lateral).unwrap();
         let flats = [
             fresh(),
-            WheelFlat::new(
+            flat(
                 FlatShape::Rounded {
                     depth: d,
                     length: 0.1,
                 },
-                R,
-                RR,
                 true,
-            )
-            .unwrap(),
-            WheelFlat::new(
+            ),
+            flat(
                 FlatShape::Intermediate {
                     depth: d,
                     length: 0.1,
                 },
-                R,
-                RR,
                 true,
-            )
-            .unwrap(),
-            WheelFlat::new(
+            ),
+            flat(
                 FlatShape::Cosine {
                     depth: d,
                     length: 0.06,
                 },
-                R,
-                RR,
                 false,
-            )
-            .unwrap(),
-            WheelFlat::new(FlatShape::Sampled { xi, removed }, R, RR, false).unwrap(),
+            ),
+            flat(FlatShape::Sampled { xi, removed }, false),
         ];
         assert!(!flats[1].centre_governs);
         let (mut yes, mut no) = (0, 0);
