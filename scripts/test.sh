@@ -18,8 +18,13 @@ echo "== rust: fmt, clippy"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --profile ci --quiet -- -D warnings
 
-echo "== rust: tests"
-cargo test --workspace --exclude wheelflat-py --profile ci --quiet
+# Once per instruction set this CPU has (WHEELFLAT_SIMD forces the dispatch), so that a CPU
+# without AVX-512 is tested on every machine; the build is shared, only the runs repeat.
+LEVELS=$("$VPY" -c "import wheelflat_rs._core as c; print(' '.join(c.SIMD_LEVELS))")
+for level in $LEVELS; do
+    echo "== rust: tests, WHEELFLAT_SIMD=$level"
+    WHEELFLAT_SIMD=$level cargo test --workspace --exclude wheelflat-py --profile ci --quiet
+done
 
 echo "== python: ruff"
 "$VPY" -m ruff check python tests benches

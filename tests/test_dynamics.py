@@ -126,8 +126,8 @@ def test_rk4_and_rk45_agree_on_flat_run(case_a):
 def test_rk45_tolerance_convergence(case_a):
     ref = wf.simulate(case_a, None, FreshFlat(), speed_kmh=70, rtol=1e-9, atol=1e-13, max_step=2e-5)
     errs = []
-    for rtol in (1e-4, 1e-6):
-        r = wf.simulate(case_a, None, FreshFlat(), speed_kmh=70, rtol=rtol, atol=rtol * 1e-4)
+    for rtol in (1e-3, 1e-6):
+        r = wf.simulate(case_a, None, FreshFlat(), speed_kmh=70, rtol=rtol, atol=rtol * 1e-6)
         errs.append(np.max(np.abs(r.contact_force - ref.contact_force)) / ref.peak_force)
     assert errs[1] < errs[0]
     assert errs[1] < 2e-3, errs
@@ -391,3 +391,35 @@ def test_contact_table_object_from_the_tables_module(case_a):
     assert fit.settings["contact"] == "table"
     assert fit.peak_force == pytest.approx(interp.peak_force, rel=0.05)
     assert fit.peak_force < h.peak_force
+
+
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        (dict(rtol=0.05), "rtol"),
+        (dict(rtol=1.0), "rtol"),
+        (dict(atol=1e-7), "atol"),
+        (dict(atol=1e-6), "atol"),
+    ],
+)
+def test_loose_tolerances_are_refused(case_a, kw, name):
+    # These gave 543 kN, 1.2e48 N, 284 kN and 855 kN peaks against 240 kN converged.
+    with pytest.raises(ValueError, match=rf"{name}.*\[.*converge"):
+        wf.simulate(case_a, None, FreshFlat(), speed_kmh=50, **kw)
+
+
+def test_output_step_longer_than_run_is_refused_and_runs_are_not_cut_short(case_a):
+    with pytest.raises(ValueError, match="output_step.*no longer than the run"):
+        wf.simulate(case_a, None, FreshFlat(), speed_kmh=50, output_step=1.0)
+    with pytest.raises(ValueError, match="output_step"):
+        wf.simulate(case_a, None, FreshFlat(), speed_kmh=50, output_step=1e-300)
+    with pytest.raises(ValueError, match="speed"):
+        wf.simulate(case_a, None, FreshFlat(), speed=1e-20)
+    fine = wf.simulate(case_a, None, FreshFlat(), speed_kmh=50)
+    coarse = wf.simulate(case_a, None, FreshFlat(), speed_kmh=50, output_step=0.02)
+    # The run reaches the same end (or up to one step further), whatever the step.
+    assert coarse.time[-1] >= fine.time[-1] - 1e-5
+    assert coarse.time[-1] < fine.time[-1] + 0.02
+    assert np.allclose(np.diff(coarse.time), 0.02)
+    # The peak is tracked on every accepted step, not only on the samples.
+    assert coarse.peak_force == pytest.approx(fine.peak_force, rel=1e-3)

@@ -2,6 +2,10 @@
 # Sections are kept apart by topic; keep each in sync with crates/wheelflat-py/src/<topic>.rs.
 
 __version__: str
+# Dispatch level of the vector kernels in force (WHEELFLAT_SIMD, else the widest the CPU has).
+SIMD_LEVEL: str
+# Levels this CPU has, narrowest first.
+SIMD_LEVELS: list[str]
 TABLE_COLUMNS: list[str]
 
 class WheelflatError(Exception): ...

@@ -8,6 +8,7 @@
 //! - [`contact`]: Love's rectangle influence coefficients, the Hertz solution and Kalker's normal
 //!   contact problem (NORM active set and FFT-accelerated conjugate gradients).
 //! - [`geometry`]: wheel-flat shapes, the irregularity function and the 3-D undeformed gap.
+//! - [`simd`]: the run-time instruction-set dispatch of the vector kernels (`WHEELFLAT_SIMD`).
 //! - [`track`], [`vehicle`], [`integrate`], [`model`]: the coupled vehicle-track model and its
 //!   Runge-Kutta integrators.
 //!
@@ -18,7 +19,7 @@ pub mod error;
 pub mod geometry;
 pub mod integrate;
 pub mod model;
-mod simd;
+pub mod simd;
 pub mod track;
 pub mod vehicle;
 

@@ -14,6 +14,15 @@ mod geometry;
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // An unusable WHEELFLAT_SIMD stops the import with the reason, before any kernel runs.
+    let level = wheelflat_core::simd::configured_level()
+        .map_err(pyo3::exceptions::PyImportError::new_err)?;
+    m.add("SIMD_LEVEL", level.name())?;
+    let levels: Vec<&str> = wheelflat_core::simd::available_levels()
+        .iter()
+        .map(|l| l.name())
+        .collect();
+    m.add("SIMD_LEVELS", levels)?;
     errors::register(m)?;
     contact::register(m)?;
     geometry::register(m)?;

@@ -375,7 +375,7 @@ impl<K: Influence> pulp::WithSimd for Problem<'_, K> {
 /// The element-wise passes are compiled once more for AVX2 and for AVX-512 and chosen at run time
 /// (the same operations in the same order on every instruction set: the same bits).
 pub(crate) fn solve<K: Influence>(problem: Problem<'_, K>) -> Result<(Vec<f64>, f64, usize)> {
-    pulp::Arch::new().dispatch(problem)
+    crate::simd::arch().dispatch(problem)
 }
 
 #[inline(always)]

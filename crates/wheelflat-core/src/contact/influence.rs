@@ -196,7 +196,7 @@ impl Circulant {
             inv: cp.plan_fft_inverse(mx),
             parallel: false,
             direct_x: None,
-            arch: pulp::Arch::new(),
+            arch: crate::simd::arch(),
         };
         // The spectrum of the first column: transform it with a unit "spectrum" and no inverse.
         let mut s = c.scratch();

@@ -75,7 +75,8 @@ fn finite(y: &[f64]) -> bool {
 }
 
 /// Fixed-step RK4 from `t0`, reporting the state at every time of `t_out` (sorted, `>= t0`)
-/// through `observe(sys, index, t, y)`, and after every step through `on_step(sys, t, y)`.
+/// through `observe(sys, index, t, y)`, and after every step through `on_step(sys, t, y)` (an
+/// error from it stops the integration with that error).
 pub fn rk4<S: OdeSystem>(
     sys: &mut S,
     t0: f64,
@@ -83,7 +84,7 @@ pub fn rk4<S: OdeSystem>(
     step: f64,
     t_out: &[f64],
     mut observe: impl FnMut(&mut S, usize, f64, &[f64]),
-    mut on_step: impl FnMut(&mut S, f64, &[f64]),
+    mut on_step: impl FnMut(&mut S, f64, &[f64]) -> Result<()>,
 ) -> Result<IntegrationStats> {
     check_positive("step", step)?;
     check_times(t0, t_out)?;
@@ -145,7 +146,7 @@ pub fn rk4<S: OdeSystem>(
                         .into(),
                 });
             }
-            on_step(sys, t, &y);
+            on_step(sys, t, &y)?;
         }
         observe(sys, idx, target, &y);
     }
@@ -247,7 +248,7 @@ fn stage<const K: usize>(out: &mut [f64], y: &[f64], h: f64, a: [f64; K], k: [&[
             }
         }
     }
-    pulp::Arch::new().dispatch(Op { out, y, h, a, k });
+    crate::simd::arch().dispatch(Op { out, y, h, a, k });
 }
 
 /// Fixed number of partial sums of [`error_sum`]: lane `l` takes the elements `i = l mod 8` of
@@ -268,7 +269,7 @@ fn error_sum(
     y: &[f64],
     yn: &[f64],
 ) -> f64 {
-    pulp::Arch::new().dispatch(ErrorSum {
+    crate::simd::arch().dispatch(ErrorSum {
         h,
         c,
         k,
@@ -394,7 +395,7 @@ fn continuous_coeffs(c: [&mut [f64]; 4], y: &[f64], yn: &[f64], h: f64, k: [&[f6
             }
         }
     }
-    pulp::Arch::new().dispatch(Op { c, y, yn, h, k });
+    crate::simd::arch().dispatch(Op { c, y, yn, h, k });
 }
 
 /// The continuous extension at the fraction `th` of the step (vectorised as [`stage`]).
@@ -419,13 +420,13 @@ fn dense_eval(out: &mut [f64], y: &[f64], c: [&[f64]; 4], th: f64) {
             }
         }
     }
-    pulp::Arch::new().dispatch(Op { out, y, c, th });
+    crate::simd::arch().dispatch(Op { out, y, c, th });
 }
 
 /// Adaptive Dormand-Prince RK45 from `t0` to the last of `t_out`, reporting the dense-output
 /// state at each time of `t_out` through `observe(sys, index, t, y)` (interpolated on
 /// [`OdeSystem::observed_components`] only), and the state after each accepted step through
-/// `on_step(sys, t, y)`.
+/// `on_step(sys, t, y)` (an error from it stops the integration with that error).
 pub fn rk45<S: OdeSystem>(
     sys: &mut S,
     t0: f64,
@@ -433,7 +434,7 @@ pub fn rk45<S: OdeSystem>(
     t_out: &[f64],
     opts: &Rk45Options,
     mut observe: impl FnMut(&mut S, usize, f64, &[f64]),
-    mut on_step: impl FnMut(&mut S, f64, &[f64]),
+    mut on_step: impl FnMut(&mut S, f64, &[f64]) -> Result<()>,
 ) -> Result<IntegrationStats> {
     check_times(t0, t_out)?;
     let n = sys.dim();
@@ -631,7 +632,7 @@ pub fn rk45<S: OdeSystem>(
         t = t_new;
         // FSAL: the last stage is the first stage of the next step.
         k.swap(0, 6);
-        on_step(sys, t, &y);
+        on_step(sys, t, &y)?;
         let mut fac = if err > 0.0 { 0.9 * err.powf(-0.2) } else { 5.0 };
         fac = fac.clamp(0.2, 5.0);
         if rejected_last {
@@ -709,7 +710,7 @@ mod tests {
                 &times,
                 &opts,
                 |_, _, _, y| out.push([y[0], y[1], y[2], y[3]]),
-                |_, _, _| {},
+                |_, _, _| Ok(()),
             )
             .expect("rk45");
             out
@@ -752,7 +753,7 @@ mod tests {
             &[1.0],
             &opts,
             |_, _, _, _| {},
-            |_, _, _| {},
+            |_, _, _| Ok(()),
         );
         assert!(matches!(e, Err(Error::InvalidInput { .. })), "{e:?}");
     }
@@ -770,7 +771,7 @@ mod tests {
                 h,
                 &[4.0],
                 |_, _, _, y| x = y[0],
-                |_, _, _| {},
+                |_, _, _| Ok(()),
             )
             .expect("rk4");
             errs.push((x - exact(&Osc { w: 2.0, z: 0.05 }, 4.0)).abs());
@@ -800,7 +801,7 @@ mod tests {
                 &times,
                 &opts,
                 |_, _, t, y| worst = worst.max((y[0] - exact(&o0, t)).abs()),
-                |_, _, _| {},
+                |_, _, _| Ok(()),
             )
             .expect("rk45");
             // Global error stays within a small multiple of the local tolerance.
@@ -826,7 +827,7 @@ mod tests {
             &[0.1],
             &opts,
             |_, _, _, _| {},
-            |_, _, _| {},
+            |_, _, _| Ok(()),
         )
         .expect("rk45");
         assert!(s.max_step <= 1e-3 + 1e-15);
@@ -842,7 +843,7 @@ mod tests {
             &[0.1],
             &opts,
             |_, _, _, _| {},
-            |_, _, _| {},
+            |_, _, _| Ok(()),
         )
         .expect("rk45");
         assert!(s.rejected_steps > 0);
@@ -858,7 +859,7 @@ mod tests {
             0.1,
             &[1.0],
             |_, _, _, _| {},
-            |_, _, _| {},
+            |_, _, _| Ok(()),
         );
         assert!(matches!(e, Err(Error::Integration { .. })));
     }

@@ -64,6 +64,11 @@ impl SampledIrregularity {
         Ok(SampledIrregularity { s, r })
     }
 
+    /// Largest `r` (m): the deepest drop of the wheel centre.
+    pub fn depth(&self) -> f64 {
+        self.r.iter().cloned().fold(0.0, f64::max)
+    }
+
     /// First and last sampled positions.
     pub fn support(&self) -> (f64, f64) {
         (self.s[0], self.s[self.s.len() - 1])

@@ -60,6 +60,38 @@ impl Default for Integrator {
     }
 }
 
+/// Relative tolerances of RK45 in which the coupled model's results are known to converge: the
+/// peak force of the paper's runs (fresh 50 mm flat, tracks A and B, 20-150 km/h) stays within
+/// 0.05 % of a run at `rtol = 1e-9, atol = 1e-13` up to `rtol = 1e-3`; at 1e-2 it is 0.4 % off,
+/// at 0.05 twice the force (docs/dynamics.md). Below 1e-12 the tolerance is under the rounding
+/// of the state.
+pub const RTOL_RANGE: (f64, f64) = (1e-12, 1e-3);
+
+/// Absolute tolerances of RK45 (m of displacement, see [`CoupledModel::atol_vector`]) in which
+/// the results are known to converge: within 0.5 % up to 1e-9 m; at 1e-8 m the peak is 4 % off,
+/// at 1e-6 m it is 3.6 times the force (docs/dynamics.md).
+pub const ATOL_RANGE: (f64, f64) = (1e-16, 1e-9);
+
+fn check_in(name: &str, value: f64, (lo, hi): (f64, f64), unit: &str) -> Result<()> {
+    if value.is_nan() || value < lo || value > hi {
+        return Err(Error::invalid(
+            name,
+            value,
+            format!(
+                "a tolerance in [{lo:e}, {hi:e}]{unit}, the range in which the results are known \
+                 to converge (docs/dynamics.md)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Most output samples of one run (5e6: 160 MB of per-wheel arrays).
+pub const MAX_SAMPLES: usize = 5_000_000;
+
+/// Longest run (s): at the lowest speeds a run this long would take days of integration.
+pub const MAX_DURATION: f64 = 100.0;
+
 /// Settings of one run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunSettings {
@@ -174,7 +206,36 @@ pub fn setup(
         .unwrap_or((0.0, 0.0));
     // s = x_f - x_c decreases as the wheel rolls on: the run starts with the flat ahead.
     let s_start = s_hi + st.speed * st.time_before;
-    let duration = st.time_before + (s_hi - s_lo) / st.speed + st.time_after;
+    let passage = st.time_before + (s_hi - s_lo) / st.speed + st.time_after;
+    if !passage.is_finite() || passage > MAX_DURATION {
+        return Err(Error::invalid(
+            "speed",
+            st.speed,
+            format!(
+                "a speed at which the run (time_before + flat passage + time_after, \
+                 {passage:.3e} s) lasts at most {MAX_DURATION} s"
+            ),
+        ));
+    }
+    if st.output_step > passage {
+        return Err(Error::invalid(
+            "output_step",
+            st.output_step,
+            format!("a step no longer than the run, {passage:.6} s"),
+        ));
+    }
+    // The output times are multiples of the step up to the first one at or after the end of the
+    // passage: the run is never cut short (it ends less than one step later).
+    let intervals = (passage / st.output_step * (1.0 - 4.0 * f64::EPSILON)).ceil();
+    if intervals + 1.0 > MAX_SAMPLES as f64 {
+        return Err(Error::invalid(
+            "output_step",
+            st.output_step,
+            format!("a step giving at most {MAX_SAMPLES} samples over {passage:.4} s"),
+        ));
+    }
+    let n_out = intervals as usize + 1;
+    let duration = intervals * st.output_step;
     let x0 = x_flat - s_start;
     let x_end = x0 + st.speed * duration;
     let p = &track.params;
@@ -190,14 +251,6 @@ pub fn setup(
                 "a window inside [{lo:.3}, {hi:.3}] m of the rail span (shorten time_before / \
                  time_after, lower the speed or lengthen the track)"
             ),
-        ));
-    }
-    let n_out = (duration / st.output_step).floor() as usize + 1;
-    if n_out > 5_000_000 {
-        return Err(Error::invalid(
-            "output_step",
-            st.output_step,
-            format!("a step giving at most 5e6 samples over {duration:.4} s"),
         ));
     }
     let times: Vec<f64> = (0..n_out).map(|i| i as f64 * st.output_step).collect();
@@ -270,11 +323,13 @@ pub fn simulate(
     let fw = st.flat_wheel;
     let mut peak = (f64::NEG_INFINITY, 0.0);
     let peak_ref = &mut peak;
+    let bound = WheelBound::new(&res.static_wheel_displacement, model.irregularity_depth());
     let mut on_step = |m: &mut CoupledModel, t: f64, y: &[f64]| {
-        let f = m.contact(t, y)[fw].force;
-        if f > peak_ref.0 {
-            *peak_ref = (f, t);
+        let c = m.contact(t, y);
+        if c[fw].force > peak_ref.0 {
+            *peak_ref = (c[fw].force, t);
         }
+        bound.check(t, &c)
     };
     let mut samples: Vec<[ContactPoint; 2]> = Vec::with_capacity(n_out);
     let stats = match sample_model {
@@ -355,6 +410,52 @@ pub fn simulate(
     Ok(res)
 }
 
+/// The physical bound of a run: no wheel moves further than [`WheelBound::REACH`] plus ten
+/// times the depth of the irregularity from its static position. A flat of depth `d` lets the
+/// wheel drop by `d` and the impact drive it a few times the static deflection (about 1 mm)
+/// further; a wheel 20 mm away is an integration that has gone unstable (tolerances too loose
+/// for the contact stiffness), not a result.
+struct WheelBound {
+    static_position: [f64; 2],
+    limit: f64,
+}
+
+impl WheelBound {
+    /// Fixed part of the bound (m).
+    const REACH: f64 = 0.02;
+
+    fn new(static_position: &[f64; 2], depth: f64) -> Self {
+        WheelBound {
+            static_position: *static_position,
+            limit: Self::REACH + 10.0 * depth.abs(),
+        }
+    }
+
+    fn check(&self, t: f64, c: &[ContactPoint; 2]) -> Result<()> {
+        for (w, p) in c.iter().enumerate() {
+            let moved = p.wheel - self.static_position[w];
+            if moved.is_nan() || moved.abs() > self.limit {
+                return Err(Error::Integration {
+                    time: t,
+                    detail: format!(
+                        "the {} wheel moved {:.3e} m from its static position, beyond the \
+                         physical bound of {:.3e} m (20 mm + 10 x the irregularity's depth): \
+                         the integration is unstable; tighten rtol / atol",
+                        if w == 0 { "left" } else { "right" },
+                        moved,
+                        self.limit
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What runs after every accepted step: records the peak and checks the physical bounds (an
+/// error stops the run).
+type StepCheck<'a> = dyn FnMut(&mut CoupledModel, f64, &[f64]) -> Result<()> + 'a;
+
 /// Integrates the run with the settings' integrator, reporting every output sample to
 /// `record(model, t, y)` (`y` valid on the observed components) and every accepted step to
 /// `on_step`.
@@ -364,7 +465,7 @@ fn integrate(
     times: &[f64],
     st: &RunSettings,
     record: &mut dyn FnMut(&mut CoupledModel, f64, &[f64]),
-    on_step: &mut dyn FnMut(&mut CoupledModel, f64, &[f64]),
+    on_step: &mut StepCheck<'_>,
 ) -> Result<IntegrationStats> {
     match st.integrator {
         Integrator::Rk4 { step } => {
@@ -397,8 +498,8 @@ fn integrate(
             atol,
             max_step,
         } => {
-            check_positive("rtol", rtol)?;
-            check_positive("atol", atol)?;
+            check_in("rtol", rtol, RTOL_RANGE, "")?;
+            check_in("atol", atol, ATOL_RANGE, " m")?;
             check_positive("max_step", max_step)?;
             let opts = Rk45Options {
                 rtol,
@@ -433,7 +534,7 @@ fn sample_in_parallel(
     y0: &[f64],
     times: &[f64],
     st: &RunSettings,
-    on_step: &mut dyn FnMut(&mut CoupledModel, f64, &[f64]),
+    on_step: &mut StepCheck<'_>,
     samples: &mut Vec<[ContactPoint; 2]>,
 ) -> Result<IntegrationStats> {
     use std::sync::mpsc;

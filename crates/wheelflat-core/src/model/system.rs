@@ -1184,7 +1184,7 @@ impl CoupledModel {
             phi_c: vec![0.0; nr],
             fold,
             linear_supports,
-            arch: pulp::Arch::new(),
+            arch: crate::simd::arch(),
             fq: vec![0.0; 2 * ns],
             fg: vec![0.0; 2 * ns],
             lanes: LaneBuffers::new(ns, nm, n_ballast),
@@ -1410,6 +1410,11 @@ impl CoupledModel {
             self.sleepers_to_pairs(&mut y);
         }
         Ok(y)
+    }
+
+    /// Deepest drop of the wheel centre over the flat (m; 0 for a perfect wheel).
+    pub fn irregularity_depth(&self) -> f64 {
+        self.irregularity.as_ref().map_or(0.0, |i| i.depth())
     }
 
     /// Whether the state's sleeper slots hold pair coordinates ([`crate::track::SleeperBlocks`])
@@ -1968,7 +1973,20 @@ mod fused_tests {
             m.sleeper_pairs = pairs;
             m.rhs(0.001, &yp, &mut c);
             m.sleepers_to_modal(&mut c);
-            close(&c, 1e-9, "pairs");
+            // The round trip through the pairs multiplies rounding by the transform's
+            // conditioning: |T| |M| |T^-1| |y| <= kappa(T) |A| |y|, summed over rows of 2 n_p
+            // terms in three products (n_p pairs of a parity). The bound, not a chosen number.
+            if let Some(bl) = m.track.pair_blocks().filter(|_| pairs) {
+                let ymax = y.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+                let terms = 3.0 * 2.0 * bl.len() as f64;
+                let tol = terms * f64::EPSILON * bl.rounding_gain() * ymax / scale;
+                assert!(
+                    tol < 1e-6,
+                    "pair transform conditioning {:.3e}",
+                    bl.condition()
+                );
+                close(&c, tol, "pairs");
+            }
         }
     }
 

@@ -141,3 +141,110 @@ fn kalker_samples_same_on_a_thread_and_inline() {
     assert_eq!(bits(&threaded), bits(&inline));
     assert_eq!(threaded.peak_force.to_bits(), inline.peak_force.to_bits());
 }
+
+/// The output times reach the end of the run whatever the step, a step longer than the run or
+/// one giving too many samples is refused, and so is a speed at which the run would last days
+/// (the sample count must not saturate or wrap).
+#[test]
+fn output_times_cover_the_run_or_are_refused() {
+    let track = Arc::new(TrackModel::new(&TrackParams::case_a()).expect("track"));
+    let veh = VehicleParams::default().build().expect("veh");
+    let flat = Some(fresh_flat(0.05, 0.5, 201));
+    let base = RunSettings::default();
+    let passage = base.time_before + 0.05 / base.speed + base.time_after;
+    for step in [1e-5, 3e-4, 0.02, passage] {
+        let st = RunSettings {
+            output_step: step,
+            ..base.clone()
+        };
+        let (_, _, times) = setup(track.clone(), veh.clone(), hertz(), flat.clone(), &st)
+            .unwrap_or_else(|e| panic!("{step}: {e}"));
+        let end = *times.last().unwrap();
+        assert!(
+            end >= passage * (1.0 - 1e-12),
+            "{step}: ends at {end} < {passage}"
+        );
+        assert!(end < passage + step, "{step}: ends at {end}");
+        assert!(times
+            .windows(2)
+            .all(|w| (w[1] - w[0] - step).abs() < 1e-12 * step.max(end)));
+    }
+    for (step, speed) in [
+        (1.5 * passage, base.speed),
+        (1e-300, base.speed),
+        (1e-5, 1e-20),
+    ] {
+        let st = RunSettings {
+            output_step: step,
+            speed,
+            ..base.clone()
+        };
+        let Err(e) = setup(track.clone(), veh.clone(), hertz(), flat.clone(), &st) else {
+            panic!("{step} {speed}: accepted");
+        };
+        let what = if speed < 1.0 { "speed" } else { "output_step" };
+        assert!(e.to_string().contains(what), "{step} {speed}: {e}");
+    }
+}
+
+/// Tolerances outside the range in which the results converge are refused, and a wheel that
+/// leaves its physical bound stops the run as an integration error.
+#[test]
+fn loose_tolerances_refused_and_runaway_wheel_stopped() {
+    let track = Arc::new(TrackModel::new(&TrackParams::case_a()).expect("track"));
+    let veh = VehicleParams::default().build().expect("veh");
+    let flat = Some(fresh_flat(0.05, 0.5, 201));
+    for (rtol, atol, what) in [
+        (0.05, 1e-10, "rtol"),
+        (1.0, 1e-10, "rtol"),
+        (1e-13, 1e-10, "rtol"),
+        (f64::NAN, 1e-10, "rtol"),
+        (1e-6, 1e-8, "atol"),
+        (1e-6, 1e-6, "atol"),
+    ] {
+        let st = RunSettings {
+            integrator: Integrator::Rk45 {
+                rtol,
+                atol,
+                max_step: 1e-4,
+            },
+            ..Default::default()
+        };
+        let e = simulate(track.clone(), veh.clone(), hertz(), flat.clone(), &st).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains(what) && msg.contains("converge"),
+            "{rtol} {atol}: {msg}"
+        );
+    }
+    // The edges of the ranges are accepted.
+    for (rtol, atol) in [(RTOL_RANGE.1, ATOL_RANGE.1), (1e-6, 1e-10)] {
+        let st = RunSettings {
+            integrator: Integrator::Rk45 {
+                rtol,
+                atol,
+                max_step: 1e-4,
+            },
+            ..Default::default()
+        };
+        simulate(track.clone(), veh.clone(), hertz(), flat.clone(), &st).expect("in range");
+    }
+    let bound = WheelBound::new(&[1e-3, 1e-3], 0.6e-3);
+    let at = |left: f64| {
+        let p = |w: f64| ContactPoint {
+            force: 1e5,
+            approach: 1e-4,
+            wheel: w,
+            rail: 1e-3,
+            irregularity: 0.0,
+        };
+        [p(left), p(1e-3)]
+    };
+    assert!(bound.check(0.0, &at(1e-3 + 0.026)).is_ok());
+    assert!(bound.check(0.0, &at(1e-3 - 0.026)).is_ok());
+    for bad in [1e-3 + 0.0261, 1e-3 - 0.0261, f64::NAN, f64::INFINITY] {
+        let e = bound.check(0.01, &at(bad)).unwrap_err();
+        assert!(matches!(e, Error::Integration { .. }), "{e}");
+        assert!(e.to_string().contains("left wheel"), "{e}");
+    }
+}

@@ -53,6 +53,10 @@ pub struct SleeperBlocks {
     /// Per parity, `T` (`x_P = [q_P; p_P]` from `z_P = [a_0, b_0, a_1, b_1, ...]`) and `T^-1`.
     t: [DMatrix<f64>; 2],
     t_inv: [DMatrix<f64>; 2],
+    /// Largest `kappa_inf(T) = |T|_inf |T^-1|_inf` of the parities.
+    condition: f64,
+    /// Largest `kappa_inf(T) |A|_inf` of the parities (see [`SleeperBlocks::rounding_gain`]).
+    gain: f64,
 }
 
 impl SleeperBlocks {
@@ -79,6 +83,8 @@ impl SleeperBlocks {
             modes: [vec![], vec![]],
             t: [DMatrix::zeros(0, 0), DMatrix::zeros(0, 0)],
             t_inv: [DMatrix::zeros(0, 0), DMatrix::zeros(0, 0)],
+            condition: 0.0,
+            gain: 0.0,
         };
         for (par, ks) in modes.iter().enumerate() {
             let n = ks.len();
@@ -146,11 +152,29 @@ impl SleeperBlocks {
                 out.disp.push([d(i), d(j)]);
                 out.vel.push([v(i), v(j)]);
             }
+            let kappa = inf_norm(&t) * inf_norm(&t_inv);
+            out.condition = out.condition.max(kappa);
+            out.gain = out.gain.max(kappa * inf_norm(&a));
             out.t[par] = t;
             out.t_inv[par] = t_inv;
         }
         out.modes = modes;
         Some(out)
+    }
+
+    /// Condition number `|T|_inf |T^-1|_inf` of the change to pair coordinates (the largest of
+    /// the two parities). A state taken to pair coordinates, advanced and taken back carries
+    /// rounding errors up to about this factor times the machine epsilon, relative to the
+    /// state's size: about 1e5 for the default sleepers, so about 1e-11 relative.
+    pub fn condition(&self) -> f64 {
+        self.condition
+    }
+
+    /// `kappa_inf(T) |A|_inf` (1/s, the largest of the parities): a bound of the rounding error
+    /// of the right-hand side `T M T^-1 x` against `A x` is about `2n eps` times this times
+    /// `|x|_inf`, for blocks of `n` pairs.
+    pub fn rounding_gain(&self) -> f64 {
+        self.gain
     }
 
     /// Number of pairs (the number of sleeper modes).
@@ -219,6 +243,13 @@ impl SleeperBlocks {
             c0 += n;
         }
     }
+}
+
+/// The largest row sum of `|m|`.
+fn inf_norm(m: &DMatrix<f64>) -> f64 {
+    m.row_iter()
+        .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
 }
 
 /// The real eigenbasis of `a` (`2n x 2n`): per complex pair `sigma + i w` (`w > 0`) the columns
