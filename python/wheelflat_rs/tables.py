@@ -13,7 +13,9 @@ would fit the largest forces only). :meth:`ContactTable.force` is the inverse us
 from the fit or by interpolation of the tabulated values.
 
 Tables are saved as ``.npz`` with a JSON metadata record (flat, material, grid, tolerance, package
-version); loading never unpickles, and loading with a different flat or material is an error.
+version); loading never unpickles, and loading with a different flat or material is an error. A
+loaded file is checked as a table: every array present with the shape the positions and forces
+give, finite, with the signs and the ordering a solve produces (see :meth:`ContactTable.load`).
 """
 
 from __future__ import annotations
@@ -21,6 +23,9 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
+import zipfile
+import zlib
 from dataclasses import dataclass
 from typing import Any
 
@@ -168,6 +173,11 @@ class ContactTable:
         ``approach <= 0`` gives 0 (no contact: the contact never pulls). A position outside the
         table is an error unless ``outside="nearest"`` (the end column, e.g. Hertz far from the
         flat).
+
+        Beyond the tabulated approaches the force is extrapolated by these power laws, which stay
+        finite up to absurd approaches (about 1e200 m for Hertz's exponent); an approach whose
+        force would exceed the floating-point range is a ``ValueError`` naming it. The result is
+        always finite: never ``inf`` or NaN.
         """
         if method not in ("fit", "interp"):
             raise ValueError(f"invalid method: got {method!r}, expected 'fit' or 'interp'")
@@ -198,15 +208,25 @@ class ContactTable:
         i1 = np.minimum(i0 + 1, p.size - 1)
         out = np.zeros(d.shape)
         pos = d > 0
-        if method == "fit":
-            ft = self.fit()
-            K = (1 - w) * ft.K[i0] + w * ft.K[i1]
-            a = (1 - w) * ft.a[i0] + w * ft.a[i1]
-            out[pos] = K[pos] * d[pos] ** a[pos]
-        else:
-            f0 = self._interp_column(i0[pos], d[pos])
-            f1 = self._interp_column(i1[pos], d[pos])
-            out[pos] = (1 - w[pos]) * f0 + w[pos] * f1
+        # An overflow shows as inf (checked below); at a table position (w = 0 or 1) only that
+        # column counts, so that an overflowing neighbour cannot turn 0 * inf into NaN.
+        with np.errstate(over="ignore", invalid="ignore"):
+            if method == "fit":
+                ft = self.fit()
+                K = (1 - w) * ft.K[i0] + w * ft.K[i1]
+                a = (1 - w) * ft.a[i0] + w * ft.a[i1]
+                out[pos] = K[pos] * d[pos] ** a[pos]
+            else:
+                f0 = self._interp_column(i0[pos], d[pos])
+                f1 = self._interp_column(i1[pos], d[pos])
+                wp = w[pos]
+                out[pos] = np.where(wp == 0.0, f0, np.where(wp == 1.0, f1, (1 - wp) * f0 + wp * f1))
+        if not np.all(np.isfinite(out)):
+            k = int(np.flatnonzero(~np.isfinite(out))[0])
+            raise ValueError(
+                f"invalid approach: got {float(d[k])!r} m at position {float(s[k])!r} m, where "
+                "the table's power law gives a force beyond the floating-point range"
+            )
         out = out.reshape(shape)
         return float(out) if shape == () else out
 
@@ -252,19 +272,23 @@ class ContactTable:
         nu_rail: float | None = None,
     ) -> ContactTable:
         """Reads a table written by :meth:`save`. With ``flat`` (and the material), the file must
-        have been computed for that flat and material: anything else is a ``ValueError``."""
-        with np.load(path, allow_pickle=False) as z:
-            try:
-                meta = json.loads(str(z["metadata"][()]))
-            except (KeyError, ValueError) as e:
-                raise ValueError(f"invalid table file {os.fspath(path)!r}: {e}") from None
-            if meta.get("format") != _FORMAT:
-                raise ValueError(
-                    f"invalid table file {os.fspath(path)!r}: format {meta.get('format')!r}, "
-                    f"expected {_FORMAT!r}"
-                )
-            arrays = {k: np.array(z[k]) for k in _ARRAYS}
-            positions, forces = np.array(z["positions"]), np.array(z["forces"])
+        have been computed for that flat and material: anything else is a ``ValueError``.
+
+        The file is checked as a table before it is used, and anything else is a ``ValueError``
+        naming the file and what is wrong with it (a missing file or one that cannot be read is
+        the ``OSError``): a regular, non-empty ``.npz`` archive, not truncated (``.npy`` and
+        pickles are refused); a JSON object as metadata with this ``format``, a ``flat`` with its
+        ``kind``, a ``material`` and a ``grid`` of two integers >= 4; ``positions`` (m) and
+        ``forces`` (N) non-empty, 1-D, finite and strictly increasing, forces > 0; every
+        per-entry array (:data:`_ARRAYS`) of shape (positions, forces), real and finite, with
+        ``approach`` > 0 and strictly increasing along the force axis (a larger load presses
+        further), ``contact_area``, ``peak_pressure``, ``pca_dx`` and ``pca_dy`` > 0, and
+        ``iterations`` and ``solves`` whole numbers >= 0.
+        """
+        try:
+            positions, forces, arrays, meta = _read_table(path)
+        except _BadTable as e:
+            raise ValueError(f"invalid table file {os.fspath(path)!r}: {e}") from None
         if flat is not None:
             _check_same(meta["flat"], flat.params(), "flat", path)
         if E is not None or nu is not None or E_rail is not None or nu_rail is not None:
@@ -276,6 +300,121 @@ class ContactTable:
 # The per-entry arrays of a table file, besides its positions and forces: those the core's
 # table solve returns.
 _ARRAYS = tuple(_core.TABLE_COLUMNS)
+# Per-entry arrays that are > 0 in every solved entry, and those that count.
+_POSITIVE = ("approach", "contact_area", "peak_pressure", "pca_dx", "pca_dy")
+_COUNTS = ("iterations", "solves")
+
+
+class _BadTable(Exception):
+    """What is wrong with a table file (becomes a ValueError naming the file)."""
+
+
+def _read_table(path) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray], dict]:
+    """The checked contents of a table file (see :meth:`ContactTable.load`)."""
+    mode = os.stat(path).st_mode  # a missing or unreadable file is the OSError
+    if not stat.S_ISREG(mode):
+        raise _BadTable("not a regular file")  # (and a FIFO would block the read)
+    # Opened here, not by np.load: numpy leaks its own handle when the zip is unreadable.
+    with open(path, "rb") as fh:
+        magic = fh.read(6)
+        fh.seek(0)
+        return _read_open_table(fh, magic)
+
+
+def _read_open_table(fh, magic: bytes) -> tuple[np.ndarray, np.ndarray, dict, dict]:
+    """:func:`_read_table` on the open file ``fh``, whose first bytes are ``magic``."""
+    if not magic:
+        raise _BadTable("the file is empty")
+    if magic == b"\x93NUMPY":
+        raise _BadTable(
+            "it is a single .npy array, expected a .npz table (written by ContactTable.save "
+            "or 'wheelflat table')"
+        )
+    if not magic.startswith(b"PK"):
+        raise _BadTable("not a .npz archive (expected a table written by ContactTable.save)")
+    names = ("metadata", "positions", "forces", *_ARRAYS)
+    try:
+        with np.load(fh, allow_pickle=False) as z:
+            missing = [k for k in names if k not in z.files]
+            if missing:
+                raise _BadTable(f"it has no {', '.join(missing)} array(s)")
+            raw = {k: z[k] for k in names}
+    except (zipfile.BadZipFile, EOFError, zlib.error) as e:
+        raise _BadTable(f"the archive is damaged or truncated ({e})") from None
+    except ValueError as e:  # numpy's: a pickle, a bad array header, an array cut short
+        raise _BadTable(" ".join(str(e).split())) from None
+    meta = _check_metadata(raw.pop("metadata"))
+    positions = _checked_vector("positions", raw.pop("positions"))
+    forces = _checked_vector("forces", raw.pop("forces"))
+    if np.any(forces <= 0):
+        raise _BadTable(f"forces: got {float(forces[forces <= 0][0])!r}, expected forces > 0")
+    shape = (positions.size, forces.size)
+    arrays = {}
+    for k in _ARRAYS:
+        a = raw[k]
+        if a.dtype.kind not in "fiu":
+            raise _BadTable(f"{k}: got dtype {a.dtype}, expected real numbers")
+        if a.shape != shape:
+            raise _BadTable(
+                f"{k}: got shape {a.shape}, expected {shape} (positions x forces)"
+                + (", it is transposed" if a.shape == shape[::-1] else "")
+            )
+        a = np.ascontiguousarray(a, dtype=np.float64)
+        if not np.all(np.isfinite(a)):
+            raise _BadTable(f"{k}: got non-finite values, expected finite numbers")
+        if k in _POSITIVE and np.any(a <= 0):
+            raise _BadTable(f"{k}: got {float(a[a <= 0][0])!r}, expected values > 0")
+        if k in _COUNTS and np.any((a < 0) | (a != np.round(a))):
+            raise _BadTable(
+                f"{k}: got {float(a[(a < 0) | (a != np.round(a))][0])!r}, "
+                "expected whole numbers >= 0"
+            )
+        arrays[k] = a
+    if forces.size > 1 and not np.all(np.diff(arrays["approach"], axis=1) > 0):
+        i = int(np.flatnonzero(~np.all(np.diff(arrays["approach"], axis=1) > 0, axis=1))[0])
+        raise _BadTable(
+            f"approach: not strictly increasing with the force at position "
+            f"{float(positions[i])!r} m (a larger load always presses further)"
+        )
+    return positions, forces, arrays, meta
+
+
+def _checked_vector(name: str, a: np.ndarray) -> np.ndarray:
+    if a.dtype.kind not in "fiu":
+        raise _BadTable(f"{name}: got dtype {a.dtype}, expected real numbers")
+    try:
+        return _vector(name, a, True)
+    except ValueError as e:
+        raise _BadTable(str(e).removeprefix("invalid ")) from None
+
+
+def _check_metadata(m: np.ndarray) -> dict:
+    if m.shape != () or m.dtype.kind != "U":
+        raise _BadTable(
+            f"metadata: got a {m.dtype} array of shape {m.shape}, expected one JSON text"
+        )
+    try:
+        meta = json.loads(str(m[()]))
+    except ValueError as e:
+        raise _BadTable(f"metadata: not JSON ({e})") from None
+    if not isinstance(meta, dict):
+        raise _BadTable(f"metadata: got a JSON {type(meta).__name__}, expected an object")
+    if meta.get("format") != _FORMAT:
+        raise _BadTable(f"format {meta.get('format')!r}, expected {_FORMAT!r}")
+    flat = meta.get("flat")
+    if not (isinstance(flat, dict) and isinstance(flat.get("kind"), str)):
+        raise _BadTable(f"metadata: flat: got {flat!r}, expected the flat's parameters and kind")
+    mat = meta.get("material")
+    if not (isinstance(mat, dict) and set(mat) >= {"E", "nu", "E_rail", "nu_rail", "e_star"}):
+        raise _BadTable(f"metadata: material: got {mat!r}, expected E, nu, E_rail, nu_rail, e_star")
+    grid = meta.get("grid")
+    if not (
+        isinstance(grid, list)
+        and len(grid) == 2
+        and all(isinstance(g, int) and not isinstance(g, bool) and g >= 4 for g in grid)
+    ):
+        raise _BadTable(f"metadata: grid: got {grid!r}, expected [nx, ny], integers >= 4")
+    return meta
 
 
 def _material(E, nu, E_rail, nu_rail) -> dict[str, float]:
