@@ -249,7 +249,10 @@ def test_table_cache_by_content_hash(tmp_path):
     assert other != name
     # a damaged file under the right name is recomputed, not used
     (cache / name).write_bytes(b"not a table")
-    t3, _, reused = rp.get_table(flat, pos, forces, (50, 50), cache_dirs=[cache], store_dir=None)
+    with pytest.warns(UserWarning, match="not a .npz archive"):
+        t3, _, reused = rp.get_table(
+            flat, pos, forces, (50, 50), cache_dirs=[cache], store_dir=None
+        )
     assert not reused and np.array_equal(t3.approach, t1.approach)
 
 

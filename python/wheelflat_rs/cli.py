@@ -540,6 +540,12 @@ def _writable_file(path: str, option: str) -> Path:
         raise CliError(f"invalid {option}: cannot write to directory {str(parent)!r}")
     if p.is_dir():
         raise CliError(f"invalid {option}: {path!r} is a directory, expected a file name")
+    from ._files import check_target
+
+    try:
+        check_target(p)  # a FIFO, socket or device is never replaced by an output file
+    except OSError as e:
+        raise CliError(f"invalid {option}: {e}") from None
     return p
 
 

@@ -13,10 +13,17 @@ into one output directory:
 - ``report.md``: the figures, the parameters (with which are reconstructions), the key numbers,
   where our results differ from the paper's description, and the time of every step.
 
-Everything is written into a temporary directory beside the output and renamed into place at the
-end, so an interrupted run never leaves a directory that looks complete. An existing output
-directory is replaced only if it is one this function wrote (it holds the marker file
-``.wheelflat-reproduce``).
+Everything is written into a temporary directory beside the output (``.<out>.partial-*``) and
+renamed into place at the end, so an interrupted run never leaves a directory that looks complete.
+An existing output directory is replaced only if it is one this function wrote (it holds the
+marker file ``.wheelflat-reproduce``). A run holds a lock on its temporary directory while it
+works; the next run removes the temporaries of killed runs: those whose lock is free and that are
+older than ten minutes (:func:`wheelflat_rs._files.remove_stale`), so a concurrent live run's
+directory is never touched.
+
+Cached contact tables are checked when they are read (a truncated, empty or otherwise invalid
+file is reported on the progress output and recomputed) and written atomically, also into a
+shared ``cache_dir``, where a damaged entry is replaced.
 
 Peak forces are the largest contact force of the wheel with the flat in the run window (the
 flat's passage and ``time_after`` seconds after it). The relative error is eq. 11,
@@ -31,10 +38,12 @@ import hashlib
 import json
 import math
 import os
+import re
 import shutil
 import sys
 import tempfile
 import time
+import warnings
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
@@ -44,7 +53,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._files import atomic_open
+from ._files import atomic_open, lock_dir, remove_stale
 from ._progress import Progress
 
 __all__ = ["ReproduceConfig", "reproduce", "MARKER", "OutputError"]
@@ -174,10 +183,21 @@ def _check_out(out: Path) -> None:
             )
 
 
+def _partial_prefix(out: Path) -> str:
+    return f".{out.name}.partial-"
+
+
+def _remove_stale_runs(out: Path, log: Callable[[str], None]) -> None:
+    """Removes the temporary directories killed runs left beside ``out`` (lock free, old)."""
+    # mkdtemp's names: the prefix and 8 characters of [a-z0-9_]
+    for p in remove_stale(out.parent, re.escape(_partial_prefix(out)) + r"[a-z0-9_]{8}"):
+        log(f"removed {str(p)!r}, left behind by an interrupted run")
+
+
 def _make_tmp(out: Path) -> Path:
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+        tmp = Path(tempfile.mkdtemp(prefix=_partial_prefix(out), dir=out.parent))
         umask = os.umask(0)
         os.umask(umask)
         tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; the output is not
@@ -278,36 +298,67 @@ def get_table(
     store_dir: Path | None,
     progress: bool | None = None,
     tol: float = 1e-8,
+    fill_dirs: Sequence[Path] = (),
+    log: Callable[[str], None] | None = None,
 ) -> tuple[Any, str, bool]:
-    """The contact table of ``flat``: loaded from the first cache directory that has it (by
-    content hash), else computed. Stored in ``store_dir``. Returns (table, file name, reused)."""
-    from .tables import ContactTable, contact_table
+    """The contact table of ``flat``: loaded from the first cache directory that has a valid
+    copy (by content hash), else computed. Stored in ``store_dir`` and in every ``fill_dirs``
+    directory (a shared cache) that does not hold a valid copy yet, atomically, replacing a
+    damaged one. Returns (table, file name, reused).
+
+    A file under the table's name that cannot be used (truncated, empty, invalid, or computed for
+    something else) is never used: it is reported through ``log`` (a ``UserWarning`` without
+    one) and the table recomputed."""
+    from .tables import contact_table
 
     mat = _mat()
     key = table_key(flat, positions, forces, grid, mat, tol)
     name = f"{flat.kind}-{key}.npz"
+    say = log if log is not None else (lambda msg: warnings.warn(msg, stacklevel=3))
+    checked: dict[Path, bool] = {}  # cache file -> holds this table
     table = None
     for d in cache_dirs:
         p = Path(d) / name
-        if p.is_file():
-            try:
-                t = ContactTable.load(p, flat=flat, E=mat["E"], nu=mat["nu"])
-            except (ValueError, OSError, KeyError):
-                continue  # a damaged or foreign file is recomputed, never used
-            if np.array_equal(t.positions, np.asarray(positions)) and np.array_equal(
-                t.forces, np.asarray(forces)
-            ):
-                table = t
-                break
+        if not os.path.lexists(p):
+            continue
+        t, problem = _cached_table(p, flat, mat, positions, forces)
+        checked[p] = t is not None
+        if t is not None:
+            table = t
+            break
+        say(f"cached contact table {str(p)!r} is unusable ({problem}); recomputing it")
     reused = table is not None
     if table is None:
         table = contact_table(flat, positions, forces, grid=tuple(grid), tol=tol, progress=progress)
-    if store_dir is not None:
-        store_dir.mkdir(parents=True, exist_ok=True)
-        target = store_dir / name
-        if not target.exists():
-            table.save(target)  # written whole or not at all
+    for d in [*([store_dir] if store_dir is not None else []), *fill_dirs]:
+        d = Path(d)
+        target = d / name
+        remove_stale(d)  # temporaries of killed writers (see _files)
+        good = checked.get(target)
+        if good is None and os.path.lexists(target):
+            good = _cached_table(target, flat, mat, positions, forces)[0] is not None
+        if not good:
+            d.mkdir(parents=True, exist_ok=True)
+            table.save(target)  # written whole or not at all, replacing a damaged file
     return table, name, reused
+
+
+def _cached_table(path: Path, flat, mat, positions, forces) -> tuple[Any, str]:
+    """The table in ``path`` if it is a valid table of exactly this flat, material, positions
+    and forces, else (None, what is wrong)."""
+    from .tables import ContactTable
+
+    try:
+        t = ContactTable.load(path, flat=flat, E=mat["E"], nu=mat["nu"])
+    except (ValueError, OSError) as e:
+        # the path is in the message that reports the problem
+        return None, _one_line(e).removeprefix(f"invalid table file {str(path)!r}: ")
+    if not (
+        np.array_equal(t.positions, np.asarray(positions))
+        and np.array_equal(t.forces, np.asarray(forces))
+    ):
+        return None, "it holds other positions or forces"
+    return t, ""
 
 
 def _run_parallel(
@@ -555,10 +606,13 @@ def reproduce(config: ReproduceConfig | None = None) -> dict[str, Any]:
             "invalid --with-kalker: this build has no in-loop Kalker contact (use --no-kalker)"
         )
     use_kalker = have_kalker if want_kalker is None else bool(want_kalker)
+    log = _Log(cfg.verbose)
+    _remove_stale_runs(out, log)
     tmp = _make_tmp(out)
+    lock = lock_dir(tmp)  # held until the directory is in place or gone (see _files)
     t_start = time.perf_counter()
     try:
-        st = _State(cfg, res, tmp, _Log(cfg.verbose))
+        st = _State(cfg, res, tmp, log)
         for d in (st.fig, st.data, tmp / "tables"):
             d.mkdir()
         st.log(f"writing into {out} (quick={cfg.quick}, jobs={res['jobs']}, kalker={use_kalker})")
@@ -577,6 +631,9 @@ def reproduce(config: ReproduceConfig | None = None) -> dict[str, Any]:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    finally:
+        if lock is not None:
+            os.close(lock)
     st.log(f"done in {total:.1f} s: {out / 'report.md'}")
     return st.summary
 
@@ -667,12 +724,10 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
                 cache_dirs=caches,
                 store_dir=st.root / "tables",
                 progress=progress,
-            )
-            if cfg.cache_dir is not None:
                 # keep the shared cache filled too
-                Path(cfg.cache_dir).mkdir(parents=True, exist_ok=True)
-                if not (Path(cfg.cache_dir) / name).exists():
-                    shutil.copy2(st.root / "tables" / name, Path(cfg.cache_dir) / name)
+                fill_dirs=[Path(cfg.cache_dir)] if cfg.cache_dir is not None else [],
+                log=lambda msg: st.log(f"  {msg}"),
+            )
             tables[kind] = table
             reused.append(was_reused)
             names.append(name)
