@@ -174,8 +174,10 @@ def solve_normal_contact(
     contact reaches the grid border, ``ConvergenceError`` at the iteration limit.
 
     A gap that is exactly symmetric across the rolling direction, ``gap[:, j] == gap[:, ny - 1 -
-    j]`` (even ``ny``, up to 64 rows), is solved by the "cg" method on the half grid, at about
-    half the cost; the result is the whole grid's up to rounding.
+    j]`` (even ``ny``, up to 64 rows and 128 columns), is solved by the "cg" method on the half
+    grid, at about half the cost; the result is the whole grid's up to rounding. NORM takes grids
+    of at most 4096 elements; grids of more than 2**24 elements, or whose solve would need more
+    than the memory budget (8 GiB, ``WHEELFLAT_MAX_MEMORY``), are refused before allocation.
     """
     h = _field("gap", gap)
     p0 = None if initial_pressure is None else _field("initial_pressure", initial_pressure, h.shape)

@@ -540,6 +540,13 @@ def contact_table(
         raise ValueError(f"invalid forces: got {forces!r}, expected forces > 0")
     nx, ny = _grid(grid)
     mat = _material(E, nu, E_rail, nu_rail)
+    # The chunks' columns and their concatenation, before any problem is solved.
+    _core.check_memory(
+        "positions x forces",
+        f"{positions.size} x {forces.size} contacts",
+        2.0 * 8 * len(_core.TABLE_COLUMNS) * positions.size * forces.size,
+        "compute the table in parts over the positions",
+    )
     if chunk_size is None:
         chunk_size = max(1, min(16, positions.size // 20 or 1)) * 2
     chunk_size = int(chunk_size)

@@ -18,6 +18,7 @@ pub mod contact;
 pub mod error;
 pub mod geometry;
 pub mod integrate;
+pub mod limits;
 pub mod model;
 pub mod simd;
 pub mod track;

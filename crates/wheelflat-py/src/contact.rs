@@ -82,6 +82,8 @@ fn as_vec2(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<(Vec<f64>, usi
             "invalid {name}: got shape ({nx}, {ny}), expected a non-empty (nx, ny) array"
         )));
     }
+    // The size limit before the copy.
+    py_result(wheelflat_core::contact::check_grid_size(nx, ny))?;
     Ok((view.iter().copied().collect(), nx, ny))
 }
 

@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use wheelflat_core::contact::{Load, SolveOptions};
 use wheelflat_core::geometry::flat_contact::{
-    contact_table, FlatContactOptions, FlatContactSolver,
+    contact_table, FlatContact, FlatContactOptions, FlatContactSolver,
 };
 use wheelflat_core::geometry::{FlatShape, WheelFlat, Window};
 use wheelflat_core::Error;
@@ -259,6 +259,27 @@ fn contact_options(
     })
 }
 
+/// A failed table row's error, with its flat position.
+fn row_error(e: Error, s: f64) -> PyErr {
+    let msg = format!("at flat position s = {s} m: {e}");
+    let e = match e {
+        Error::PcaTooSmall { .. } => Error::PcaTooSmall { detail: msg },
+        Error::NotConverged {
+            solver,
+            iterations,
+            residual,
+            tol,
+        } => Error::NotConverged {
+            solver: format!("{solver} at s = {s} m"),
+            iterations,
+            residual,
+            tol,
+        },
+        other => other,
+    };
+    PyErr::from(crate::errors::CoreError(e))
+}
+
 /// The contact table: dict of (n_positions, n_forces) arrays.
 #[pyfunction]
 #[pyo3(signature = (flat, positions, forces, nx, ny, e_star, tol, method, max_iter, margin))]
@@ -281,30 +302,17 @@ fn flat_contact_table<'py>(
     let frc = slice("forces", &forces)?;
     let inner = &flat.inner;
     let rows = py_result(without_gil(py, || contact_table(inner, pos, frc, &opts)))?;
+    // The first failed row is the error, before the columns are allocated.
+    let rows: Vec<Vec<FlatContact>> = rows
+        .into_iter()
+        .zip(pos)
+        .map(|(row, &s)| row.map_err(|e| row_error(e, s)))
+        .collect::<PyResult<_>>()?;
     let (np_, nf) = (pos.len(), frc.len());
     let mut cols: Vec<Vec<f64>> = (0..TABLE_COLUMNS.len())
         .map(|_| Vec::with_capacity(np_ * nf))
         .collect();
-    for (row, &s) in rows.into_iter().zip(pos) {
-        let row = row.map_err(|e| {
-            let msg = format!("at flat position s = {s} m: {e}");
-            let e = match e {
-                Error::PcaTooSmall { .. } => Error::PcaTooSmall { detail: msg },
-                Error::NotConverged {
-                    solver,
-                    iterations,
-                    residual,
-                    tol,
-                } => Error::NotConverged {
-                    solver: format!("{solver} at s = {s} m"),
-                    iterations,
-                    residual,
-                    tol,
-                },
-                other => other,
-            };
-            PyErr::from(crate::errors::CoreError(e))
-        })?;
+    for row in rows {
         for c in row {
             let vals = [
                 c.approach,

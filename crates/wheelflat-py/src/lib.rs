@@ -10,6 +10,15 @@ mod dynamics;
 mod errors;
 mod geometry;
 
+/// Refuses an estimated allocation of `bytes` above the memory budget (`ValueError` naming
+/// `what`, its `cause` and the `hint`); see `wheelflat_core::limits`.
+#[pyfunction]
+fn check_memory(what: &str, cause: &str, bytes: f64, hint: &str) -> PyResult<()> {
+    errors::py_result(wheelflat_core::limits::check_memory(
+        what, cause, bytes, hint,
+    ))
+}
+
 /// The compiled module.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -23,6 +32,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         .map(|l| l.name())
         .collect();
     m.add("SIMD_LEVELS", levels)?;
+    m.add_function(wrap_pyfunction!(check_memory, m)?)?;
     errors::register(m)?;
     contact::register(m)?;
     geometry::register(m)?;

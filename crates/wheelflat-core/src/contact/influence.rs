@@ -25,7 +25,7 @@ use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::{Fft, FftPlanner};
 
 use super::material::Grid;
-use super::mirror::{padded, MirrorConv, MirrorScratch, MIRROR_MAX_ROWS};
+use super::mirror::{padded, MirrorConv, MirrorScratch, MIRROR_MAX_COLS, MIRROR_MAX_ROWS};
 use crate::error::{check_positive, Error, Result};
 
 /// Largest grid for which the dense matrix is built (its size is `(nx*ny)^2` doubles).
@@ -273,9 +273,9 @@ impl Circulant {
     }
 
     /// The restriction of this circulant to fields symmetric in y (see [`MirrorConv`]), for
-    /// even `ny` and at most [`MIRROR_MAX_ROWS`] rows.
+    /// even `ny`, at most [`MIRROR_MAX_ROWS`] rows and [`MIRROR_MAX_COLS`] columns.
     fn mirrored(&self) -> Option<MirrorConv> {
-        if self.ny % 2 != 0 || self.nx > MIRROR_MAX_ROWS {
+        if self.ny % 2 != 0 || self.nx > MIRROR_MAX_ROWS || self.ny > MIRROR_MAX_COLS {
             return None;
         }
         let nc = self.my / 2;
@@ -622,7 +622,7 @@ pub(crate) struct Kernel {
     conv: Circulant,
     precond: Circulant,
     /// The product and the preconditioner on symmetric fields (even `ny`, at most
-    /// [`MIRROR_MAX_ROWS`] rows): see [`Mirrored`].
+    /// [`MIRROR_MAX_ROWS`] rows and [`MIRROR_MAX_COLS`] columns): see [`Mirrored`].
     mirror: Option<(MirrorConv, MirrorConv)>,
 }
 

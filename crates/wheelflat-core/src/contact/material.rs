@@ -16,7 +16,31 @@ pub const STEEL_E: f64 = 210e9;
 pub const STEEL_NU: f64 = 0.3;
 
 /// Largest number of elements of a grid (keeps every buffer size far from overflow).
-const MAX_ELEMENTS: usize = 1 << 24;
+pub const MAX_ELEMENTS: usize = 1 << 24;
+
+/// Memory of a normal solve per grid element (bytes): the field buffers of the conjugate-
+/// gradient solve and the zero-padded transforms (four times the grid, complex).
+const BYTES_PER_ELEMENT: f64 = 320.0;
+
+/// Refuses an `nx x ny` grid of more than [`MAX_ELEMENTS`] elements or of a solve above the
+/// memory budget ([`crate::limits`]), before anything of its size is allocated (the product is
+/// formed without overflow).
+pub fn check_grid_size(nx: usize, ny: usize) -> Result<()> {
+    let n = nx.checked_mul(ny).filter(|&n| n <= MAX_ELEMENTS);
+    let Some(n) = n else {
+        return Err(Error::invalid(
+            "nx*ny",
+            format!("{nx} x {ny} = {} elements", nx as f64 * ny as f64),
+            format!("at most {MAX_ELEMENTS} elements"),
+        ));
+    };
+    crate::limits::check_memory(
+        "nx*ny",
+        &format!("{nx} x {ny} elements"),
+        n as f64 * BYTES_PER_ELEMENT,
+        "use a coarser grid",
+    )
+}
 
 fn check_poisson(param: &str, nu: f64) -> Result<()> {
     if nu.is_finite() && nu > -1.0 && nu < 0.5 {
@@ -57,13 +81,7 @@ impl Grid {
         if ny == 0 {
             return Err(Error::invalid("ny", ny, "at least 1 element"));
         }
-        if nx.saturating_mul(ny) > MAX_ELEMENTS {
-            return Err(Error::invalid(
-                "nx*ny",
-                nx.saturating_mul(ny),
-                format!("at most {MAX_ELEMENTS} elements"),
-            ));
-        }
+        check_grid_size(nx, ny)?;
         check_positive("dx", dx)?;
         check_positive("dy", dy)?;
         Ok(Grid { nx, ny, dx, dy })

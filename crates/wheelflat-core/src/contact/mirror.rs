@@ -27,6 +27,12 @@ use super::influence::{aligned_zeros, DirectX};
 /// from 80 x 80 the mirrored preconditioner is the slower (34 -> 36 us).
 pub(crate) const MIRROR_MAX_ROWS: usize = 64;
 
+/// Most columns of a mirrored operator: its cosine tables hold `ny/2` by `period/2` values and
+/// each row's transform costs `ny^2 / 2` products, against `period log period` for the FFT of
+/// the whole row; from 128 columns on the FFT is cheaper (and a 2 x 65536 grid would need a
+/// 17 GB table).
+pub(crate) const MIRROR_MAX_COLS: usize = 128;
+
 /// `n` rounded up to whole vectors of every instruction set (8 lanes).
 pub(crate) fn padded(n: usize) -> usize {
     n.next_multiple_of(8)

@@ -32,7 +32,7 @@ use std::sync::Arc;
 pub use batch::{solve_normal_batch, BatchProblem};
 pub use hertz::{carlson_rd, carlson_rf, ellipe, ellipk, hertz, HertzSolution};
 pub use influence::{influence_matrix, love_coefficient};
-pub use material::{combined_modulus, Grid, STEEL_E, STEEL_NU};
+pub use material::{check_grid_size, combined_modulus, Grid, MAX_ELEMENTS, STEEL_E, STEEL_NU};
 
 use crate::error::{check_finite_slice, check_positive, Error, Result};
 use influence::{ConvScratch, Kernel};
@@ -61,6 +61,11 @@ impl Method {
     /// Grids up to this many elements go to NORM under [`Method::Auto`]: measured on Hertz gaps,
     /// NORM's dense factorisations only beat the preconditioned CG up to about 8 x 8 elements.
     pub const AUTO_NORM_MAX_ELEMENTS: usize = 64;
+
+    /// Largest grid NORM takes: its active set's dense matrix has up to `n^2` entries
+    /// (4096 elements: 128 MB and a Cholesky factorisation of about 2e10 operations per
+    /// active-set step). Larger grids are for [`Method::Cg`].
+    pub const NORM_MAX_ELEMENTS: usize = 4096;
 
     /// The method actually used for `grid`.
     pub fn resolve(self, grid: &Grid) -> Method {
@@ -223,6 +228,12 @@ impl NormalSolver {
         self
     }
 
+    /// Whether the kernel has operators for the half grid.
+    #[cfg(test)]
+    pub(crate) fn has_mirror(&self) -> bool {
+        self.kernel.mirrored().is_some()
+    }
+
     /// Whether any solve so far ran on the half grid.
     #[cfg(test)]
     pub(crate) fn solved_on_half(&self) -> bool {
@@ -370,6 +381,17 @@ impl NormalSolver {
             }
         }
         let method = opts.method.resolve(&grid);
+        if method == Method::Norm && n > Method::NORM_MAX_ELEMENTS {
+            return Err(Error::invalid(
+                "method",
+                format!("\"norm\" on {} x {} = {n} elements", grid.nx, grid.ny),
+                format!(
+                    "a grid of at most {} elements for NORM's dense solves (use \"cg\" or \
+                     \"auto\")",
+                    Method::NORM_MAX_ELEMENTS
+                ),
+            ));
+        }
         let h_min = gap.iter().copied().fold(f64::INFINITY, f64::min);
         if let Load::Approach(d) = load {
             if d <= h_min {

@@ -130,6 +130,7 @@ impl Pca {
         if ny < 2 {
             return Err(Error::invalid("ny", ny, "at least 2 elements"));
         }
+        crate::contact::check_grid_size(nx, ny)?;
         let lx = window.x_max - window.x_min;
         let ly = window.y_max - window.y_min;
         check_positive("window x extent", lx)?;

@@ -77,6 +77,7 @@ impl FlatContactOptions {
         if self.ny < 4 {
             return Err(Error::invalid("ny", self.ny, "at least 4 elements"));
         }
+        crate::contact::check_grid_size(self.nx, self.ny)?;
         check_positive("e_star", self.e_star)?;
         check_non_negative("margin", self.margin)?;
         check_non_negative("margin_elements", self.margin_elements)?;
@@ -526,6 +527,13 @@ pub fn contact_table(
             ));
         }
     }
+    // The rows are kept whole until the last one is done.
+    crate::limits::check_memory(
+        "positions x forces",
+        &format!("{} x {} contacts", positions.len(), forces.len()),
+        positions.len() as f64 * forces.len() as f64 * std::mem::size_of::<FlatContact>() as f64,
+        "compute the table in chunks of positions",
+    )?;
     Ok(positions
         .par_iter()
         .map_init(

@@ -201,12 +201,24 @@ impl FlatShape {
     pub(crate) fn validate(&self, wheel_radius: f64, rail_radius: f64) -> Result<()> {
         check_positive("wheel_radius", wheel_radius)?;
         check_positive("rail_radius", rail_radius)?;
-        let d = match self {
-            FlatShape::Sampled { .. } => return Ok(()),
-            _ => self.depth(),
-        };
-        check_positive("depth", d)?;
+        let d = self.depth();
         let dmax = MAX_DEPTH_FRACTION * wheel_radius.min(rail_radius);
+        if let FlatShape::Sampled { .. } = self {
+            // Its removal is checked at construction (>= 0, somewhere > 0); here its depth.
+            if d > dmax {
+                return Err(Error::invalid(
+                    "removed",
+                    d,
+                    format!(
+                        "a largest removal in [0, {dmax}] m ({MAX_DEPTH_FRACTION} of the smaller \
+                         of the wheel and rail radii: the defect must be small against the \
+                         wheel; check the units, m)"
+                    ),
+                ));
+            }
+            return Ok(());
+        }
+        check_positive("depth", d)?;
         if d > dmax {
             return Err(Error::invalid(
                 "depth",

@@ -100,7 +100,13 @@ impl TrackParams {
                 "an integer in [4, 2000]",
             ));
         }
-        check_positive("sleeper_spacing", self.sleeper_spacing)?;
+        if !(self.sleeper_spacing >= 0.1 && self.sleeper_spacing <= 3.0) {
+            return Err(Error::invalid(
+                "sleeper_spacing",
+                self.sleeper_spacing,
+                "a spacing in [0.1, 3] m (in metres: 0.6, not 600)",
+            ));
+        }
         check_positive("gauge", self.gauge)?;
         check_positive("rail_max_frequency", self.rail_max_frequency)?;
         Ok(())
@@ -241,6 +247,14 @@ impl TrackModel {
     pub fn new(params: &TrackParams) -> Result<Self> {
         params.validate()?;
         let rail = RailModes::new(&params.rail, params.length(), params.rail_max_frequency)?;
+        // The static problem's three dense n x n matrices and the modes at the sleepers.
+        let nr = rail.len() as f64;
+        crate::limits::check_memory(
+            "rail modes",
+            &format!("{nr} rail modes on {} sleepers", params.n_bays),
+            crate::limits::doubles(3.0 * nr * nr + params.n_bays as f64 * nr),
+            "lower rail_max_frequency or shorten the track",
+        )?;
         let ballast_point = params.ballast.scaled(2.0 / params.ballast_points as f64);
         let sleeper = SleeperModes::new(
             &params.sleeper,

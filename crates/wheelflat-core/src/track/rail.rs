@@ -35,6 +35,11 @@
 
 use crate::error::{check_non_negative, check_positive, Error, Result};
 
+/// Most rail modes of a track (the defaults keep 127). The static problem holds three dense
+/// `n x n` matrices, so the memory budget ([`crate::limits`]) usually binds first: at 8 GiB,
+/// about 19,000 modes.
+pub const MAX_RAIL_MODES: usize = 100_000;
+
 /// Section and material of a rail (one rail; the track has two identical rails).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RailSection {
@@ -161,11 +166,22 @@ impl RailModes {
             damping_ratio: section.damping_ratio,
             inv_omega2: vec![],
         };
-        for m in 1..=100_000usize {
+        for m in 1.. {
             let k = m as f64 * std::f64::consts::PI / length;
             let w = section.lower_branch_omega(k);
             if w > w_max {
                 break;
+            }
+            if m > MAX_RAIL_MODES {
+                return Err(Error::invalid(
+                    "rail_max_frequency",
+                    max_frequency_hz,
+                    format!(
+                        "a limit that keeps at most {MAX_RAIL_MODES} rail modes on the {length} \
+                         m track (check the units of rail_max_frequency, Hz, and \
+                         sleeper_spacing, m)"
+                    ),
+                ));
             }
             let ratio = (kga * k * k - ra * w * w) / (kga * k);
             let amp = (2.0 / (length * (ra + ri * ratio * ratio))).sqrt();

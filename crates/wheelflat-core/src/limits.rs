@@ -1,0 +1,231 @@
+//! Limits checked before large allocations, so that an input too big for the machine is an
+//! error naming the limit instead of an aborted process.
+//!
+//! Each constructor that allocates in proportion to its input (contact grids, the NORM solver's
+//! dense matrices, the track's modal matrices, contact tables) estimates its memory first and
+//! refuses more than the budget: 8 GiB, or the value of the environment variable
+//! [`MEMORY_ENV`] (`WHEELFLAT_MAX_MEMORY`, bytes, with an optional `K`, `M`, `G` or `T` suffix
+//! of powers of 1024). The estimates count the large arrays only; they are not exact, but they
+//! grow as the real use does.
+
+use crate::error::{Error, Result};
+use std::sync::OnceLock;
+
+/// Environment variable of the memory budget.
+pub const MEMORY_ENV: &str = "WHEELFLAT_MAX_MEMORY";
+
+/// Default memory budget of one allocation-heavy step (bytes): 8 GiB.
+pub const DEFAULT_MAX_MEMORY: f64 = 8.0 * 1024.0 * 1024.0 * 1024.0;
+
+fn parse_bytes(s: &str) -> std::result::Result<f64, String> {
+    let t = s.trim();
+    let (num, mult) = match t.char_indices().last() {
+        Some((i, c)) if c.is_ascii_alphabetic() => {
+            let p = match c.to_ascii_uppercase() {
+                'K' => 1,
+                'M' => 2,
+                'G' => 3,
+                'T' => 4,
+                _ => return Err(format!("unknown suffix {c:?}")),
+            };
+            (&t[..i], 1024f64.powi(p))
+        }
+        _ => (t, 1.0),
+    };
+    match num.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v * mult),
+        _ => Err(format!("{num:?} is not a positive number")),
+    }
+}
+
+fn budget() -> &'static std::result::Result<f64, String> {
+    static BUDGET: OnceLock<std::result::Result<f64, String>> = OnceLock::new();
+    BUDGET.get_or_init(|| match std::env::var(MEMORY_ENV) {
+        Err(_) => Ok(DEFAULT_MAX_MEMORY),
+        Ok(v) => parse_bytes(&v).map_err(|e| {
+            format!("{MEMORY_ENV}={v:?}: {e}; expected bytes, e.g. 16G or 17179869184")
+        }),
+    })
+}
+
+/// The memory budget in force (bytes), or the error of an unusable `WHEELFLAT_MAX_MEMORY`.
+pub fn max_memory() -> Result<f64> {
+    budget()
+        .clone()
+        .map_err(|e| Error::invalid(MEMORY_ENV, "unusable", e))
+}
+
+fn gib(bytes: f64) -> String {
+    format!("{:.3} GiB", bytes / 1024f64.powi(3))
+}
+
+/// Refuses `bytes` (an estimate of what `what` would allocate) above the budget; `cause` names
+/// the inputs that set the size, `hint` what to change.
+pub fn check_memory(what: &str, cause: &str, bytes: f64, hint: &str) -> Result<()> {
+    let limit = max_memory()?;
+    if bytes.is_nan() || bytes > limit {
+        return Err(Error::invalid(
+            what,
+            format!("{cause}, about {} of memory", gib(bytes)),
+            format!(
+                "at most {} ({MEMORY_ENV} raises the budget){}",
+                gib(limit),
+                if hint.is_empty() {
+                    String::new()
+                } else {
+                    format!("; {hint}")
+                }
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Bytes of `count` values of 8 bytes, in floating point (no overflow whatever the count).
+pub fn doubles(count: f64) -> f64 {
+    8.0 * count
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn byte_sizes_parse() {
+        assert_eq!(parse_bytes("1024"), Ok(1024.0));
+        assert_eq!(parse_bytes("16G"), Ok(16.0 * 1024f64.powi(3)));
+        assert_eq!(parse_bytes(" 1.5 m"), Ok(1.5 * 1024f64.powi(2)));
+        assert_eq!(parse_bytes("2T"), Ok(2.0 * 1024f64.powi(4)));
+        for bad in ["", "G", "-1G", "0", "12Q", "nan", "inf"] {
+            assert!(parse_bytes(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn budget_refuses_above_and_names_the_variable() {
+        let limit = max_memory().expect("budget");
+        assert!(check_memory("x", "n = 1", 0.5 * limit, "").is_ok());
+        let e = check_memory(
+            "nx*ny",
+            "2 x 65536 elements",
+            2.0 * limit,
+            "use fewer elements",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("nx*ny") && e.contains(MEMORY_ENV) && e.contains("fewer"),
+            "{e}"
+        );
+        assert!(check_memory("x", "?", f64::NAN, "").is_err());
+        assert!(check_memory("x", "?", f64::INFINITY, "").is_err());
+    }
+
+    /// Inputs that used to abort the process (allocations of tens of GB, capacity overflows,
+    /// wrapped products) are errors naming the limit, returned before anything of their size is
+    /// allocated: each of these would take the test process down otherwise.
+    #[test]
+    fn oversized_inputs_are_errors_before_allocation() {
+        use crate::contact::{check_grid_size, Grid, Load, Method, NormalSolver, SolveOptions};
+        use crate::geometry::flat_contact::{contact_table, FlatContactOptions};
+        use crate::geometry::{FlatShape, WheelFlat};
+        use crate::geometry::{Pca, Window};
+        use crate::track::{TrackModel, TrackParams};
+        let huge = [
+            (1usize << 31, 1usize << 31),
+            (1 << 32, 1 << 32),
+            (100_000, 100_000),
+            (20_000, 20_000),
+            (usize::MAX, 2),
+        ];
+        for (nx, ny) in huge {
+            let e = check_grid_size(nx, ny).unwrap_err().to_string();
+            assert!(
+                e.contains("nx*ny") && e.contains("16777216"),
+                "{nx} {ny}: {e}"
+            );
+            let w = Window {
+                x_min: -0.01,
+                x_max: 0.01,
+                y_min: -0.01,
+                y_max: 0.01,
+            };
+            assert!(Pca::from_window(&w, nx, ny).is_err());
+            let opts = FlatContactOptions {
+                nx,
+                ny,
+                ..FlatContactOptions::default()
+            };
+            assert!(crate::geometry::FlatContactSolver::new(opts).is_err());
+        }
+        // An even-ny grid of few rows and many columns: the FFT path, not a dense cosine table
+        // of (ny/2) x ny (17 GB at 2 x 65536). Nothing touches: solved at once.
+        let grid = Grid::new(2, 65536, 1e-4, 1e-4).unwrap();
+        let solver = NormalSolver::new(grid, 1.1e11).expect("solver");
+        assert!(!solver.has_mirror(), "mirrored operator on 65536 columns");
+        // NORM on more elements than its dense solves can hold.
+        let grid = Grid::new(65, 64, 1e-4, 1e-4).unwrap();
+        let gap: Vec<f64> = (0..65 * 64)
+            .map(|k| {
+                let (x, y) = ((k / 64) as f64 - 32.0, (k % 64) as f64 - 31.5);
+                1e-8 * (x * x + y * y)
+            })
+            .collect();
+        let opts = SolveOptions {
+            method: Method::Norm,
+            ..SolveOptions::default()
+        };
+        let e = NormalSolver::new(grid, 1.1e11)
+            .unwrap()
+            .solve(&gap, Load::Force(100.0), &opts, None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("norm") && e.contains("4096"), "{e}");
+        // Tracks in the wrong units or with absurd mode limits.
+        let mut mm = TrackParams::case_a();
+        mm.sleeper_spacing = 600.0;
+        let e = TrackModel::new(&mm).unwrap_err().to_string();
+        assert!(
+            e.contains("sleeper_spacing") && e.contains("[0.1, 3] m"),
+            "{e}"
+        );
+        let mut high = TrackParams::case_a();
+        high.rail_max_frequency = 1e9;
+        let e = TrackModel::new(&high).unwrap_err().to_string();
+        assert!(
+            e.contains("rail_max_frequency") && e.contains("100000"),
+            "{e}"
+        );
+        let mut many = TrackParams::case_a();
+        many.n_bays = 2000;
+        many.rail_max_frequency = 5e4;
+        let e = TrackModel::new(&many).unwrap_err().to_string();
+        assert!(e.contains("rail modes") && e.contains(MEMORY_ENV), "{e}");
+        // A table of 1e5 x 1e5 contacts, refused before any row is solved or stored.
+        let flat = WheelFlat::new(
+            FlatShape::fresh_from_length(0.05, 0.5).unwrap(),
+            0.5,
+            0.3,
+            false,
+        )
+        .unwrap();
+        let pos: Vec<f64> = (0..100_000).map(|i| -0.03 + 6e-7 * i as f64).collect();
+        let forces: Vec<f64> = (1..=100_000).map(|i| i as f64).collect();
+        let e = contact_table(&flat, &pos, &forces, &FlatContactOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("positions x forces"), "{e}");
+        // A sampled perimeter a metre deep.
+        let xi = [-0.02, 0.0, 0.02];
+        let z: Vec<f64> = xi
+            .iter()
+            .zip([0.0, 1.0, 0.0])
+            .map(|(&x, d)| crate::geometry::circle(0.5, x) + d)
+            .collect();
+        let shape = FlatShape::sampled(&xi, &z, 0.5).unwrap();
+        let e = WheelFlat::new(shape, 0.5, 0.3, false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("removed") && e.contains("0.003"), "{e}");
+    }
+}
