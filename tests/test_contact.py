@@ -140,6 +140,41 @@ def test_auto_method_and_batch_api():
     assert wf.solve_normal_contact_batch([], dx, dy, forces=[]) == []
 
 
+def test_batch_stacked_array_and_list_give_the_same_results():
+    # Different gaps (a shifted approach field) and warm starts: the (n, nx, ny) array and the
+    # list of its slices are the same problems, so every field of every result is the same.
+    gap, dx, dy, _ = hertz_case(20)
+    gaps = np.stack([gap * (1 + 0.05 * k) for k in range(5)])
+    forces = np.linspace(4e4, 1e5, 5)
+    warm = np.stack([s.pressure for s in wf.solve_normal_contact_batch(gaps, dx, dy, forces=5e4)])
+    stacked = wf.solve_normal_contact_batch(gaps, dx, dy, forces=forces, initial_pressures=warm)
+    listed = wf.solve_normal_contact_batch(
+        [g.copy() for g in gaps], dx, dy, forces=forces, initial_pressures=[p.copy() for p in warm]
+    )
+    for s, t in zip(stacked, listed, strict=True):
+        assert np.array_equal(s.pressure, t.pressure)
+        assert np.array_equal(s.contact_mask, t.contact_mask)
+        assert (s.approach, s.force, s.contact_area) == (t.approach, t.force, t.contact_area)
+        assert (s.iterations, s.residual, s.method) == (t.iterations, t.residual, t.method)
+    assert not np.array_equal(stacked[0].pressure, stacked[1].pressure)
+
+
+def test_batch_hands_each_problem_over_in_an_array_of_its_own():
+    # The binding's borrow check costs O(n^2) for n views of one base; each problem must reach it
+    # with a base of its own, with the values unchanged and the caller's array untouched.
+    from wheelflat_rs.contact import _base, _own_bases
+
+    stacked = np.arange(24.0).reshape(4, 2, 3)
+    before = stacked.copy()
+    own = _own_bases(list(stacked))
+    assert len({id(_base(a)) for a in own}) == 4
+    for a, b in zip(own, stacked, strict=True):
+        assert np.array_equal(a, b)
+    assert np.array_equal(stacked, before)
+    separate = [np.zeros((2, 2)), np.ones((2, 2))]
+    assert all(a is b for a, b in zip(_own_bases(separate), separate, strict=True))
+
+
 @pytest.mark.parametrize("shape", [(48, 48), (50, 36), (64, 20)])
 def test_symmetric_gap_half_grid_matches_the_whole_grid(shape):
     # A gap exactly symmetric across y is solved on the half grid; the same gap with one

@@ -210,6 +210,30 @@ def _per_problem(name: str, value, n: int) -> np.ndarray | None:
     return np.ascontiguousarray(arr)
 
 
+def _base(arr: np.ndarray):
+    while isinstance(arr.base, np.ndarray):
+        arr = arr.base
+    return arr if arr.base is None else arr.base
+
+
+def _own_bases(arrays: list[np.ndarray]) -> list[np.ndarray]:
+    """The arrays, each view of a base already in the list replaced by a copy of its own.
+
+    rust-numpy checks each array it borrows against every live borrow of the same base, so ``n``
+    views of one ``(n, nx, ny)`` array cost O(n^2) to hand over (12.5 s for 80,000 problems); a
+    copy per view is linear (``benches/bench_batch_args.py``)."""
+    seen: set[int] = set()
+    out = []
+    for arr in arrays:
+        key = id(_base(arr))
+        if key in seen:
+            arr = arr.copy()
+        else:
+            seen.add(key)
+        out.append(arr)
+    return out
+
+
 def solve_normal_contact_batch(
     gaps,
     dx: float | None = None,
@@ -240,7 +264,7 @@ def solve_normal_contact_batch(
         raise ValueError(f"invalid on_error: got {on_error!r}, expected 'raise' or 'return'")
     if isinstance(gaps, np.ndarray) and gaps.ndim != 3:
         raise ValueError(f"invalid gaps: got an array of shape {gaps.shape}, expected (n, nx, ny)")
-    glist = [_field(f"gaps[{k}]", g) for k, g in enumerate(gaps)]
+    glist = _own_bases([_field(f"gaps[{k}]", g) for k, g in enumerate(gaps)])
     n = len(glist)
     if n == 0:
         return []
@@ -264,10 +288,14 @@ def solve_normal_contact_batch(
             raise ValueError(
                 f"invalid initial_pressures: got {len(initial_pressures)}, expected {n} entries"
             )
-        ip = [
-            None if p is None else _field(f"initial_pressures[{k}]", p, glist[k].shape)
+        given = [
+            (k, _field(f"initial_pressures[{k}]", p, glist[k].shape))
             for k, p in enumerate(initial_pressures)
+            if p is not None
         ]
+        ip = [None] * n
+        for (k, _), p in zip(given, _own_bases([p for _, p in given]), strict=True):
+            ip[k] = p
     out = _core.solve_normal_batch(
         glist,
         spacing[0],
