@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import csv
+import io
 import subprocess
 import sys
 import tomllib
@@ -329,3 +331,38 @@ def test_simulate_with_a_table_file(small_table, capsys, tmp_path):
     )
     _assert_one_line_error(rc, err)
     assert "different flat" in err
+
+
+def test_sweep_study_naming_other_code_needs_allow_code(capsys, tmp_path):
+    pytest.importorskip("pandas")
+    pytest.importorskip("pyarrow")
+    marker = tmp_path / "ran"
+    study = tmp_path / "study.toml"
+    study.write_text(
+        "[fixed]\nspeed_kmh = 50.0\nflat.type = 'subprocess:run'\n"
+        f"flat.args = 'touch {marker}'\nflat.shell = true\n"
+    )
+    rc, _, err = run(capsys, "sweep", "--study", str(study))
+    assert rc == 2
+    assert "flat.type" in err and "--allow-code" in err and len(err.splitlines()) == 1
+    assert not marker.exists()
+    rc, _, err = run(capsys, "sweep", "--allow-code", "--speeds", "50")
+    assert rc == 2 and "--study" in err
+    study.write_text(
+        "[fixed]\nspeed_kmh = 50.0\nflat.type = 'sweep_standin:CosineDip'\n"
+        "flat.depth = 3e-4\nflat.length = 0.05\n"
+        "simulate.time_before = 0.001\nsimulate.time_after = 0.004\n"
+    )
+    rc, _, err = run(capsys, "sweep", "--study", str(study))
+    assert rc == 2 and "sweep_standin:CosineDip" in err
+    rc, stdout, err = run(capsys, "sweep", "--study", str(study), "--allow-code")
+    assert rc == 0, err
+    rows = list(csv.DictReader(io.StringIO(stdout)))
+    assert len(rows) == 1 and float(rows[0]["peak_force"]) > 1e5
+
+
+def test_sweep_help_says_allow_code_executes_code(capsys):
+    with pytest.raises(SystemExit):
+        main(["sweep", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert "--allow-code" in out and "code execution" in out

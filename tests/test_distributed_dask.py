@@ -190,9 +190,9 @@ def test_study_on_the_cluster_builds_each_table_once_per_worker(client, tmp_path
 
     path = tmp_path / "study.toml"
     path.write_text(textwrap.dedent(sweep_standin.TABLE_STUDY))
-    local = wd.run_study_file(path, scheduler="threads")
+    local = wd.run_study_file(path, scheduler="threads", allow_code=True)
     before = client.run(sweep_standin.built_tables)
-    remote = wd.run_study_file(path, scheduler=client, chunk_size=1)
+    remote = wd.run_study_file(path, scheduler=client, chunk_size=1, allow_code=True)
     pd.testing.assert_frame_equal(deterministic(remote), deterministic(local), check_exact=True)
     after = client.run(sweep_standin.built_tables)
     for w, built in after.items():
@@ -275,14 +275,16 @@ def test_study_tables_built_here_and_sent(client, tmp_path):
     wd._CACHE.clear()
     here = len(sweep_standin.built_tables())
     before = client.run(sweep_standin.built_tables)
-    remote = wd.run_study_file(path, scheduler=client, chunk_size=1, tables="local")
+    remote = wd.run_study_file(
+        path, scheduler=client, chunk_size=1, tables="local", allow_code=True
+    )
     after = client.run(sweep_standin.built_tables)
     assert len(sweep_standin.built_tables()) - here == 4  # all four built in this process
     assert all(len(after[w]) == len(before.get(w, [])) for w in after)  # none on the workers
-    local = wd.run_study_file(path, scheduler="threads")
+    local = wd.run_study_file(path, scheduler="threads", allow_code=True)
     pd.testing.assert_frame_equal(deterministic(remote), deterministic(local), check_exact=True)
     with pytest.raises(ValueError, match="tables"):
-        wd.run_study_file(path, tables="cluster")
+        wd.run_study_file(path, tables="cluster", allow_code=True)
 
 
 def test_kalker_sweep_on_the_cluster_rebuilds_the_geometry_flat(client, track, vehicle):

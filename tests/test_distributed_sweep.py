@@ -124,7 +124,7 @@ STUDY = """
 def test_study_file_runs_the_real_model(tmp_path, track, vehicle):
     path = tmp_path / "study.toml"
     path.write_text(textwrap.dedent(STUDY))
-    df = run_study_file(path, out=tmp_path / "out")
+    df = run_study_file(path, out=tmp_path / "out", allow_code=True)
     assert len(df) == 8 and df["run_id"].is_unique
     # each row equals a direct simulate call with the same parameters
     for i in (0, 5):
@@ -141,7 +141,7 @@ def test_study_file_runs_the_real_model(tmp_path, track, vehicle):
         assert row["peak_force"] == r.peak_force
     # the railpad stiffness reached the model
     assert df["peak_force"][0] != df["peak_force"][1]
-    again = run_study_file(path, out=tmp_path / "out")
+    again = run_study_file(path, out=tmp_path / "out", allow_code=True)
     pd.testing.assert_frame_equal(again, df, check_exact=True)  # all read back from the store
 
 
@@ -167,7 +167,87 @@ def test_bad_study_parameters_fail_before_running(tmp_path, text, key):
     path = tmp_path / "study.toml"
     path.write_text(text)
     with pytest.raises(ValueError, match=key.replace(".", r"\.")):
+        run_study_file(path, allow_code=True)
+
+
+def _command_study(tmp_path, marker, section="[fixed]"):
+    # A study whose flat "class" is subprocess.run: built, it would run a shell command that
+    # creates the marker file.
+    path = tmp_path / "study.toml"
+    path.write_text(
+        f"{section}\nspeed_kmh = 50.0\nflat.type = 'subprocess:run'\n"
+        f"flat.args = 'touch {marker}'\nflat.shell = true\n"
+    )
+    return path
+
+
+@pytest.mark.parametrize("section", ["[fixed]", "[grid]\nflat.depth = [1e-4]\n[fixed]"])
+def test_study_naming_other_code_is_refused_and_runs_nothing(tmp_path, section):
+    marker = tmp_path / "ran"
+    path = _command_study(tmp_path, marker, section)
+    for call in (
+        lambda: run_study_file(path),
+        lambda: run_study_file(path, scheduler="processes", max_workers=1),
+        lambda: wd.run_study(wd.load_study(path), allow_code=False),
+    ):
+        with pytest.raises(ValueError, match=r"flat\.type.*'subprocess:run'.*allow_code=True"):
+            call()
+        assert not marker.exists()
+    # the builders the workers call refuse it too, whatever reaches them
+    from wheelflat_rs import _study_runner
+
+    params = dict(wd.load_study(path).runs()[0].params)
+    with pytest.raises(ValueError, match="allow-code"):
+        _study_runner.build_flat(params)
+    with pytest.raises(ValueError, match="allow-code"):
+        _study_runner.simulate_run(params, {})
+    assert not marker.exists()
+
+
+def test_study_table_builder_of_other_code_is_refused(tmp_path):
+    path = tmp_path / "study.toml"
+    path.write_text(
+        "[fixed]\nspeed_kmh = 50.0\nflat.length = 0.05\ncontact = 'table'\n"
+        "table.builder = 'os:system'\ntable.positions = [0.0]\ntable.forces = [1e5]\n"
+    )
+    with pytest.raises(ValueError, match=r"table\.builder.*'os:system'.*allow_code=True"):
         run_study_file(path)
+    path.write_text(textwrap.dedent(TABLE_STUDY).replace("sweep_standin:CosineDip", "cosine"))
+    with pytest.raises(ValueError, match=r"table\.builder.*'sweep_standin:make_table'"):
+        run_study_file(path)
+
+
+def test_study_of_the_packages_own_flats_needs_no_opt_in(tmp_path):
+    from wheelflat_rs import _study_runner
+
+    for kind in ("wheelflat_rs:CosineFlat", "wheelflat_rs.geometry:CosineFlat", "cosine"):
+        path = tmp_path / "study.toml"
+        path.write_text(
+            f"[fixed]\nspeed_kmh = 50.0\nflat.type = '{kind}'\n"
+            "flat.depth = 1e-4\nflat.length = 0.05\n"
+        )
+        study = wd.load_study(path)
+        _study_runner.check_study(study)
+        flat = _study_runner.build_flat(study.runs()[0].params)
+        assert type(flat) is wf.CosineFlat and flat.params()["depth"] == 1e-4
+    # a name of the package that is not a flat class is other code all the same
+    path.write_text("[fixed]\nspeed_kmh = 50.0\nflat.type = 'wheelflat_rs.cli:main'\n")
+    with pytest.raises(ValueError, match="not one of the package's own"):
+        run_study_file(path)
+
+
+def test_study_with_a_user_flat_class_runs_only_when_code_is_allowed(tmp_path, vehicle):
+    path = tmp_path / "study.toml"
+    path.write_text(
+        "[fixed]\nspeed_kmh = 50.0\nflat.type = 'sweep_standin:CosineDip'\n"
+        "flat.depth = 3e-4\nflat.length = 0.05\n"
+        "simulate.time_before = 0.001\nsimulate.time_after = 0.004\n"
+    )
+    with pytest.raises(ValueError, match="sweep_standin:CosineDip"):
+        run_study_file(path)
+    df = run_study_file(path, scheduler="processes", max_workers=1, allow_code=True)
+    r = wf.simulate(wf.Track.case_a(), vehicle, CosineDip(3e-4, 0.05), speed_kmh=50.0, **FAST)
+    assert df["peak_force"][0] == r.peak_force
 
 
 def test_bad_scheduler_is_a_value_error(track, vehicle):
@@ -182,7 +262,7 @@ def test_study_contact_tables_built_once_each_and_shared(tmp_path, vehicle):
     path.write_text(textwrap.dedent(TABLE_STUDY))
     wd._CACHE.clear()  # tables an earlier test left in this process's cache
     before = len(sweep_standin.built_tables())
-    df = run_study_file(path, scheduler="threads")
+    df = run_study_file(path, scheduler="threads", allow_code=True)
     built = sweep_standin.built_tables()[before:]
     # 12 runs, 4 distinct (flat, table) pairs: each table built once, in this process
     assert sorted((d, s) for _, d, s in built) == [
@@ -194,7 +274,7 @@ def test_study_contact_tables_built_once_each_and_shared(tmp_path, vehicle):
     assert len(df) == 12
     # a second run finds them in the cache
     pd.testing.assert_frame_equal(
-        run_study_file(path, scheduler="threads").drop(columns="wall_time"),
+        run_study_file(path, scheduler="threads", allow_code=True).drop(columns="wall_time"),
         df.drop(columns="wall_time"),
         check_exact=True,
     )
@@ -237,7 +317,7 @@ def test_study_track_file_relative_to_the_study(tmp_path, vehicle):
             """
         )
     )
-    df = run_study_file(study)
+    df = run_study_file(study, allow_code=True)
     assert df["track.preset"][0] == str((tmp_path / "tracks" / "stiff.toml").resolve())
     r = wf.simulate(tr, vehicle, CosineDip(3e-4, 0.05), speed_kmh=60.0, **FAST)
     assert df["peak_force"][0] == r.peak_force

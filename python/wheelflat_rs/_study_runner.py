@@ -6,6 +6,12 @@ Contact tables (``contact = "table"``) are shared: one per distinct flat and tab
 named by a content hash and built once per worker (:class:`wheelflat_rs.distributed.Deferred`),
 by ``wheelflat_rs.contact_table(flat, table.positions, table.forces, **other table.* settings)``
 or by the function ``table.builder = "module:function"`` names, with the same arguments.
+
+A ``"module:Class"`` flat type or ``"module:function"`` table builder outside the package imports
+that module and calls that object with the study's arguments: it runs whatever code it names. It
+is refused unless the caller passes ``allow_code=True`` (``wheelflat sweep --allow-code``); without
+it, only the package's own flat classes (``"fresh"``, ..., ``"wheelflat_rs:SampledPerimeter"``) and
+``wheelflat_rs:contact_table`` are accepted, checked by name before anything is imported.
 """
 
 from __future__ import annotations
@@ -27,6 +33,15 @@ FLAT_TYPES = {
     "cosine": "CosineFlat",
 }
 _NO_FLAT = ("none", "perfect")
+#: The package's own objects a ``module:name`` may name without ``allow_code``.
+_OWN_MODULES = {
+    "flat.type": ("wheelflat_rs", "wheelflat_rs.geometry"),
+    "table.builder": ("wheelflat_rs", "wheelflat_rs.tables"),
+}
+_OWN_NAMES = {
+    "flat.type": (*FLAT_TYPES.values(), "SampledPerimeter"),
+    "table.builder": ("contact_table",),
+}
 
 
 def _group(params: Mapping[str, Any], group: str) -> dict[str, Any]:
@@ -88,13 +103,13 @@ def build_vehicle(params: Mapping[str, Any]):
     return _replace(Vehicle.default(), g, "vehicle")
 
 
-def _flat_class(kind: str):
-    if ":" in kind:  # "package.module:Class", a flat class of the user's
-        return _import(kind, "flat.type")
+def _flat_class(kind: str, allow_code: bool = False):
+    if ":" in kind:  # "package.module:Class", a flat class of the package or of the user's
+        return _import(kind, "flat.type", allow_code)
     if kind not in FLAT_TYPES:
         raise ValueError(
             f"invalid flat.type: got {kind!r}, expected one of {', '.join(FLAT_TYPES)}, "
-            f"'none', or 'module:Class'"
+            f"'none', or 'module:Class' (of other code: with allow_code)"
         )
     import wheelflat_rs
 
@@ -104,18 +119,28 @@ def _flat_class(kind: str):
     return cls
 
 
-def build_flat(params: Mapping[str, Any]):
+def build_flat(params: Mapping[str, Any], allow_code: bool = False):
     g = _group(params, "flat")
     kind = g.pop("type", "fresh")
     if kind in _NO_FLAT:
         if g:
             raise ValueError(f"flat.type = {kind!r} takes no arguments, got {sorted(g)}")
         return None
-    return _flat_class(kind)(**g)
+    return _flat_class(kind, allow_code)(**g)
 
 
-def _import(spec: str, what: str):
+def _import(spec: str, what: str, allow_code: bool = False):
+    """The object ``"module:name"`` names; outside the package's own flat classes and table
+    builder only with ``allow_code`` (importing a module and calling what it holds runs code)."""
     module, _, name = spec.partition(":")
+    if not allow_code and not (module in _OWN_MODULES[what] and name in _OWN_NAMES[what]):
+        own = ", ".join(f"wheelflat_rs:{n}" for n in _OWN_NAMES[what])
+        raise ValueError(
+            f"invalid {what}: {spec!r} is not one of the package's own ({own}); a module:name "
+            "of other code is imported and called with the study's arguments, which runs any code "
+            "it names: refused unless code execution is allowed (allow_code=True, or "
+            "`wheelflat sweep --allow-code`) for a study file you trust"
+        )
     try:
         obj = getattr(importlib.import_module(module), name)
     except (ImportError, AttributeError) as exc:
@@ -123,20 +148,22 @@ def _import(spec: str, what: str):
     return obj
 
 
-def _build_table(flat_params: dict[str, Any], table_params: dict[str, Any]):
-    flat = build_flat(flat_params)
+def _build_table(
+    flat_params: dict[str, Any], table_params: dict[str, Any], allow_code: bool = False
+):
+    flat = build_flat(flat_params, allow_code)
     if flat is None:
         raise ValueError("contact = 'table' needs a flat (flat.type is 'none')")
     t = dict(table_params)
     builder = t.pop("builder", "wheelflat_rs:contact_table")
-    contact_table = _import(builder, "table.builder")
+    contact_table = _import(builder, "table.builder", allow_code)
     try:
         positions, forces = t.pop("positions"), t.pop("forces")
     except KeyError as exc:
         raise ValueError(f"contact = 'table' needs table.{exc.args[0]}") from None
     if "grid" in t:
         t["grid"] = tuple(t["grid"])
-    if builder == "wheelflat_rs:contact_table":
+    if builder in ("wheelflat_rs:contact_table", "wheelflat_rs.tables:contact_table"):
         t.setdefault("progress", False)
     return contact_table(flat, positions, forces, **t)
 
@@ -158,7 +185,7 @@ def _table_name(params: Mapping[str, Any]) -> tuple[str, tuple[dict, dict]] | No
     return "table-" + content_key(sorted(spec[0].items()), sorted(spec[1].items())), spec
 
 
-def attach_tables(runs: list[Run]) -> tuple[list[Run], dict[str, Any]]:
+def attach_tables(runs: list[Run], allow_code: bool = False) -> tuple[list[Run], dict[str, Any]]:
     """The runs, each naming the contact table it needs, and those tables (built on workers)."""
     from .distributed import Deferred
 
@@ -170,15 +197,18 @@ def attach_tables(runs: list[Run]) -> tuple[list[Run], dict[str, Any]]:
             out.append(r)
             continue
         key, spec = named
-        shared.setdefault(key, Deferred(key, _build_table, spec))
+        shared.setdefault(key, Deferred(key, _build_table, (*spec, allow_code)))
         out.append(Run(r.run_id, r.index, r.params, (*r.needs, key)))
     return out, shared
 
 
-def check_study(study: Study, points: Iterable[Mapping[str, Any]] | None = None) -> None:
+def check_study(
+    study: Study, points: Iterable[Mapping[str, Any]] | None = None, allow_code: bool = False
+) -> None:
     """Build the track, vehicle and flat of the first run of every distinct group of settings,
     so that a bad parameter name or value fails before anything is sent anywhere. ``points``: the
-    study's points when the caller has expanded them already."""
+    study's points when the caller has expanded them already. ``allow_code``: accept flat types
+    and table builders of other code (see the module docs)."""
     from . import dynamics
 
     simulate_args = set(inspect.signature(dynamics.simulate).parameters) - {
@@ -206,22 +236,24 @@ def check_study(study: Study, points: Iterable[Mapping[str, Any]] | None = None)
             seen.add(key)
             build_track(p)
             build_vehicle(p)
-        build_flat(p)
+        build_flat(p, allow_code)
         if p.get("contact") == "table":
             t = _group(p, "table")
             for k in ("positions", "forces"):
                 if k not in t:
                     raise ValueError(f"contact = 'table' needs table.{k}")
-            _import(t.get("builder", "wheelflat_rs:contact_table"), "table.builder")
+            _import(t.get("builder", "wheelflat_rs:contact_table"), "table.builder", allow_code)
 
 
-def simulate_run(params: dict[str, Any], shared: Mapping[str, Any]) -> dict[str, Any]:
+def simulate_run(
+    params: dict[str, Any], shared: Mapping[str, Any], allow_code: bool = False
+) -> dict[str, Any]:
     """Run one simulation described by ``params``; its scalar outputs (those of a sweep row)."""
     from . import dynamics
 
     track = build_track(params)
     vehicle = build_vehicle(params)
-    flat = build_flat(params)
+    flat = build_flat(params, allow_code)
     kwargs = _group(params, "simulate")
     kwargs["integrator"] = params.get("integrator", "rk45")
     named = _table_name(params)

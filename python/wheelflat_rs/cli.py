@@ -402,6 +402,14 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE.csv",
         help="with --study: also write all result rows as CSV",
     )
+    p.add_argument(
+        "--allow-code",
+        action="store_true",
+        help="with --study: let the study's flat.type = 'module:Class' and table.builder = "
+        "'module:function' name code outside wheelflat_rs. This is code execution: the named "
+        "module is imported and the object called with the study's arguments (here and on every "
+        "worker), so use it only for a study file you trust. Without it such a study is refused",
+    )
     p.add_argument("--plot", default=None, metavar="FILE.png", help="plot peak force vs speed")
     p.set_defaults(func=cmd_sweep)
 
@@ -719,6 +727,8 @@ def cmd_simulate(args) -> int:
 def cmd_sweep(args) -> int:
     if args.study is not None:
         return _sweep_study(args)
+    if args.allow_code:
+        raise CliError("invalid --allow-code: it applies to a study file (--study) only")
     from .dynamics import sweep
 
     if args.jobs is not None and args.jobs < 1:
@@ -763,7 +773,9 @@ def _sweep_study(args) -> int:
         p = Path(args.out)
         if p.exists() and not p.is_dir():
             raise CliError(f"invalid --out: {args.out!r} exists and is not a directory")
-    frame = run_study_file(args.study, scheduler=args.scheduler, out=args.out)
+    frame = run_study_file(
+        args.study, scheduler=args.scheduler, out=args.out, allow_code=args.allow_code
+    )
     n = len(frame)
     if args.csv:
         frame.to_csv(args.csv, index=False)

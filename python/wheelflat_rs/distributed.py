@@ -32,6 +32,7 @@ The core package does not need Dask, pandas or pyarrow; this module imports them
 from __future__ import annotations
 
 import concurrent.futures as cf
+import functools
 import hashlib
 import multiprocessing
 import os
@@ -782,9 +783,16 @@ def run_study(
     store: str | os.PathLike | None = None,
     run_fn: RunFn | None = None,
     tables: str = "workers",
+    allow_code: bool = False,
     **kwargs: Any,
 ):
     """Run every run of ``study`` (see :func:`execute` for the keywords); a DataFrame.
+
+    ``allow_code``: accept a ``flat.type = "module:Class"`` or ``table.builder =
+    "module:function"`` outside the package's own flat classes and ``contact_table``. Such a name
+    is imported and called with the study's arguments, here and on every worker: it runs any
+    code it names (``subprocess:run`` runs a command), so allow it only for a study file you
+    trust. Without it, such a study is a ``ValueError`` before anything is imported or run.
 
     ``tables``: where the contact tables of ``contact = "table"`` runs are built: ``"workers"``
     (each worker builds those it needs, once, and keeps them) or ``"local"`` (all built here,
@@ -797,9 +805,11 @@ def run_study(
     runs = study.runs()
     shared: dict[str, Any] = {}
     if run_fn is None:
-        _study_runner.check_study(study, [r.params for r in runs])
+        _study_runner.check_study(study, [r.params for r in runs], allow_code)
         run_fn = _study_runner.simulate_run
-        runs, shared = _study_runner.attach_tables(runs)
+        if allow_code:
+            run_fn = functools.partial(run_fn, allow_code=True)
+        runs, shared = _study_runner.attach_tables(runs, allow_code)
         if tables == "local" and shared:
             done = ResultStore(store).done_ids() if store is not None else set()
             needed = {k for r in runs if r.run_id not in done for k in r.needs}
@@ -814,6 +824,7 @@ def run_study_file(
 ):
     """Read the study TOML at ``path`` and run it (``out``: a Parquet store directory, resumable).
 
-    This is what ``wheelflat sweep --study study.toml --scheduler tcp://host:8786 --out DIR`` runs.
+    This is what ``wheelflat sweep --study study.toml --scheduler tcp://host:8786 --out DIR`` runs
+    (``--allow-code`` is ``allow_code=True``, see :func:`run_study`).
     """
     return run_study(load_study(path), scheduler=scheduler, store=out, **kwargs)
