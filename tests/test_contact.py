@@ -194,3 +194,28 @@ def test_symmetric_gap_half_grid_matches_the_whole_grid(shape):
         assert half.force == pytest.approx(whole.force, rel=1e-8)
         assert half.approach == pytest.approx(whole.approach, rel=1e-8)
         assert np.array_equal(half.pressure, half.pressure[:, ::-1])
+
+
+def test_default_solver_does_not_stall_on_a_contact_of_a_few_elements():
+    # A Hertz gap whose contact covers 6 elements: CG stalled on it ("did not converge"), NORM
+    # solves it exactly; the default method now falls back to NORM. Hertz gives the reference.
+    import math
+
+    nx, ny = 33, 31
+    dx = float(np.geomspace(0.02e-3, 0.3e-3, 30)[28])
+    R, Rr = 0.5, 0.3
+    x = (np.arange(nx) - (nx - 1) / 2 - 0.5) * dx
+    y = (np.arange(ny) - (ny - 1) / 2) * dx
+    h = x[:, None] ** 2 / (2 * R) + y[None, :] ** 2 / (2 * Rr)
+    h -= h.min()
+    s = wf.solve_normal_contact(h, dx, dx, force=10.0)
+    n = wf.solve_normal_contact(h, dx, dx, force=10.0, method="norm")
+    assert s.method == "norm" and s.force == pytest.approx(10.0, rel=1e-9)
+    assert np.array_equal(s.pressure, n.pressure)
+    assert 2 <= s.contact_mask.sum() <= 8
+    # On so coarse a grid the approach is Hertz's only roughly; the order must be right.
+    hz = wf.hertz(10.0, wheel_radius=R, rail_radius=Rr)
+    assert 0.3 < s.approach / hz.approach < 3.0
+    assert math.isfinite(s.approach)
+    with pytest.raises(wf.ConvergenceError):
+        wf.solve_normal_contact(h, dx, dx, force=10.0, method="cg")

@@ -117,3 +117,27 @@ def test_batch_bad_input_and_errors():
         [small, GAP], dxs=[dx, DX], dys=[dy, DY], forces=[1e5, 1e5], on_error="return"
     )
     assert isinstance(out[0], wf.PcaTooSmallError) and isinstance(out[1], wf.ContactSolution)
+
+
+def test_every_returned_number_is_finite_or_an_error():
+    # influence coefficients of a 1e-3 x 5e-324 element were NaN and inf
+    with pytest.raises(ValueError, match=r"dx/dy.*aspect ratio"):
+        wf.influence_matrix(3, 3, 1e-3, 5e-324)
+    a = wf.influence_matrix(3, 3, 1e-3, 1e-3 / 9e5)
+    assert np.all(np.isfinite(a))
+    # the receptance at 1e160 Hz was NaN: the model has no modes there
+    track = wf.Track.case_a()
+    with pytest.raises(ValueError, match=r"frequencies.*rail_max_frequency"):
+        track.receptance([1e160], "midspan")
+    with pytest.raises(ValueError, match=r"frequencies"):
+        track.receptance([track.rail_max_frequency * 1.01], "midspan")
+    assert np.all(np.isfinite(track.receptance([track.rail_max_frequency], "midspan")))
+    # a prescribed approach on an overflow-scale gap: an error, never a NaN force
+    for method in ("norm", "cg", "auto"):
+        h = np.full((5, 5), 1e300)
+        h[2, 2] = 0.0
+        try:
+            s = wf.solve_normal_contact(h, 1e-4, 1e-4, approach=1e-5, method=method)
+        except (ValueError, wf.WheelflatError):
+            continue
+        assert np.isfinite(s.force) and np.all(np.isfinite(s.pressure)), method

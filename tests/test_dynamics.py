@@ -423,3 +423,39 @@ def test_output_step_longer_than_run_is_refused_and_runs_are_not_cut_short(case_
     assert np.allclose(np.diff(coarse.time), 0.02)
     # The peak is tracked on every accepted step, not only on the samples.
     assert coarse.peak_force == pytest.approx(fine.peak_force, rel=1e-3)
+
+
+def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt():
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    code = (
+        "import wheelflat_rs as wf, sys\n"
+        "from wheelflat_rs import geometry as g\n"
+        "print('start', flush=True)\n"
+        "try:\n"
+        "    wf.simulate(wf.Track.case_a(), None, g.FreshFlat(length=0.05), speed_kmh=50,\n"
+        "                max_step=1e-8, rtol=1e-12, atol=1e-16)\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted', flush=True)\n"
+        "    sys.exit(3)\n"
+    )
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "start"
+    time.sleep(3.0)  # well inside the run (it would take many minutes)
+    p.send_signal(signal.SIGINT)
+    try:
+        out, _ = p.communicate(timeout=20)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        raise AssertionError("the run ignored SIGINT") from None
+    assert p.returncode == 3 and "interrupted" in out
+
+
+def test_step_ceiling_needing_too_many_steps_is_refused(case_a):
+    with pytest.raises(ValueError, match=r"max_step.*at most 10000000 steps"):
+        wf.simulate(case_a, None, FreshFlat(), speed_kmh=50, max_step=1e-9)
+    with pytest.raises(ValueError, match=r"step.*at most 10000000 steps"):
+        wf.simulate(case_a, None, FreshFlat(), speed_kmh=50, integrator="rk4", step=1e-10)

@@ -31,3 +31,19 @@ def test_flat_contact_at_vanishing_approach(flat, approach):
     c = wf.flat_contact(flat, 0.02, approach=approach)
     k_h = wf.hertz(100e3).stiffness_constant
     assert 0.0 <= c.force <= 10 * k_h * approach**1.5
+
+
+def test_kalker_in_the_loop_on_a_non_convex_cosine_flat():
+    # These speeds stopped with "PCA fit did not converge" (the refits of a non-convex contact
+    # did not settle); the in-loop contact must agree with a table of the same flat.
+    import numpy as np
+
+    flat = wf.geometry.CosineFlat(5e-4, 0.05)
+    track = wf.Track.case_a()
+    table = wf.contact_table(
+        flat, np.linspace(-0.03, 0.03, 41), np.geomspace(1e3, 5e5, 13), grid=(24, 24)
+    )
+    for kmh in (29.5, 44.1, 63.6):
+        k = wf.simulate(track, None, flat, speed_kmh=kmh, contact="kalker")
+        t = wf.simulate(track, None, flat, speed_kmh=kmh, contact="table", table=table)
+        assert k.peak_force == pytest.approx(t.peak_force, rel=0.05), kmh

@@ -15,8 +15,8 @@ use wheelflat_core::geometry::FlatContactOptions;
 use wheelflat_core::integrate::IntegrationStats;
 use wheelflat_core::model::contact::{combined_modulus, hertz_constant};
 use wheelflat_core::model::{
-    simulate, ContactLaw, ForceTable, Hertz, Integrator, KalkerContact, PowerLawTable, RunSettings,
-    SampledIrregularity, IN_LOOP_PCA_MARGIN,
+    simulate_checked, ContactLaw, ForceTable, Hertz, Integrator, KalkerContact, PowerLawTable,
+    RunSettings, SampledIrregularity, IN_LOOP_PCA_MARGIN,
 };
 use wheelflat_core::track::{
     RailSection, SleeperModel, SleeperParams, Support, SupportLaw, TrackModel, TrackParams,
@@ -480,7 +480,25 @@ fn dyn_simulate<'py>(
         flat_geometry.as_deref(),
     )?;
     let tm = track.inner.clone();
-    let r = py_result(without_gil(py, move || simulate(tm, veh, law, irr, &st)))?;
+    // Ctrl-C reaches the run: every few milliseconds of stepping it takes the GIL to let
+    // Python look at its signals, and a KeyboardInterrupt stops the run and is raised as itself.
+    let raised: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
+    let check = || -> wheelflat_core::Result<()> {
+        Python::attach(|py| py.check_signals()).map_err(|e| {
+            if let Ok(mut slot) = raised.lock() {
+                *slot = Some(e);
+            }
+            wheelflat_core::Error::Integration {
+                time: f64::NAN,
+                detail: "interrupted".into(),
+            }
+        })
+    };
+    let r = without_gil(py, || simulate_checked(tm, veh, law, irr, &st, &check));
+    if let Some(e) = raised.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    let r = py_result(r)?;
     let d = PyDict::new(py);
     let pair = |a: &[Vec<f64>; 2]| {
         (

@@ -81,6 +81,21 @@ pub(crate) fn kernel_coefficients(grid: &Grid, e_star: f64) -> Vec<f64> {
     c
 }
 
+/// [`kernel_coefficients`], refused when any is not finite (elements so thin that Love's
+/// formulas overflow).
+fn finite_coefficients(grid: &Grid, e_star: f64) -> Result<Vec<f64>> {
+    let c = kernel_coefficients(grid, e_star);
+    if c.iter().all(|v| v.is_finite()) {
+        Ok(c)
+    } else {
+        Err(Error::invalid(
+            "dx, dy",
+            format!("{:e} m, {:e} m", grid.dx, grid.dy),
+            "element sizes whose influence coefficients are finite",
+        ))
+    }
+}
+
 /// Dense influence matrix `A` (`nx*ny` square, symmetric positive definite), flat index
 /// `k = i * ny + j`: deflection at element J per unit pressure (Pa) on element I, in m/Pa.
 pub fn influence_matrix(grid: &Grid, e_star: f64) -> Result<Mat<f64>> {
@@ -94,7 +109,7 @@ pub fn influence_matrix(grid: &Grid, e_star: f64) -> Result<Mat<f64>> {
             format!("at most {MAX_DENSE} elements for the dense influence matrix"),
         ));
     }
-    let c = kernel_coefficients(grid, e_star);
+    let c = finite_coefficients(grid, e_star)?;
     let ny = grid.ny;
     Ok(Mat::from_fn(n, n, |r, s| {
         let di = (r / ny).abs_diff(s / ny);
@@ -663,7 +678,7 @@ impl Kernel {
         grid.validate()?;
         check_positive("e_star", e_star)?;
         let (nx, ny) = (grid.nx, grid.ny);
-        let coeff = kernel_coefficients(&grid, e_star);
+        let coeff = finite_coefficients(&grid, e_star)?;
         // Circulant embedding of the even kernel: offset i or i - 2n; the Nyquist row and column
         // (offset n) never occur in the linear convolution: 0.
         let fold_pad = |i: usize, n: usize| -> Option<usize> {

@@ -18,6 +18,9 @@ pub const STEEL_NU: f64 = 0.3;
 /// Largest number of elements of a grid (keeps every buffer size far from overflow).
 pub const MAX_ELEMENTS: usize = 1 << 24;
 
+/// Largest element aspect ratio `dx / dy` (and its inverse).
+const MAX_ASPECT: f64 = 1e6;
+
 /// Memory of a normal solve per grid element (bytes): the field buffers of the conjugate-
 /// gradient solve and the zero-padded transforms (four times the grid, complex).
 const BYTES_PER_ELEMENT: f64 = 320.0;
@@ -84,6 +87,17 @@ impl Grid {
         check_grid_size(nx, ny)?;
         check_positive("dx", dx)?;
         check_positive("dy", dy)?;
+        let aspect = dx / dy;
+        if !(1.0 / MAX_ASPECT..=MAX_ASPECT).contains(&aspect) {
+            return Err(Error::invalid(
+                "dx/dy",
+                format!("{dx:e} m / {dy:e} m = {aspect:e}"),
+                format!(
+                    "an element aspect ratio in [1/{MAX_ASPECT:e}, {MAX_ASPECT:e}] (Love's \
+                     coefficients lose their digits beyond)"
+                ),
+            ));
+        }
         Ok(Grid { nx, ny, dx, dy })
     }
 

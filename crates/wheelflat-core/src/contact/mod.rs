@@ -380,7 +380,7 @@ impl NormalSolver {
                 ));
             }
         }
-        let method = opts.method.resolve(&grid);
+        let mut method = opts.method.resolve(&grid);
         if method == Method::Norm && n > Method::NORM_MAX_ELEMENTS {
             return Err(Error::invalid(
                 "method",
@@ -416,10 +416,8 @@ impl NormalSolver {
             _ => {
                 let kernel = Arc::clone(&self.kernel);
                 let half = kernel.mirrored().filter(|_| self.use_mirror);
-                match half.filter(|_| mirror_symmetric(gap, grid.ny)) {
-                    Some(op) => {
-                        self.solve_half(&op, gap, load, compliance, opts, initial_pressure)?
-                    }
+                let cg = match half.filter(|_| mirror_symmetric(gap, grid.ny)) {
+                    Some(op) => self.solve_half(&op, gap, load, compliance, opts, initial_pressure),
                     None => cg::solve(cg::Problem {
                         kernel: &*kernel,
                         conv: &mut self.conv,
@@ -429,7 +427,18 @@ impl NormalSolver {
                         compliance: c,
                         opts,
                         init: initial_pressure,
-                    })?,
+                    }),
+                };
+                match cg {
+                    // CG can stall on contacts of a few elements, where NORM's active set is
+                    // small and exact: under `Auto`, NORM takes over (at most its grid size).
+                    Err(Error::NotConverged { .. })
+                        if opts.method == Method::Auto && n <= Method::NORM_MAX_ELEMENTS =>
+                    {
+                        method = Method::Norm;
+                        norm::solve(&self.kernel, gap, load, c, opts, initial_pressure)?
+                    }
+                    r => r?,
                 }
             }
         };
@@ -453,11 +462,30 @@ impl NormalSolver {
             complementarity,
             force_balance,
         };
+        // Every returned number is finite: a NaN must not pass the checks below by comparing
+        // false (or vanish in a max).
+        if !(force.is_finite() && approach.is_finite() && pressure.iter().all(|p| p.is_finite())) {
+            let h_max = gap.iter().copied().fold(0.0, f64::max);
+            return Err(Error::NotConverged {
+                solver: format!(
+                    "{method:?} normal contact solve (its solution is not finite; the gap \
+                     reaches {h_max:.3e} m: is it in metres?)"
+                ),
+                iterations,
+                residual: f64::NAN,
+                tol: opts.tol,
+            });
+        }
         if !(complementarity <= opts.tol && force_balance <= opts.tol) {
+            let residual = if complementarity.is_nan() || force_balance.is_nan() {
+                f64::NAN
+            } else {
+                complementarity.max(force_balance)
+            };
             return Err(Error::NotConverged {
                 solver: format!("{method:?} normal contact solve (final check)"),
                 iterations,
-                residual: complementarity.max(force_balance),
+                residual,
                 tol: opts.tol,
             });
         }

@@ -161,7 +161,7 @@ pub(crate) fn solve(
                 }
             }
         }
-        if !delta.is_finite() {
+        if !delta.is_finite() || idx.iter().any(|&k| !p[k].is_finite()) {
             return Err(not_converged(it, f64::NAN, opts.tol));
         }
         let mut released = false;

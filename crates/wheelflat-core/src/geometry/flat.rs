@@ -190,13 +190,20 @@ pub struct FlatGap {
 }
 
 /// Golden-section search for the minimum of `f` on `[a, b]`; returns (value, argument).
+///
+/// The bracket shrinks to 1e-10 of its width, but never below a few ulps of its ends (a
+/// narrower bracket cannot be represented: the search would alternate between two states), and
+/// the loop is capped at the iterations that 1e-10 needs (0.618^48 < 1e-10) with a margin.
 fn golden<F: Fn(f64) -> f64>(f: &F, mut a: f64, mut b: f64) -> (f64, f64) {
     const G: f64 = 0.618_033_988_749_894_8;
-    let tol = 1e-10 * (b - a).abs().max(1e-300);
+    const MAX_ITER: usize = 100;
+    let tol = (1e-10 * (b - a).abs()).max(8.0 * f64::EPSILON * a.abs().max(b.abs()));
     let mut c = b - G * (b - a);
     let mut d = a + G * (b - a);
     let (mut fc, mut fd) = (f(c), f(d));
-    while (b - a).abs() > tol {
+    let mut iter = 0;
+    while (b - a).abs() > tol && iter < MAX_ITER {
+        iter += 1;
         if fc <= fd {
             b = d;
             d = c;
@@ -831,6 +838,43 @@ mod tests {
 
     const R: f64 = 0.5;
     const RR: f64 = 0.3;
+
+    /// Searches whose bracket reaches the ulps of its ends terminate (they used to alternate
+    /// between two states forever): the golden search itself, and the two flats where it hung,
+    /// an intermediate flat 1e-6 longer than its fresh chord and a lateral one on R = 0.46 m.
+    #[test]
+    fn golden_search_terminates_at_the_resolution_of_its_bracket() {
+        let f = |x: f64| (x - 0.01).powi(2);
+        let (v, x) = golden(&f, 0.01 - 1e-15, 0.01 + 3e-15);
+        assert!(v <= 1e-29 && (x - 0.01).abs() < 1e-14, "{v} {x}");
+        let d = 6.25e-4;
+        let near_fresh = WheelFlat::new(
+            FlatShape::Intermediate {
+                depth: d,
+                length: crate::geometry::fresh_length(d, R) * (1.0 + 1e-6),
+            },
+            R,
+            RR,
+            false,
+        )
+        .expect("valid");
+        let r = near_fresh.irregularity(0.01);
+        assert!(r.is_finite() && r > 0.0, "{r}");
+        let lateral = WheelFlat::new(
+            FlatShape::Intermediate {
+                depth: 2.9175e-3,
+                length: 0.1035,
+            },
+            0.46,
+            RR,
+            true,
+        )
+        .expect("valid");
+        for k in 0..=24 {
+            let s = -0.06 + 0.005 * k as f64;
+            lateral.contact_window(s, 1e-4).expect("window");
+        }
+    }
 
     fn fresh() -> WheelFlat {
         WheelFlat::new(

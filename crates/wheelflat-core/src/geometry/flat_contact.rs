@@ -422,6 +422,10 @@ impl FlatContactSolver {
         let mut solves = 0;
         let mut basins: Option<(f64, f64)> = None;
         let mut last_err = None;
+        // The valid solution on the finest PCA so far: when the refits do not settle (a
+        // non-convex contact whose box changes with the resolution), it is the answer. Its PCA
+        // holds the whole contact; only its resolution is below the fit's target.
+        let mut finest: Option<FlatContact> = None;
         while solves < opts.max_solves {
             solves += 1;
             match self.solve_on(flat, s, load, &window, warm.as_ref()) {
@@ -461,6 +465,10 @@ impl FlatContactSolver {
                     let (tx, ty) = (target.x_max - target.x_min, target.y_max - target.y_min);
                     let (px, py) = (pca_w.x_max - pca_w.x_min, pca_w.y_max - pca_w.y_min);
                     if (loose(tx, px) || loose(ty, py)) && solves < opts.max_solves {
+                        let area = |c: &FlatContact| c.pca.dx * c.pca.dy;
+                        if finest.as_ref().is_none_or(|f| area(&sol) < area(f)) {
+                            finest = Some(sol.clone());
+                        }
                         window = target;
                         warm = Some(sol);
                         continue;
@@ -469,6 +477,10 @@ impl FlatContactSolver {
                     return Ok(sol);
                 }
             }
+        }
+        if let Some(mut sol) = finest {
+            sol.solves = solves;
+            return Ok(sol);
         }
         Err(last_err.unwrap_or(Error::NotConverged {
             solver: "flat contact PCA fit".into(),

@@ -268,6 +268,17 @@ pub fn setup(
     Ok((model, y0, times))
 }
 
+/// A check of the caller's, run every [`CHECK_EVERY`] accepted steps of [`simulate_checked`]
+/// (the Python binding checks for Ctrl-C); an error stops the run with that error.
+pub type RunCheck<'a> = dyn Fn() -> Result<()> + Sync + 'a;
+
+/// Accepted steps between two calls of the run's [`RunCheck`] (a few milliseconds of stepping).
+pub const CHECK_EVERY: usize = 256;
+
+/// Most steps of one run (accepted and rejected): a run needs about 1e4; a step ceiling or an
+/// RK4 step that would need more is refused before the run starts.
+pub const MAX_STEPS: usize = 10_000_000;
+
 /// One run from static equilibrium.
 pub fn simulate(
     track: Arc<TrackModel>,
@@ -275,6 +286,18 @@ pub fn simulate(
     law: Arc<dyn ContactLaw>,
     irregularity: Option<SampledIrregularity>,
     settings: &RunSettings,
+) -> Result<SimulationResult> {
+    simulate_checked(track, vehicle, law, irregularity, settings, &|| Ok(()))
+}
+
+/// [`simulate`] with `check` run every [`CHECK_EVERY`] accepted steps.
+pub fn simulate_checked(
+    track: Arc<TrackModel>,
+    vehicle: Vehicle,
+    law: Arc<dyn ContactLaw>,
+    irregularity: Option<SampledIrregularity>,
+    settings: &RunSettings,
+    check: &RunCheck<'_>,
 ) -> Result<SimulationResult> {
     let st = settings;
     let law_ref = law.clone();
@@ -324,10 +347,15 @@ pub fn simulate(
     let mut peak = (f64::NEG_INFINITY, 0.0);
     let peak_ref = &mut peak;
     let bound = WheelBound::new(&res.static_wheel_displacement, model.irregularity_depth());
+    let mut steps = 0usize;
     let mut on_step = |m: &mut CoupledModel, t: f64, y: &[f64]| {
         let c = m.contact(t, y);
         if c[fw].force > peak_ref.0 {
             *peak_ref = (c[fw].force, t);
+        }
+        steps += 1;
+        if steps % CHECK_EVERY == 0 {
+            check()?;
         }
         bound.check(t, &c)
     };
@@ -467,9 +495,24 @@ fn integrate(
     record: &mut dyn FnMut(&mut CoupledModel, f64, &[f64]),
     on_step: &mut StepCheck<'_>,
 ) -> Result<IntegrationStats> {
+    let duration = times.last().copied().unwrap_or(0.0);
+    let too_many = |name: &str, value: f64| {
+        Error::invalid(
+            name,
+            format!("{value:e} s"),
+            format!(
+                "a step that needs at most {MAX_STEPS} steps over the {duration:.4} s run (this \
+                 one needs at least {:.3e})",
+                duration / value
+            ),
+        )
+    };
     match st.integrator {
         Integrator::Rk4 { step } => {
             check_positive("step", step)?;
+            if duration / step > MAX_STEPS as f64 {
+                return Err(too_many("step", step));
+            }
             let wmax = model.max_omega();
             if step * wmax > 1.0 {
                 return Err(Error::invalid(
@@ -501,12 +544,15 @@ fn integrate(
             check_in("rtol", rtol, RTOL_RANGE, "")?;
             check_in("atol", atol, ATOL_RANGE, " m")?;
             check_positive("max_step", max_step)?;
+            if duration / max_step > MAX_STEPS as f64 {
+                return Err(too_many("max_step", max_step));
+            }
             let opts = Rk45Options {
                 rtol,
                 atol: model.atol_vector(atol),
                 max_step,
                 first_step: (0.1 / model.max_omega()).min(max_step),
-                max_steps: 50_000_000,
+                max_steps: MAX_STEPS,
             };
             rk45(
                 model,

@@ -29,8 +29,16 @@ impl TrackModel {
     /// Receptance `w(x) / F(x)` (m/N, complex) of rail 0 at `x` for each frequency (Hz, >= 0).
     pub fn receptance(&self, frequencies: &[f64], x: f64) -> Result<Vec<C64>> {
         check_finite_slice("frequencies", frequencies)?;
-        if let Some(f) = frequencies.iter().find(|f| **f < 0.0) {
-            return Err(Error::invalid("frequencies", f, "frequencies >= 0 Hz"));
+        let f_max = self.params.rail_max_frequency;
+        if let Some(f) = frequencies.iter().find(|f| **f < 0.0 || **f > f_max) {
+            return Err(Error::invalid(
+                "frequencies",
+                format!("{f} Hz"),
+                format!(
+                    "frequencies in [0, {f_max}] Hz (up to rail_max_frequency: the model has no \
+                     rail modes above it)"
+                ),
+            ));
         }
         check_non_negative("position", x)?;
         let l = self.params.length();
@@ -112,7 +120,14 @@ impl TrackModel {
                 }
             }
             // Quasi-static share of the truncated rail modes (same correction as the time model).
-            out.push(total + C64::new(g_res, 0.0));
+            let h = total + C64::new(g_res, 0.0);
+            if !(h.re.is_finite() && h.im.is_finite()) {
+                return Err(Error::Integration {
+                    time: 0.0,
+                    detail: format!("the receptance at {f} Hz is not finite"),
+                });
+            }
+            out.push(h);
         }
         Ok(out)
     }
