@@ -77,10 +77,39 @@ def combined_modulus(E1: float, nu1: float, E2: float, nu2: float) -> float:
     return _core.combined_modulus(float(E1), float(nu1), float(E2), float(nu2))
 
 
+def _number(name: str, value) -> float:
+    if isinstance(value, bool):
+        raise ValueError(f"invalid {name}: got {value!r}, expected a number")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"invalid {name}: got {value!r}, expected a number") from None
+
+
+def _material(
+    E: float, nu: float, E_rail: float | None, nu_rail: float | None
+) -> tuple[float, float, float, float]:
+    """``(E, nu, E_rail, nu_rail)`` checked under the names the caller gave them (the rail's
+    default to the wheel's): moduli finite and > 0 (Pa), Poisson's ratios in (-1, 0.5), the
+    range of an isotropic elastic solid (at -1 and 0.5 the combined modulus degenerates)."""
+    out = []
+    for name, value in (("E", E), ("nu", nu), ("E_rail", E_rail), ("nu_rail", nu_rail)):
+        if value is None:  # the rail's, not given: the wheel's
+            out.append(out[-2])
+            continue
+        v = _number(name, value)
+        if name.startswith("E") and not (math.isfinite(v) and v > 0):
+            raise ValueError(f"invalid {name}: got {value!r}, expected a finite number > 0 (Pa)")
+        if name.startswith("nu") and not (math.isfinite(v) and -1.0 < v < 0.5):
+            raise ValueError(
+                f"invalid {name}: got {value!r}, expected a Poisson's ratio in (-1, 0.5)"
+            )
+        out.append(v)
+    return out[0], out[1], out[2], out[3]
+
+
 def _e_star(E: float, nu: float, E_rail: float | None, nu_rail: float | None) -> float:
-    return combined_modulus(
-        E, nu, E if E_rail is None else E_rail, nu if nu_rail is None else nu_rail
-    )
+    return combined_modulus(*_material(E, nu, E_rail, nu_rail))
 
 
 def hertz(
@@ -108,7 +137,7 @@ def influence_matrix(
 ) -> np.ndarray:
     """Dense influence matrix ``(nx*ny, nx*ny)`` (m/Pa), flat index ``i*ny + j``."""
     nx_i, ny_i = _count("nx", nx), _count("ny", ny)
-    return _core.influence_matrix(nx_i, ny_i, float(dx), float(dy), combined_modulus(E, nu, E, nu))
+    return _core.influence_matrix(nx_i, ny_i, float(dx), float(dy), _e_star(E, nu, None, None))
 
 
 def _count(name: str, value: int) -> int:

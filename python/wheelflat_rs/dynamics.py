@@ -467,14 +467,11 @@ def hertz_constant(
 ) -> float:
     """K_H of eq. 1 (N/m^1.5) for a wheel of rolling radius ``wheel_radius`` on a rail head of
     transverse radius ``rail_radius`` (elliptic-integral Hertz solution)."""
+    from .contact import _material
+
     return float(
         _core.dyn_hertz_constant(
-            float(wheel_radius),
-            float(rail_radius),
-            float(E),
-            float(nu),
-            float(E if E_rail is None else E_rail),
-            float(nu if nu_rail is None else nu_rail),
+            float(wheel_radius), float(rail_radius), *_material(E, nu, E_rail, nu_rail)
         )
     )
 

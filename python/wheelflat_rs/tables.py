@@ -34,6 +34,7 @@ import numpy as np
 from . import _core
 from ._files import atomic_open
 from ._progress import Progress
+from .contact import _material as _checked_material
 
 __all__ = ["ContactTable", "FlatContact", "TableFit", "contact_table", "flat_contact"]
 
@@ -41,14 +42,7 @@ _FORMAT = "wheelflat_rs.contact_table/1"
 
 
 def _e_star(E: float, nu: float, E_rail: float | None, nu_rail: float | None) -> float:
-    e2 = E if E_rail is None else E_rail
-    n2 = nu if nu_rail is None else nu_rail
-    for name, v in (("E", E), ("E_rail", e2)):
-        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-            raise ValueError(f"invalid {name}: got {v!r}, expected a finite number > 0")
-    for name, v in (("nu", nu), ("nu_rail", n2)):
-        if not (isinstance(v, int | float) and math.isfinite(v) and -1.0 < v < 0.5):
-            raise ValueError(f"invalid {name}: got {v!r}, expected a number in (-1, 0.5)")
+    E, nu, e2, n2 = _checked_material(E, nu, E_rail, nu_rail)
     return 1.0 / ((1.0 - nu**2) / E + (1.0 - n2**2) / e2)
 
 
