@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 import wheelflat_rs as wf
-from contact_cases import E_STAR
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -103,7 +102,12 @@ def test_influence_matrix_symmetric_positive_definite(nx, ny, dx, aspect):
     # E* scaling: A ~ 1/E*.
     a2 = wf.influence_matrix(nx, ny, dx, aspect * dx, E=2 * 210e9)
     assert np.allclose(a2, a_mat / 2, rtol=1e-13, atol=0)
-    assert E_STAR > 0
+    # Love's centre coefficient, 4 (a asinh(b/a) + b asinh(a/b)) / (pi E*) for half-sides a, b,
+    # with the steel-on-steel E* computed here.
+    a, b = dx / 2, aspect * dx / 2
+    e_star = 1 / (2 * (1 - 0.3**2) / 210e9)
+    centre = 4 * (a * np.arcsinh(b / a) + b * np.arcsinh(a / b)) / (np.pi * e_star)
+    np.testing.assert_allclose(np.diag(a_mat), centre, rtol=1e-12)
 
 
 @given(st.lists(st.floats(1e4, 2e5), min_size=1, max_size=6), st.sampled_from(["cg", "norm"]))

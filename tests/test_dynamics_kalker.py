@@ -23,14 +23,40 @@ def test_kalker_runs_through_loss_of_contact(flat, case, kmh):
     assert 0.7 * hertz.peak_force < kalker.peak_force < hertz.peak_force
 
 
+def _k_hertz_steel(r_wheel=0.5, r_rail=0.3, force=1e5):
+    """K_H = F / delta^1.5 of steel on steel from the elliptic-integral Hertz solution
+    (Johnson eq. 4.39), written here: e from the curvature ratio, then delta."""
+    import math
+
+    from scipy.optimize import brentq
+    from scipy.special import ellipe, ellipk
+
+    e_star = 1 / (2 * (1 - 0.3**2) / 210e9)
+    big, small = max(0.5 / r_wheel, 0.5 / r_rail), min(0.5 / r_wheel, 0.5 / r_rail)
+    m = brentq(
+        lambda m: (ellipe(m) / (1 - m) - ellipk(m)) / (ellipk(m) - ellipe(m)) - big / small,
+        1e-12,
+        1 - 1e-12,
+        xtol=1e-15,
+    )
+    K, E = ellipk(m), ellipe(m)
+    major = (3 * force * (K - E) / (2 * math.pi * e_star * small * m)) ** (1 / 3)
+    minor = major * math.sqrt(1 - m)
+    delta = 3 * force / (2 * math.pi * major * minor) * minor * K / e_star
+    return force / delta**1.5
+
+
 @pytest.mark.parametrize("approach", [1e-12, 1e-10, 1e-9])
 def test_flat_contact_at_vanishing_approach(flat, approach):
     # At approaches this small the PCA fitted to {h < approach} may have no element centre below
-    # the approach: the discrete bodies do not touch and the force is zero, not an error. Either
-    # way the force stays within the Hertz order of magnitude of that approach.
-    c = wf.flat_contact(flat, 0.02, approach=approach)
-    k_h = wf.hertz(100e3).stiffness_constant
-    assert 0.0 <= c.force <= 10 * k_h * approach**1.5
+    # the approach: the discrete bodies do not touch and the force is zero, not an error. On the
+    # flat's edge the wheel is a corner, softer than the round wheel, so the force stays below
+    # the round wheel's Hertz force at that approach; clear of the flat it is that force.
+    k_h = _k_hertz_steel()
+    edge = wf.flat_contact(flat, 0.02, approach=approach)
+    assert 0.0 <= edge.force <= k_h * approach**1.5
+    round_wheel = wf.flat_contact(flat, 0.04, approach=approach)
+    assert round_wheel.force == pytest.approx(k_h * approach**1.5, rel=2e-3)
 
 
 def test_kalker_in_the_loop_on_a_non_convex_cosine_flat():

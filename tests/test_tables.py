@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 import wheelflat_rs as wf
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 FORCES = np.array([10e3, 30e3, 60e3, 100e3, 160e3, 250e3])
@@ -61,7 +61,6 @@ def test_monotone_and_symmetric(small_table):
     np.testing.assert_allclose(t.pca_x0, -t.pca_x0[::-1], atol=1e-12)
 
 
-@settings(max_examples=8)
 @given(
     st.sampled_from(["fresh", "rounded", "intermediate"]),
     st.floats(0.0005, 0.05),
@@ -109,7 +108,6 @@ def test_fitted_pca_never_clips(name, s, force):
     _check_no_clip(_flat(name), s, force)
 
 
-@settings(max_examples=10)
 @given(
     st.sampled_from(["fresh", "rounded", "short_cosine"]),
     st.floats(-0.045, 0.045),
