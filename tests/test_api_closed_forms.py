@@ -258,3 +258,117 @@ def test_table_save_load_round_trip_keeps_every_field(tmp_path):
     for name in ("positions", "K", "a", "residual", "rms"):
         assert np.array_equal(getattr(fit, name), getattr(fit_back, name)), name
     assert back.force(1e-4, 0.01) == t.force(1e-4, 0.01)
+
+
+# ---- a table's inverse: eq. 10 fitted and interpolated, computed here ----------------------
+
+POS = np.array([-0.01, 0.0, 0.02])
+LOADS = np.array([1e4, 3e4, 1e5, 2e5])
+
+
+def synthetic_table(forces=LOADS):
+    # Approaches increasing with the force, near but not on a power law (so the fit has
+    # residuals), different at every position.
+    wobble = 1 + 0.03 * np.sin(np.arange(forces.size) * 1.7)
+    approach = np.array([c * forces ** (2 / 3) * wobble for c in (2.1e-10, 1.3e-10, 3.4e-10)])
+    arrays = {
+        k: np.ones_like(approach)
+        for k in ("contact_area", "peak_pressure", "pca_dx", "pca_dy", "pca_x0", "pca_y0")
+    }
+    arrays.update(
+        approach=approach, iterations=np.ones_like(approach), solves=np.ones_like(approach)
+    )
+    meta = {"grid": [4, 4], "flat": {"kind": "fresh"}}
+    return wf.ContactTable(POS, forces, arrays, meta), approach
+
+
+def my_fit(approach, forces):
+    slope_intercept = [np.polyfit(np.log(row), np.log(forces), 1) for row in approach]
+    a = np.array([si[0] for si in slope_intercept])
+    K = np.exp([si[1] for si in slope_intercept])
+    residual = K[:, None] * approach ** a[:, None] / forces[None, :] - 1
+    return K, a, residual, np.sqrt(np.mean(residual**2, axis=1))
+
+
+def test_table_fit_is_the_least_squares_power_law():
+    t, approach = synthetic_table()
+    K, a, residual, rms = my_fit(approach, LOADS)
+    fit = t.fit()
+    np.testing.assert_allclose(fit.K, K, rtol=1e-10)
+    np.testing.assert_allclose(fit.a, a, rtol=1e-12)
+    np.testing.assert_allclose(fit.residual, residual, rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(fit.rms, rms, rtol=1e-8)
+    assert np.all(rms > 1e-3) and np.array_equal(fit.positions, POS)
+    # Two forces: the power law through both points, exactly.
+    t2, d2 = synthetic_table(LOADS[1:3])
+    fit2 = t2.fit()
+    exact = np.log(LOADS[2] / LOADS[1]) / np.log(d2[:, 1] / d2[:, 0])
+    np.testing.assert_allclose(fit2.a, exact, rtol=1e-12)
+    np.testing.assert_allclose(fit2.K * d2[:, 0] ** exact, LOADS[1], rtol=1e-12)
+    with pytest.raises(ValueError, match="at least 2"):
+        synthetic_table(LOADS[:1])[0].fit()
+
+
+def test_table_force_between_positions_and_approaches():
+    t, approach = synthetic_table()
+    K, a, _, _ = my_fit(approach, LOADS)
+    d = 1.5e-4
+    # eq. 10 with K and a linear in s between the table's positions (w = 1/4 of the way).
+    s = -0.0075
+    w = 0.25
+    expect = ((1 - w) * K[0] + w * K[1]) * d ** ((1 - w) * a[0] + w * a[1])
+    assert t.force(d, s) == pytest.approx(expect, rel=1e-10)
+    assert t.force(d, 0.02) == pytest.approx(K[2] * d ** a[2], rel=1e-10)
+
+    # Interpolation: log F linear in log delta along each column, then linear in s.
+    def column(i, dd):
+        ld, lf = np.log(approach[i]), np.log(LOADS)
+        x = np.log(dd)
+        k = int(np.clip(np.searchsorted(ld, x) - 1, 0, ld.size - 2))
+        return float(np.exp(lf[k] + (x - ld[k]) * (lf[k + 1] - lf[k]) / (ld[k + 1] - ld[k])))
+
+    for dd in (approach[1, 1] * 1.2, approach[1, 0] * 0.5, approach[1, -1] * 3):
+        assert t.force(dd, 0.0, method="interp") == pytest.approx(column(1, dd), rel=1e-10)
+        mid = (1 - w) * column(0, dd) + w * column(1, dd)
+        assert t.force(dd, s, method="interp") == pytest.approx(mid, rel=1e-10)
+    # No contact below zero approach; array in, array of that shape out.
+    assert t.force(0.0, 0.0) == 0.0 and t.force(-1e-5, 0.0, method="interp") == 0.0
+    grid = t.force(np.full((2, 3), d), 0.0)
+    assert grid.shape == (2, 3) and np.all(grid == t.force(d, 0.0))
+    # Outside the positions: an error, or the end column with outside="nearest".
+    with pytest.raises(ValueError, match="position"):
+        t.force(d, 0.021)
+    with pytest.raises(ValueError, match="position"):
+        t.force(d, -0.0101)
+    assert t.force(d, 0.5, outside="nearest") == t.force(d, 0.02)
+    assert t.force(d, -0.5, outside="nearest") == t.force(d, -0.01)
+
+
+def test_one_force_table_extends_with_hertz_exponent():
+    t, approach = synthetic_table(LOADS[2:3])
+    for dd in (approach[1, 0] * 0.3, approach[1, 0] * 2.0):
+        expect = LOADS[2] * (dd / approach[1, 0]) ** 1.5
+        assert t.force(dd, 0.0, method="interp") == pytest.approx(expect, rel=1e-12)
+
+
+def test_flat_contact_with_the_approach_prescribed():
+    # Clear of the flat the round wheel: the Hertz force at the Hertz approach of 100 kN.
+    _, _, approach, _ = hertz_closed_form(100e3, 0.5, 0.3, e_star(*STEEL, *STEEL))
+    c = wf.flat_contact(wf.FreshFlat(length=0.05), 0.06, approach=approach)
+    assert c.approach == approach and c.position == 0.06
+    assert c.force == pytest.approx(100e3, rel=0.01)
+
+
+def test_batch_warm_start_from_the_solution_takes_one_iteration():
+    gap, d = hertz_gap(24, 0.5, 0.3, 8e-3)
+    cold = wf.solve_normal_contact_batch(np.stack([gap, gap]), d, d, forces=[5e4, 1e5])
+    warm = wf.solve_normal_contact_batch(
+        np.stack([gap, gap]),
+        d,
+        d,
+        forces=[5e4, 1e5],
+        method=cold[0].method,
+        initial_pressures=[None, cold[1].pressure],
+    )
+    assert warm[1].iterations == 1 < cold[1].iterations
+    assert warm[0].iterations == cold[0].iterations
