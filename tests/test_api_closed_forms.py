@@ -372,3 +372,64 @@ def test_batch_warm_start_from_the_solution_takes_one_iteration():
     )
     assert warm[1].iterations == 1 < cold[1].iterations
     assert warm[0].iterations == cold[0].iterations
+
+
+def test_half_table_is_mirrored_to_negative_positions(case_a):
+    # A table given for s >= 0 is the symmetric flat's table: the same run as the whole table.
+    flat = wf.FreshFlat(length=0.05)
+    k_h = wf.hertz_constant()
+    for half in (np.array([0.0, 0.03]), np.array([0.0, 0.01, 0.02, 0.03])):
+        k = k_h * (0.5 + half / 0.03)  # a different stiffness at every position
+        whole = np.concatenate([-half[:0:-1], half])
+        k_whole = np.concatenate([k[:0:-1], k])
+        runs = [
+            wf.simulate(
+                case_a,
+                None,
+                flat,
+                speed_kmh=60.0,
+                contact="table",
+                table={"positions": p, "fit": lambda kk=kk: (kk, np.full_like(kk, 1.5))},
+                **SHORT,
+            )
+            for p, kk in ((half, k), (whole, k_whole))
+        ]
+        assert np.array_equal(runs[0].contact_force, runs[1].contact_force)
+
+
+def test_sweep_rows_carry_the_runs_settings_and_outputs(case_a, tmp_path):
+    vehicle = wf.Vehicle(static_load=90e3)
+    flat = wf.FreshFlat(length=0.05)
+    rows = wf.sweep(
+        case_a,
+        vehicle,
+        flat,
+        [60.0],
+        contact=["hertz", "table"],
+        workers=1,
+        table={
+            "positions": [0.0, 0.06],
+            "fit": lambda: ([1.1 * wf.hertz_constant()] * 2, [1.5, 1.5]),
+        },
+        **SHORT,
+    )
+    for row in rows:
+        r = wf.simulate(
+            case_a,
+            vehicle,
+            flat,
+            speed_kmh=60.0,
+            contact=row["contact"],
+            table={
+                "positions": [0.0, 0.06],
+                "fit": lambda: ([1.1 * wf.hertz_constant()] * 2, [1.5] * 2),
+            },
+            **SHORT,
+        )
+        assert row["static_force"] == pytest.approx(90e3, rel=1e-9)
+        assert row["peak_force"] == r.peak_force and row["peak_time"] == r.peak_time
+        assert row["rhs_evaluations"] == r.stats["rhs_evaluations"] > 0
+        assert row["min_force"] == float(np.min(r.contact_force[0]))
+        assert 0.0 < row["wall_time"] < 60.0
+    assert [row["contact"] for row in rows] == ["hertz", "table"]
+    assert rows[0]["peak_force"] != rows[1]["peak_force"]
