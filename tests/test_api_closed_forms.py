@@ -433,3 +433,16 @@ def test_sweep_rows_carry_the_runs_settings_and_outputs(case_a, tmp_path):
         assert 0.0 < row["wall_time"] < 60.0
     assert [row["contact"] for row in rows] == ["hertz", "table"]
     assert rows[0]["peak_force"] != rows[1]["peak_force"]
+
+
+@pytest.mark.parametrize(
+    "speed", [{"speed_kmh": 0.0}, {"speed": -1.0}, {"speed_kmh": math.inf}, {"speed": math.nan}]
+)
+def test_speed_must_be_finite_and_positive(case_a, speed):
+    with pytest.raises(ValueError, match="invalid speed"):
+        wf.simulate(case_a, None, None, **speed, **SHORT)
+
+
+def test_a_walking_pace_is_a_valid_speed(case_a):
+    r = wf.simulate(case_a, None, None, speed=0.5, time_before=0.0, time_after=0.002)
+    assert r.settings["speed"] == 0.5 and r.settings["speed_kmh"] == pytest.approx(1.8)
