@@ -446,3 +446,28 @@ def test_speed_must_be_finite_and_positive(case_a, speed):
 def test_a_walking_pace_is_a_valid_speed(case_a):
     r = wf.simulate(case_a, None, None, speed=0.5, time_before=0.0, time_after=0.002)
     assert r.settings["speed"] == 0.5 and r.settings["speed_kmh"] == pytest.approx(1.8)
+
+
+def test_one_position_table_and_scalar_results():
+    t, approach = synthetic_table()
+    one = wf.ContactTable(
+        POS[1:2],
+        LOADS,
+        {k: getattr(t, k)[1:2] for k in TABLE_FIELDS[2:]},
+        {"grid": [4, 4], "flat": {"kind": "fresh"}},
+    )
+    K, a, _, _ = my_fit(approach[1:2], LOADS)
+    d = np.array([0.7, 1.3]) * approach[1, 2]
+    np.testing.assert_allclose(one.force(d, 0.0), K[0] * d ** a[0], rtol=1e-10)
+    np.testing.assert_allclose(
+        one.force(d, 0.0, method="interp"), t.force(d, 0.0, method="interp"), rtol=1e-12
+    )
+    assert one.force(d[0], 0.3, outside="nearest") == one.force(d[0], 0.0)
+    assert isinstance(t.force(1e-4, 0.0), float)
+
+
+def test_table_records_the_rail_material():
+    t = wf.contact_table(wf.FreshFlat(length=0.05), [0.06], [1e5], E_rail=190e9, nu_rail=0.27)
+    mat = t.metadata["material"]
+    assert (mat["E"], mat["nu"], mat["E_rail"], mat["nu_rail"]) == (210e9, 0.3, 190e9, 0.27)
+    assert mat["e_star"] == pytest.approx(e_star(210e9, 0.3, 190e9, 0.27), rel=1e-12)
