@@ -471,3 +471,17 @@ def test_table_records_the_rail_material():
     mat = t.metadata["material"]
     assert (mat["E"], mat["nu"], mat["E_rail"], mat["nu_rail"]) == (210e9, 0.3, 190e9, 0.27)
     assert mat["e_star"] == pytest.approx(e_star(210e9, 0.3, 190e9, 0.27), rel=1e-12)
+
+
+def test_fresh_flat_relations_refuse_a_chord_of_the_diameter():
+    # eq. 5: d = R - sqrt(R^2 - Lo^2/4), Lo = 2 sqrt(2 R d - d^2); a chord of the whole
+    # diameter (d = R) is not a flat.
+    r = 0.5
+    assert wf.fresh_flat_depth(0.05, r) == pytest.approx(r - math.sqrt(r**2 - 0.05**2 / 4))
+    assert wf.fresh_flat_length(6e-4, r) == pytest.approx(2 * math.sqrt(2 * r * 6e-4 - 6e-4**2))
+    with pytest.raises(ValueError, match="invalid length: .*diameter"):
+        wf.fresh_flat_depth(2 * r, r)
+    with pytest.raises(ValueError, match="invalid length: .*diameter"):
+        wf.fresh_flat_depth(2.5 * r, r)
+    with pytest.raises(ValueError, match="invalid depth: .*wheel_radius"):
+        wf.fresh_flat_length(r, r)
