@@ -182,24 +182,25 @@ mod tests {
             .to_string();
         assert!(e.contains("norm") && e.contains("4096"), "{e}");
         // Tracks in the wrong units or with absurd mode limits.
-        let mut mm = TrackParams::case_a();
-        mm.sleeper_spacing = 600.0;
-        let e = TrackModel::new(&mm).unwrap_err().to_string();
+        let track_error = |edit: &dyn Fn(&mut TrackParams)| {
+            let mut p = TrackParams::case_a();
+            edit(&mut p);
+            TrackModel::new(&p).unwrap_err().to_string()
+        };
+        let e = track_error(&|p| p.sleeper_spacing = 600.0);
         assert!(
             e.contains("sleeper_spacing") && e.contains("[0.1, 3] m"),
             "{e}"
         );
-        let mut high = TrackParams::case_a();
-        high.rail_max_frequency = 1e9;
-        let e = TrackModel::new(&high).unwrap_err().to_string();
+        let e = track_error(&|p| p.rail_max_frequency = 1e9);
         assert!(
             e.contains("rail_max_frequency") && e.contains("100000"),
             "{e}"
         );
-        let mut many = TrackParams::case_a();
-        many.n_bays = 2000;
-        many.rail_max_frequency = 5e4;
-        let e = TrackModel::new(&many).unwrap_err().to_string();
+        let e = track_error(&|p| {
+            p.n_bays = 2000;
+            p.rail_max_frequency = 5e4;
+        });
         assert!(e.contains("rail modes") && e.contains(MEMORY_ENV), "{e}");
         // A table of 1e5 x 1e5 contacts, refused before any row is solved or stored.
         let flat = WheelFlat::new(

@@ -86,6 +86,37 @@ fn check_in(name: &str, value: f64, (lo, hi): (f64, f64), unit: &str) -> Result<
     Ok(())
 }
 
+/// Refuses integrator settings outside their ranges for a run of `duration` s (before the
+/// model of the run is built): tolerances outside [`RTOL_RANGE`], [`ATOL_RANGE`], and a step
+/// (RK4) or step ceiling (RK45) that needs more than [`MAX_STEPS`] steps.
+fn check_integrator(integrator: &Integrator, duration: f64) -> Result<()> {
+    let (name, step) = match *integrator {
+        Integrator::Rk4 { step } => ("step", step),
+        Integrator::Rk45 {
+            rtol,
+            atol,
+            max_step,
+        } => {
+            check_in("rtol", rtol, RTOL_RANGE, "")?;
+            check_in("atol", atol, ATOL_RANGE, " m")?;
+            ("max_step", max_step)
+        }
+    };
+    check_positive(name, step)?;
+    if duration / step > MAX_STEPS as f64 {
+        return Err(Error::invalid(
+            name,
+            format!("{step:e} s"),
+            format!(
+                "a step that needs at most {MAX_STEPS} steps over the {duration:.4} s run (this \
+                 one needs at least {:.3e})",
+                duration / step
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Most output samples of one run (5e6: 160 MB of per-wheel arrays).
 pub const MAX_SAMPLES: usize = 5_000_000;
 
@@ -236,6 +267,7 @@ pub fn setup(
     }
     let n_out = intervals as usize + 1;
     let duration = intervals * st.output_step;
+    check_integrator(&st.integrator, duration)?;
     let x0 = x_flat - s_start;
     let x_end = x0 + st.speed * duration;
     let p = &track.params;
@@ -495,24 +527,9 @@ fn integrate(
     record: &mut dyn FnMut(&mut CoupledModel, f64, &[f64]),
     on_step: &mut StepCheck<'_>,
 ) -> Result<IntegrationStats> {
-    let duration = times.last().copied().unwrap_or(0.0);
-    let too_many = |name: &str, value: f64| {
-        Error::invalid(
-            name,
-            format!("{value:e} s"),
-            format!(
-                "a step that needs at most {MAX_STEPS} steps over the {duration:.4} s run (this \
-                 one needs at least {:.3e})",
-                duration / value
-            ),
-        )
-    };
+    // The settings' ranges were checked by `setup`; here what needs the model.
     match st.integrator {
         Integrator::Rk4 { step } => {
-            check_positive("step", step)?;
-            if duration / step > MAX_STEPS as f64 {
-                return Err(too_many("step", step));
-            }
             let wmax = model.max_omega();
             if step * wmax > 1.0 {
                 return Err(Error::invalid(
@@ -541,12 +558,6 @@ fn integrate(
             atol,
             max_step,
         } => {
-            check_in("rtol", rtol, RTOL_RANGE, "")?;
-            check_in("atol", atol, ATOL_RANGE, " m")?;
-            check_positive("max_step", max_step)?;
-            if duration / max_step > MAX_STEPS as f64 {
-                return Err(too_many("max_step", max_step));
-            }
             let opts = Rk45Options {
                 rtol,
                 atol: model.atol_vector(atol),

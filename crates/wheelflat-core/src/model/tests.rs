@@ -194,6 +194,17 @@ fn loose_tolerances_refused_and_runaway_wheel_stopped() {
     let track = Arc::new(TrackModel::new(&TrackParams::case_a()).expect("track"));
     let veh = VehicleParams::default().build().expect("veh");
     let flat = Some(fresh_flat(0.05, 0.5, 201));
+    let run = |rtol: f64, atol: f64| {
+        let st = RunSettings {
+            integrator: Integrator::Rk45 {
+                rtol,
+                atol,
+                max_step: 1e-4,
+            },
+            ..Default::default()
+        };
+        simulate(track.clone(), veh.clone(), hertz(), flat.clone(), &st)
+    };
     for (rtol, atol, what) in [
         (0.05, 1e-10, "rtol"),
         (1.0, 1e-10, "rtol"),
@@ -202,16 +213,7 @@ fn loose_tolerances_refused_and_runaway_wheel_stopped() {
         (1e-6, 1e-8, "atol"),
         (1e-6, 1e-6, "atol"),
     ] {
-        let st = RunSettings {
-            integrator: Integrator::Rk45 {
-                rtol,
-                atol,
-                max_step: 1e-4,
-            },
-            ..Default::default()
-        };
-        let e = simulate(track.clone(), veh.clone(), hertz(), flat.clone(), &st).unwrap_err();
-        let msg = e.to_string();
+        let msg = run(rtol, atol).unwrap_err().to_string();
         assert!(
             msg.contains(what) && msg.contains("converge"),
             "{rtol} {atol}: {msg}"
@@ -219,15 +221,7 @@ fn loose_tolerances_refused_and_runaway_wheel_stopped() {
     }
     // The edges of the ranges are accepted.
     for (rtol, atol) in [(RTOL_RANGE.1, ATOL_RANGE.1), (1e-6, 1e-10)] {
-        let st = RunSettings {
-            integrator: Integrator::Rk45 {
-                rtol,
-                atol,
-                max_step: 1e-4,
-            },
-            ..Default::default()
-        };
-        simulate(track.clone(), veh.clone(), hertz(), flat.clone(), &st).expect("in range");
+        run(rtol, atol).expect("in range");
     }
     let bound = WheelBound::new(&[1e-3, 1e-3], 0.6e-3);
     let at = |left: f64| {
