@@ -5,6 +5,7 @@ vehicle-track model of Baeza et al. (Nonlinear Dynamics 45, 2006), on a Rust num
 SI units everywhere (m, N, Pa, s, kg) unless a name says otherwise (``speed_kmh``).
 """
 
+from . import dynamics as _dynamics
 from ._core import (
     ConvergenceError,
     IntegrationError,
@@ -18,8 +19,14 @@ from .dynamics import *  # noqa: F403
 from .dynamics import __all__ as _dynamics_all
 from .geometry import *  # noqa: F403
 from .geometry import __all__ as _geometry_all
+from .sweeps import SweepTable, sweep
 from .tables import *  # noqa: F403
 from .tables import __all__ as _tables_all
+
+# ``wheelflat_rs.dynamics.sweep`` and ``.SweepTable`` from before sweeps had a module of their own,
+# set here rather than imported by ``dynamics``: ``sweeps`` imports ``dynamics``, not the reverse.
+_dynamics.sweep = sweep  # type: ignore[attr-defined]
+_dynamics.SweepTable = SweepTable  # type: ignore[attr-defined]
 
 __all__ = [
     "WheelflatError",
@@ -30,4 +37,6 @@ __all__ = [
     *_geometry_all,
     *_tables_all,
     *_dynamics_all,
+    "SweepTable",
+    "sweep",
 ]

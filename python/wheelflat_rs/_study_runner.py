@@ -1,5 +1,7 @@
-"""One study run as a simulation: the track, vehicle, flat and contact table built from its
-parameters (see :mod:`wheelflat_rs.study` for the names), then :func:`wheelflat_rs.simulate`.
+"""Studies run as simulations: :func:`run_study` and :func:`run_study_file` (re-exported by
+:mod:`wheelflat_rs.distributed`), and one study run as a simulation: the track, vehicle, flat and
+contact table built from its parameters (see :mod:`wheelflat_rs.study` for the names), then
+:func:`wheelflat_rs.simulate`.
 
 Everything is built where the run runs, from plain parameters, so nothing unpicklable travels.
 Contact tables (``contact = "table"``) are shared: one per distinct flat and table settings,
@@ -17,13 +19,19 @@ it, only the package's own flat classes (``"fresh"``, ..., ``"wheelflat_rs:Sampl
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
 import inspect
+import os
 from collections.abc import Iterable, Mapping
 from functools import lru_cache
 from typing import Any
 
-from .study import Run, Study
+from . import geometry
+from ._engine import Deferred, ResultStore, RunFn, _resolve, content_key, execute
+from .dynamics import Track, Vehicle, simulate
+from .study import Run, Study, load_study
+from .sweeps import _sweep_row
 
 #: ``flat.type`` values and the classes of ``wheelflat_rs`` they name.
 FLAT_TYPES = {
@@ -51,8 +59,6 @@ def _group(params: Mapping[str, Any], group: str) -> dict[str, Any]:
 
 @lru_cache(maxsize=16)
 def _preset_track(preset: str):
-    from .dynamics import Track
-
     if preset == "case_a":
         return Track.case_a()
     if preset == "case_b":
@@ -94,8 +100,6 @@ def build_track(params: Mapping[str, Any]):
 
 
 def build_vehicle(params: Mapping[str, Any]):
-    from .dynamics import Vehicle
-
     g = _group(params, "vehicle")
     preset = g.pop("preset", "default")
     if preset != "default":
@@ -111,9 +115,7 @@ def _flat_class(kind: str, allow_code: bool = False):
             f"invalid flat.type: got {kind!r}, expected one of {', '.join(FLAT_TYPES)}, "
             f"'none', or 'module:Class' (of other code: with allow_code)"
         )
-    import wheelflat_rs
-
-    cls = getattr(wheelflat_rs, FLAT_TYPES[kind], None)
+    cls = getattr(geometry, FLAT_TYPES[kind], None)
     if cls is None:
         raise ValueError(f"flat.type = {kind!r} needs wheelflat_rs.{FLAT_TYPES[kind]}")
     return cls
@@ -177,8 +179,6 @@ def _table_key(params: Mapping[str, Any]) -> tuple[dict, dict] | None:
 
 def _table_name(params: Mapping[str, Any]) -> tuple[str, tuple[dict, dict]] | None:
     """The shared name of the contact table a run needs (by content), and its spec."""
-    from .distributed import content_key
-
     spec = _table_key(params)
     if spec is None:
         return None
@@ -187,8 +187,6 @@ def _table_name(params: Mapping[str, Any]) -> tuple[str, tuple[dict, dict]] | No
 
 def attach_tables(runs: list[Run], allow_code: bool = False) -> tuple[list[Run], dict[str, Any]]:
     """The runs, each naming the contact table it needs, and those tables (built on workers)."""
-    from .distributed import Deferred
-
     shared: dict[str, Any] = {}
     out = []
     for r in runs:
@@ -209,9 +207,7 @@ def check_study(
     so that a bad parameter name or value fails before anything is sent anywhere. ``points``: the
     study's points when the caller has expanded them already. ``allow_code``: accept flat types
     and table builders of other code (see the module docs)."""
-    from . import dynamics
-
-    simulate_args = set(inspect.signature(dynamics.simulate).parameters) - {
+    simulate_args = set(inspect.signature(simulate).parameters) - {
         "track",
         "vehicle",
         "flat",
@@ -249,8 +245,6 @@ def simulate_run(
     params: dict[str, Any], shared: Mapping[str, Any], allow_code: bool = False
 ) -> dict[str, Any]:
     """Run one simulation described by ``params``; its scalar outputs (those of a sweep row)."""
-    from . import dynamics
-
     track = build_track(params)
     vehicle = build_vehicle(params)
     flat = build_flat(params, allow_code)
@@ -259,7 +253,64 @@ def simulate_run(
     named = _table_name(params)
     if named is not None:
         kwargs["table"] = shared[named[0]]
-    row = dynamics._sweep_row(
+    row = _sweep_row(
         track, vehicle, flat, params.get("contact", "hertz"), {}, params["speed_kmh"], kwargs
     )
     return {k: v for k, v in row.items() if k not in params and k != "contact"}
+
+
+# ---------------------------------------------------------------------------------------------
+# Studies
+
+
+def run_study(
+    study: Study,
+    *,
+    scheduler: Any = None,
+    store: str | os.PathLike | None = None,
+    run_fn: RunFn | None = None,
+    tables: str = "workers",
+    allow_code: bool = False,
+    **kwargs: Any,
+):
+    """Run every run of ``study`` (see :func:`wheelflat_rs.distributed.execute` for the
+    keywords); a DataFrame.
+
+    ``allow_code``: accept a ``flat.type = "module:Class"`` or ``table.builder =
+    "module:function"`` outside the package's own flat classes and ``contact_table``. Such a name
+    is imported and called with the study's arguments, here and on every worker: it runs any
+    code it names (``subprocess:run`` runs a command), so allow it only for a study file you
+    trust. Without it, such a study is a ``ValueError`` before anything is imported or run.
+
+    ``tables``: where the contact tables of ``contact = "table"`` runs are built: ``"workers"``
+    (each worker builds those it needs, once, and keeps them) or ``"local"`` (all built here,
+    once each, then sent to the workers: better when a table costs more than sending it).
+    """
+    if tables not in ("workers", "local"):
+        raise ValueError(f"tables must be 'workers' or 'local', got {tables!r}")
+    runs = study.runs()
+    shared: dict[str, Any] = {}
+    if run_fn is None:
+        check_study(study, [r.params for r in runs], allow_code)
+        run_fn = simulate_run
+        if allow_code:
+            run_fn = functools.partial(run_fn, allow_code=True)
+        runs, shared = attach_tables(runs, allow_code)
+        if tables == "local" and shared:
+            done = ResultStore(store).done_ids() if store is not None else set()
+            needed = {k for r in runs if r.run_id not in done for k in r.needs}
+            shared = {k: (_resolve(v) if k in needed else v) for k, v in shared.items()}
+    kwargs.setdefault("chunk_size", study.chunk_size)
+    kwargs.setdefault("desc", study.name or "study")
+    return execute(runs, run_fn, scheduler=scheduler, store=store, shared=shared, **kwargs)
+
+
+def run_study_file(
+    path: str | os.PathLike, scheduler: Any = None, out: str | os.PathLike | None = None, **kwargs
+):
+    """Read the study TOML at ``path`` and run it (``out``: a Parquet store directory, resumable).
+
+    This is what ``wheelflat sweep --study study.toml --scheduler tcp://host:8786 --out DIR`` runs
+    (``--allow-code`` is ``allow_code=True``, see :func:`run_study`).
+    """
+    return run_study(load_study(path), scheduler=scheduler, store=out, **kwargs)

@@ -729,7 +729,7 @@ def cmd_sweep(args) -> int:
         return _sweep_study(args)
     if args.allow_code:
         raise CliError("invalid --allow-code: it applies to a study file (--study) only")
-    from .dynamics import sweep
+    from .sweeps import sweep
 
     if args.jobs is not None and args.jobs < 1:
         raise CliError(f"invalid --jobs: got {args.jobs}, expected an integer >= 1")

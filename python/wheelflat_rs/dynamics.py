@@ -1,4 +1,4 @@
-"""The coupled vehicle-track model: tracks, vehicles, runs and speed sweeps.
+"""The coupled vehicle-track model: tracks, vehicles and runs (sweeps: :mod:`wheelflat_rs.sweeps`).
 
 Rails and sleepers are Timoshenko beams handled by modal superposition, railpads and ballast are
 spring-dampers, the vehicle is the lumped system of eq. 4, and the wheel meets the rail through a
@@ -28,16 +28,12 @@ A table given only for ``s >= 0`` is taken as symmetric and mirrored to ``s < 0`
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import io
-import itertools
 import math
 import os
-import time as _time
 import tomllib
 from collections.abc import Iterable, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any
@@ -45,8 +41,6 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._files import atomic_open
-from ._progress import Progress
 
 __all__ = [
     "Rail",
@@ -55,9 +49,7 @@ __all__ = [
     "Track",
     "Vehicle",
     "SimulationResult",
-    "SweepTable",
     "simulate",
-    "sweep",
     "hertz_constant",
 ]
 
@@ -834,169 +826,3 @@ def simulate(
         stats=dict(out["stats"]),
         settings=settings,
     )
-
-
-class SweepTable:
-    """Rows of a sweep (one per run: its parameters and outputs), with column access and CSV."""
-
-    def __init__(self, rows: list[dict[str, Any]]):
-        self.rows = rows
-
-    def __len__(self) -> int:
-        return len(self.rows)
-
-    def __iter__(self):
-        return iter(self.rows)
-
-    def __getitem__(self, i: int) -> dict[str, Any]:
-        return self.rows[i]
-
-    @property
-    def columns(self) -> list[str]:
-        """Column names, in order of first appearance."""
-        cols: list[str] = []
-        for r in self.rows:
-            for k in r:
-                if k not in cols:
-                    cols.append(k)
-        return cols
-
-    def column(self, name: str) -> np.ndarray:
-        """One column as an array (numbers as float, others as object)."""
-        if name not in self.columns:
-            raise KeyError(f"no column {name!r}; columns are {self.columns}")
-        vals = [r.get(name) for r in self.rows]
-        if all(isinstance(x, int | float) and not isinstance(x, bool) for x in vals):
-            return np.asarray(vals, dtype=float)
-        return np.asarray(vals, dtype=object)
-
-    def where(self, **conds: Any) -> SweepTable:
-        """Rows whose columns equal the given values."""
-        return SweepTable([r for r in self.rows if all(r.get(k) == v for k, v in conds.items())])
-
-    def to_csv(self, path: str | os.PathLike[str] | None = None) -> str:
-        """Writes (and returns) the table as CSV."""
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=self.columns, lineterminator="\n")
-        w.writeheader()
-        for r in self.rows:
-            w.writerow(r)
-        text = buf.getvalue()
-        if path is not None:
-            with atomic_open(path, "w", encoding="utf-8", newline="") as fh:
-                fh.write(text)
-        return text
-
-    def __repr__(self) -> str:
-        return f"SweepTable({len(self.rows)} rows, columns={self.columns})"
-
-
-def sweep(
-    track: Track,
-    vehicle: Vehicle | None,
-    flat: Any,
-    speeds_kmh: Sequence[float],
-    *,
-    contact: str | Sequence[str] = "hertz",
-    vary: dict[str, Sequence[Any]] | None = None,
-    workers: int | None = None,
-    progress: bool | None = None,
-    scheduler: Any = None,
-    store: str | os.PathLike[str] | None = None,
-    **kwargs: Any,
-) -> SweepTable:
-    """Runs :func:`simulate` over ``speeds_kmh`` (x every ``contact`` given, x every combination
-    of the keyword values in ``vary``) on a thread pool (each run releases the GIL), with a
-    progress bar on a terminal. Other keywords go to every run. Returns one row per run, in the
-    order of the arguments, whatever the number of workers.
-
-    With ``scheduler`` (``"threads"``, ``"processes"``, a ``dask.distributed.Client`` or a
-    scheduler address ``"tcp://host:8786"``) or ``store`` (a directory: results written as they
-    finish, an interrupted sweep resumed), the runs go through :mod:`wheelflat_rs.distributed`
-    instead and the result is a pandas DataFrame with the same rows (plus ``run_id`` and
-    ``run_index``); ``pip install wheelflat_rs[distributed]``."""
-    speeds = [float(s) for s in np.asarray(speeds_kmh, dtype=float).ravel()]
-    if not speeds:
-        raise ValueError("invalid speeds_kmh: empty")
-    for s in speeds:
-        _speed(None, s)
-    contacts = [contact] if isinstance(contact, str) else list(contact)
-    vary = dict(vary or {})
-    names = list(vary)
-    combos = list(itertools.product(*(list(vary[n]) for n in names))) or [()]
-    jobs = []
-    for c in contacts:
-        for combo in combos:
-            extra = dict(zip(names, combo, strict=True))
-            for s in speeds:
-                jobs.append((c, extra, s))
-    if workers is None:
-        workers = min(len(jobs), os.cpu_count() or 1)
-    if not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"invalid workers: got {workers!r}, expected an int >= 1")
-    if scheduler is not None or store is not None:
-        from . import distributed
-
-        return distributed.sweep(
-            track,
-            vehicle,
-            flat,
-            speeds,
-            contact=contacts,
-            vary=vary,
-            workers=workers,
-            progress=progress,
-            scheduler=scheduler,
-            store=store,
-            **kwargs,
-        )
-    track.model()  # build the shared modes once, before the threads start
-
-    def run(job):
-        c, extra, s = job
-        return _sweep_row(track, vehicle, flat, c, extra, s, kwargs)
-
-    rows: list[dict[str, Any]] = [None] * len(jobs)  # type: ignore[list-item]
-    with Progress(len(jobs), desc="sweep", enabled=progress) as bar:
-        if workers == 1:
-            for i, j in enumerate(jobs):
-                rows[i] = run(j)
-                bar.update()
-        else:
-            with ThreadPoolExecutor(max_workers=workers) as ex:
-                futs = {ex.submit(run, j): i for i, j in enumerate(jobs)}
-                from concurrent.futures import as_completed
-
-                for fut in as_completed(futs):
-                    rows[futs[fut]] = fut.result()
-                    bar.update()
-    return SweepTable(rows)
-
-
-def _sweep_row(
-    track: Track,
-    vehicle: Vehicle | None,
-    flat: Any,
-    contact: str,
-    extra: dict[str, Any],
-    speed_kmh: float,
-    kwargs: dict[str, Any],
-) -> dict[str, Any]:
-    """One sweep run: its parameters and outputs (shared by the local and distributed sweeps)."""
-    t0 = _time.perf_counter()
-    r = simulate(track, vehicle, flat, speed_kmh=speed_kmh, contact=contact, **{**kwargs, **extra})
-    dt = _time.perf_counter() - t0
-    fw = r.settings["flat_wheel"]
-    row = {"track": track.name, "contact": contact, **extra, "speed_kmh": speed_kmh}
-    row.update(
-        speed=r.settings["speed"],
-        peak_force=r.peak_force,
-        peak_time=r.peak_time,
-        static_force=float(r.static_force[fw]),
-        min_force=float(np.min(r.contact_force[fw])),
-        lost_contact=bool(any(w == fw for (w, _, _) in r.lost_contact)),
-        lost_contact_duration=r.lost_contact_duration,
-        rhs_evaluations=int(r.stats["rhs_evaluations"]),
-        wall_time=dt,
-    )
-    return row
