@@ -27,8 +27,13 @@ for level in $LEVELS; do
 done
 
 echo "== python: ruff"
-"$VPY" -m ruff check python tests benches
-"$VPY" -m ruff format --check python tests benches
+"$VPY" -m ruff check python tests benches examples
+"$VPY" -m ruff format --check python tests benches examples
+
+echo "== docs: sphinx, warnings are errors"
+DOCS_OUT=$(mktemp -d)
+trap 'rm -rf "$DOCS_OUT"' EXIT
+"$VPY" -m sphinx -W --keep-going -q -b html docs "$DOCS_OUT"
 
 echo "== python: pytest"
 set +e

@@ -1,4 +1,5 @@
-"""The scripts of examples/ and the Python code blocks of README.md run and do what they say.
+"""The scripts of examples/ and the Python code blocks of README.md and docs/index.md run and do
+what they say.
 
 Every ``examples/*.py`` is found by glob (a new example is tested without touching this file) and
 run in a subprocess with ``--quick``, its working and temp directory a fresh folder. Each must
@@ -114,7 +115,7 @@ def test_example(script: Path, tmp_path: Path):
         check(res.stdout, files)
 
 
-DOC_PAGES = ("README.md",)
+DOC_PAGES = ("README.md", "docs/index.md")
 
 
 def _blocks(page: str) -> list[str]:

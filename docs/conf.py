@@ -1,0 +1,84 @@
+"""Sphinx configuration: the Markdown pages of docs/ as the user guide (MyST) and the API
+reference from the docstrings of the installed package (autodoc imports ``wheelflat_rs``, so the
+compiled ``_core`` module's docstrings are read at run time).
+
+Build: ``sphinx-build -W --keep-going -b html docs OUTDIR`` (as in scripts/test.sh).
+"""
+
+from __future__ import annotations
+
+import wheelflat_rs
+
+project = "wheelflat_rs"
+author = "the wheelflat_rs authors"
+copyright = "the wheelflat_rs authors"
+release = wheelflat_rs.__version__
+version = release
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.napoleon",
+    "myst_parser",
+]
+
+source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+root_doc = "index"
+# Not pages: the mutation script's list of files, the rendered figures' folder.
+exclude_patterns = ["_build", "mutation-subset.txt", "figures/*.md"]
+
+myst_heading_anchors = 3
+myst_enable_extensions = ["dollarmath"]
+
+autodoc_member_order = "bysource"
+autodoc_typehints = "signature"
+autodoc_default_options = {"members": True, "show-inheritance": False}
+napoleon_google_docstring = True
+napoleon_numpy_docstring = True
+
+html_theme = "alabaster"
+html_title = f"wheelflat_rs {release}"
+
+
+# -- the command line's help, rendered from the parser (``.. wheelflat-help::``) ----------------
+
+from docutils import nodes  # noqa: E402
+from sphinx.util.docutils import SphinxDirective  # noqa: E402
+
+
+class WheelflatHelp(SphinxDirective):
+    """The ``--help`` text of ``wheelflat`` and of each of its commands, as literal blocks, so
+    that the page always shows the options (with their units) of the installed version."""
+
+    def run(self) -> list[nodes.Node]:
+        import argparse
+
+        from wheelflat_rs.cli import build_parser
+
+        top = build_parser()
+        out: list[nodes.Node] = [nodes.literal_block(text=_help(top))]
+        for action in top._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, parser in action.choices.items():
+                    sec = nodes.section(ids=[f"wheelflat-{name}"])
+                    sec += nodes.title(text=f"wheelflat {name}")
+                    sec += nodes.literal_block(text=_help(parser))
+                    out.append(sec)
+        return out
+
+
+def _help(parser) -> str:
+    import os
+
+    old = os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = "100"
+    try:
+        return parser.format_help()
+    finally:
+        if old is None:
+            os.environ.pop("COLUMNS")
+        else:
+            os.environ["COLUMNS"] = old
+
+
+def setup(app):
+    app.add_directive("wheelflat-help", WheelflatHelp)
