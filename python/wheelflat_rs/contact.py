@@ -37,7 +37,9 @@ STEEL_NU = 0.3
 
 @dataclass(frozen=True)
 class HertzSolution:
-    """Hertz contact of a quadric gap; ``a`` is the semi-axis along x, ``b`` along y (m)."""
+    """Hertz contact of a quadric gap: ``a`` the semi-axis along x and ``b`` along y (m),
+    ``approach`` (m), ``p0`` the peak pressure (Pa), ``stiffness_constant`` K_H of
+    ``F = K_H approach^1.5`` (N/m^1.5), ``eccentricity`` of the contact ellipse (1)."""
 
     a: float
     b: float
@@ -51,8 +53,10 @@ class HertzSolution:
 class ContactSolution:
     """Solution of the normal contact problem.
 
-    ``pressure`` (Pa) and ``contact_mask`` are ``(nx, ny)`` arrays; ``residual`` holds the relative
-    ``complementarity`` and ``force_balance`` residuals; ``method`` is ``"norm"`` or ``"cg"``.
+    ``approach`` (m), ``force`` (N), ``contact_area`` (m^2); ``pressure`` (Pa) and
+    ``contact_mask`` are ``(nx, ny)`` arrays; ``iterations`` of the solver; ``residual`` holds the
+    relative ``complementarity`` and ``force_balance`` residuals (1); ``method`` is ``"norm"`` or
+    ``"cg"``.
     """
 
     approach: float
@@ -73,7 +77,8 @@ def _positive(name: str, value: float) -> float:
 
 
 def combined_modulus(E1: float, nu1: float, E2: float, nu2: float) -> float:
-    """Combined modulus E* (Pa): ``1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2``."""
+    """Combined modulus E* (Pa) of moduli ``E1``, ``E2`` (Pa) and Poisson's ratios ``nu1``,
+    ``nu2``: ``1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2``."""
     return _core.combined_modulus(float(E1), float(nu1), float(E2), float(nu2))
 
 
@@ -122,9 +127,10 @@ def hertz(
     E_rail: float | None = None,
     nu_rail: float | None = None,
 ) -> HertzSolution:
-    """Hertz contact of a wheel (rolling radius ``wheel_radius``, x) on a rail head of transverse
-    radius ``rail_radius`` (y): gap ``x^2/(2 R_wheel) + y^2/(2 R_rail)``. ``E``/``nu`` are the
-    wheel's (and the rail's unless ``E_rail``/``nu_rail`` are given)."""
+    """Hertz contact under ``force`` (N) of a wheel (rolling radius ``wheel_radius``, m, along
+    x) on a rail head of transverse radius ``rail_radius`` (m, along y): gap ``x^2/(2 R_wheel) +
+    y^2/(2 R_rail)``. ``E`` (Pa) and ``nu`` are the wheel's (and the rail's unless ``E_rail``
+    (Pa) and ``nu_rail`` are given)."""
     rw = _positive("wheel_radius", wheel_radius)
     rr = _positive("rail_radius", rail_radius)
     e_star = _e_star(E, nu, E_rail, nu_rail)
@@ -135,7 +141,9 @@ def hertz(
 def influence_matrix(
     nx: int, ny: int, dx: float, dy: float, E: float = STEEL_E, nu: float = STEEL_NU
 ) -> np.ndarray:
-    """Dense influence matrix ``(nx*ny, nx*ny)`` (m/Pa), flat index ``i*ny + j``."""
+    """Dense influence matrix ``(nx*ny, nx*ny)`` (m/Pa: deflection per element pressure), flat
+    index ``i*ny + j``, of ``nx x ny`` elements of ``dx x dy`` (m) on a half-space of modulus
+    ``E`` (Pa) and Poisson's ratio ``nu`` (both bodies)."""
     nx_i, ny_i = _count("nx", nx), _count("ny", ny)
     return _core.influence_matrix(nx_i, ny_i, float(dx), float(dy), _e_star(E, nu, None, None))
 
@@ -198,7 +206,9 @@ def solve_normal_contact(
 ) -> ContactSolution:
     """Solves Kalker's normal contact problem for the undeformed gap ``gap`` (m, ``(nx, ny)``).
 
-    Give exactly one of ``force`` (N) or ``approach`` (m). ``initial_pressure`` (Pa, ``(nx, ny)``)
+    Element size ``dx`` x ``dy`` (m); ``E`` (Pa) and ``nu`` the wheel's (and the rail's unless
+    ``E_rail`` (Pa) and ``nu_rail`` are given); ``tol`` the relative tolerance. Give exactly one
+    of ``force`` (N) or ``approach`` (m). ``initial_pressure`` (Pa, ``(nx, ny)``)
     warm-starts the solver. Raises ``ValueError`` for bad input, ``PcaTooSmallError`` when the
     contact reaches the grid border, ``ConvergenceError`` at the iteration limit.
 
@@ -284,10 +294,12 @@ def solve_normal_contact_batch(
 ) -> list:
     """Solves many independent problems in parallel (GIL released, same bits as one by one).
 
-    ``gaps`` is an ``(n, nx, ny)`` array or a list of ``(nx_k, ny_k)`` arrays. Spacings:
-    ``dx``/``dy`` for all, or per problem ``dxs``/``dys``. Exactly one of ``forces`` or
-    ``approaches`` (a scalar or one per problem). ``on_error="raise"`` raises the first
-    failure (its message names the problem); ``"return"`` puts the exception object in the list.
+    ``gaps`` (m) is an ``(n, nx, ny)`` array or a list of ``(nx_k, ny_k)`` arrays. Spacings (m):
+    ``dx``/``dy`` for all, or per problem ``dxs``/``dys``. Exactly one of ``forces`` (N) or
+    ``approaches`` (m) (a scalar or one per problem); ``initial_pressures`` (Pa), material and
+    tolerance as for :func:`solve_normal_contact`. Returns a list of :class:`ContactSolution`.
+    ``on_error="raise"`` raises the first failure (its message names the problem);
+    ``"return"`` puts the exception object in the list.
     """
     if on_error not in ("raise", "return"):
         raise ValueError(f"invalid on_error: got {on_error!r}, expected 'raise' or 'return'")

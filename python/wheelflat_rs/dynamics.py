@@ -74,7 +74,12 @@ def _check_fields(obj: Any, prefix: str, positive: Iterable[str], nonneg: Iterab
 
 @dataclass
 class Rail:
-    """Rail section and material (UIC60 by default); modal damping ratio of every rail mode."""
+    """Rail section and material (UIC60 by default); modal damping ratio of every rail mode.
+
+    ``young`` and ``shear_modulus`` (Pa), ``density`` (kg/m^3), ``area`` (m^2), ``inertia``
+    (second moment of area, m^4), ``shear_coefficient`` (Timoshenko's, 1), ``damping_ratio``
+    (1).
+    """
 
     young: float = 210e9
     shear_modulus: float = 81e9
@@ -102,7 +107,12 @@ class Rail:
 class Sleeper:
     """Sleeper: ``model="flexible"`` (free-free Timoshenko modes up to ``max_frequency`` Hz, plus
     two static-correction modes for the rail-seat loads unless ``static_correction=False``) or
-    ``"rigid"`` (heave and pitch only)."""
+    ``"rigid"`` (heave and pitch only).
+
+    ``length`` (m), ``young`` and ``shear_modulus`` (Pa), ``density`` (kg/m^3), ``area``
+    (m^2), ``inertia`` (m^4), ``shear_coefficient`` (1), ``damping_ratio`` (1),
+    ``n_elements``: finite elements along the sleeper for its modes.
+    """
 
     model: str = "flexible"
     length: float = 2.6
@@ -156,7 +166,12 @@ class Sleeper:
 @dataclass
 class Support:
     """A spring-damper per rail seat: ``law`` is "linear" (``k d + c v``), "tensionless" (no
-    tension: 0 when ``d <= 0`` or the force would pull) or "cubic" (``k d + k3 d^3 + c v``)."""
+    tension: 0 when ``d <= 0`` or the force would pull) or "cubic" (``k d + k3 d^3 + c v``).
+
+    ``stiffness`` k (N/m), ``damping`` c (N s/m), ``k3`` (N/m^3), for the compression ``d``
+    (m) and its rate ``v`` (m/s); ``n_points`` (ballast only): the equal spring-dampers under
+    each sleeper that share the rail seat's values.
+    """
 
     stiffness: float
     damping: float
@@ -187,6 +202,9 @@ class Track:
     ``Track.case_a()`` / ``Track.case_b()`` are the paper's two cases (reconstructed values, see
     the TOML files in ``wheelflat_rs/data``); every field can be changed, or a case loaded from a
     user's TOML file with ``Track.from_toml(path)``.
+
+    ``n_bays`` sleeper bays modelled, ``sleeper_spacing`` and ``gauge`` (m),
+    ``rail_max_frequency``: the highest rail mode kept (Hz).
     """
 
     rail: Rail = field(default_factory=Rail)
@@ -383,6 +401,12 @@ class Vehicle:
     a dict with ``mass``, ``damping``, ``stiffness`` (n x n), ``force`` (n, constant external force
     including gravity, down positive) and ``wheel_map`` (2 x n, wheel displacements from the DOFs)
     to use your own vehicle instead.
+
+    ``wheelset_mass`` and ``sprung_mass`` (kg; the sprung mass above each wheel),
+    ``roll_inertia`` of the wheelset (kg m^2), ``primary_stiffness`` (N/m) and
+    ``primary_damping`` (N s/m) per wheel, ``static_load`` the static wheel load (N),
+    ``contact_half_spacing`` and ``suspension_half_spacing`` (m, from the track centre line),
+    ``gravity`` (m/s^2).
     """
 
     wheelset_mass: float = 1600.0
@@ -457,8 +481,9 @@ def hertz_constant(
     E_rail: float | None = None,
     nu_rail: float | None = None,
 ) -> float:
-    """K_H of eq. 1 (N/m^1.5) for a wheel of rolling radius ``wheel_radius`` on a rail head of
-    transverse radius ``rail_radius`` (elliptic-integral Hertz solution)."""
+    """K_H of eq. 1 (N/m^1.5) for a wheel of rolling radius ``wheel_radius`` (m) on a rail head of
+    transverse radius ``rail_radius`` (m) (elliptic-integral Hertz solution); ``E`` (Pa) and
+    ``nu`` the wheel's, and the rail's unless ``E_rail`` (Pa) and ``nu_rail`` are given."""
     from .contact import _material
 
     return float(
@@ -470,7 +495,16 @@ def hertz_constant(
 
 @dataclass
 class SimulationResult:
-    """One run. Per-wheel arrays have shape ``(2, n)`` (row 0 the left wheel, on rail 0)."""
+    """One run. Per-wheel arrays have shape ``(2, n)`` (row 0 the left wheel, on rail 0).
+
+    ``time`` (s, shape ``(n,)``); per wheel ``contact_force`` (N), ``approach`` (m),
+    ``wheel_displacement`` and ``rail_displacement`` (m, down positive; the rail under the
+    wheel); ``flat_position`` s and ``irregularity`` r(s) (m, shape ``(n,)``); ``peak_force``
+    (N) and ``peak_time`` (s) of the flat wheel; ``static_force`` (N), and
+    ``static_rail_displacement`` and ``static_wheel_displacement`` (m) of each wheel;
+    ``lost_contact``: ``(wheel, start, end)`` intervals (s) without contact; ``stats`` of the
+    integrator; ``settings`` of the run (``speed`` in m/s, ``speed_kmh`` in km/h, ...).
+    """
 
     time: np.ndarray
     contact_force: np.ndarray
@@ -746,11 +780,12 @@ def simulate(
 ) -> SimulationResult:
     """One run of the coupled model from static equilibrium through the flat.
 
-    ``speed`` (m/s) or ``speed_kmh``; ``flat=None`` is a perfect wheel. ``contact``: "hertz"
-    (eq. 1; ``k_hertz`` or computed from ``wheel_radius`` (default: the flat's, else 0.5 m),
-    ``rail_radius``, ``E``, ``nu``), "table" (see the module doc) or "kalker" (Kalker's normal
+    ``speed`` (m/s) or ``speed_kmh`` (km/h); ``flat=None`` is a perfect wheel. ``contact``:
+    "hertz" (eq. 1; ``k_hertz`` (N/m^1.5) or computed from ``wheel_radius`` (m; default: the
+    flat's, else 0.5 m), ``rail_radius`` (m), ``E`` (Pa), ``nu``), "table" (see the module doc;
+    ``table=``) or "kalker" (Kalker's normal
     problem solved in the loop on a ``kalker_grid`` PCA fitted to the contact wherever
-    ``|s| <= flat.length/2 + kalker_margin``, Hertz elsewhere; needs a flat from
+    ``|s| <= flat.length/2 + kalker_margin`` (m), Hertz elsewhere; needs a flat from
     :mod:`wheelflat_rs.geometry`; ``kalker_tol`` is the relative tolerance of each solve).
     ``integrator``: "rk45"
     (``rtol``, ``atol`` in m of displacement, step ceiling ``max_step`` s) or "rk4" (fixed

@@ -56,7 +56,8 @@ def _real(name: str, value: Any) -> float:
 
 
 def fresh_flat_length(depth: float, wheel_radius: float = 0.5) -> float:
-    """Chord length ``Lo = sqrt(8 R d - 4 d^2)`` of a fresh flat of depth ``d`` (eq. 5)."""
+    """Chord length ``Lo = sqrt(8 R d - 4 d^2)`` (m) of a fresh flat of depth ``d`` (m) on a
+    wheel of radius ``wheel_radius`` R (m) (eq. 5)."""
     d = _real("depth", depth)
     r = _real("wheel_radius", wheel_radius)
     if d >= r:
@@ -65,7 +66,8 @@ def fresh_flat_length(depth: float, wheel_radius: float = 0.5) -> float:
 
 
 def fresh_flat_depth(length: float, wheel_radius: float = 0.5) -> float:
-    """Depth ``d = R - sqrt(R^2 - Lo^2 / 4)`` of a fresh flat of chord length ``Lo`` (eq. 5)."""
+    """Depth ``d = R - sqrt(R^2 - Lo^2 / 4)`` (m) of a fresh flat of chord length ``Lo`` (m) on
+    a wheel of radius ``wheel_radius`` R (m) (eq. 5)."""
     lo = _real("length", length)
     r = _real("wheel_radius", wheel_radius)
     if lo >= 2.0 * r:
@@ -95,14 +97,17 @@ class _Flat:
 
     @property
     def wheel_radius(self) -> float:
+        """Rolling radius R of the round wheel (m)."""
         return self._core.wheel_radius
 
     @property
     def rail_radius(self) -> float:
+        """Transverse radius Rr of the crowned rail head (m)."""
         return self._core.rail_radius
 
     @property
     def lateral(self) -> bool:
+        """Whether the flat's depth falls off across the tread on the crowned rail."""
         return self._core.lateral
 
     @property
@@ -150,39 +155,43 @@ class _Flat:
         return np.ascontiguousarray(a.ravel()), a.shape
 
     def profile(self, xi: Any) -> np.ndarray | float:
-        """Perimeter height ``z(xi)`` (m) at the centre of the tread (eqs. 6, 7), vectorised."""
+        """Perimeter height ``z(xi)`` (m) at the centre of the tread (eqs. 6, 7) at arc
+        coordinates ``xi`` (m, from the flat centre), vectorised."""
         a, shape = self._array("xi", xi)
         out = self._core.profile(a).reshape(shape)
         return float(out) if shape == () else out
 
     def removed(self, u: Any, eta: float = 0.0) -> np.ndarray | float:
-        """Removed material ``Delta_eta(u) = z - c`` (m) of the lateral section ``eta``."""
+        """Removed material ``Delta_eta(u) = z - c`` (m) at arc coordinates ``u`` (m) of the
+        lateral section ``eta`` (m across the tread), vectorised over ``u``."""
         a, shape = self._array("u", u)
         out = self._core.removed(a, float(eta)).reshape(shape)
         return float(out) if shape == () else out
 
     def depth_distribution(self, eta: Any) -> np.ndarray | float:
-        """Flat depth of the lateral section ``eta``, ``d(eta) = d - (Rr - sqrt(Rr^2 - eta^2))``,
-        clipped at 0 where the section has no flat."""
+        """Flat depth (m) of the lateral section ``eta`` (m across the tread), ``d(eta) = d -
+        (Rr - sqrt(Rr^2 - eta^2))``, clipped at 0 where the section has no flat."""
         a, shape = self._array("eta", eta)
         out = np.maximum(self._core.depth_at(a), 0.0).reshape(shape)
         return float(out) if shape == () else out
 
     def irregularity(self, s: Any) -> np.ndarray | float:
-        """Irregularity ``r(s) >= 0`` (m, drop of the wheel centre) with the flat centre at ``s``,
-        vectorised."""
+        """Irregularity ``r(s) >= 0`` (m, drop of the wheel centre) with the flat centre at ``s``
+        (m from the nominal contact point), vectorised."""
         a, shape = self._array("s", s)
         out = self._core.irregularity(a).reshape(shape)
         return float(out) if shape == () else out
 
     def first_contact(self, s: float) -> tuple[float, float, float]:
-        """``(r(s), x, y)``: the drop and the first point of contact at flat position ``s``."""
+        """``(r(s), x, y)`` (m): the drop and the first point of contact at flat position ``s``
+        (m)."""
         return self._core.first_contact(float(s))
 
     def contact_window(self, s: float, approach: float) -> tuple[float, float, float, float]:
-        """``(x_min, x_max, y_min, y_max)``, the smallest rectangle holding ``{h < approach}``: the
-        contact area at that approach lies inside it (the deformed gap only closes where the
-        undeformed gap is below the approach)."""
+        """``(x_min, x_max, y_min, y_max)`` (m), the smallest rectangle holding ``{h <
+        approach}`` at flat position ``s`` (m) and ``approach`` (m): the contact area at that
+        approach lies inside it (the deformed gap only closes where the undeformed gap is below
+        the approach)."""
         return self._core.contact_window(float(s), _real("approach", approach))
 
     def gap(
@@ -198,15 +207,17 @@ class _Flat:
         E: float = 210e9,
         nu: float = 0.3,
     ) -> tuple[np.ndarray, float, float, float, float]:
-        """Undeformed gap at flat position ``s`` on an ``nx x ny`` PCA: ``(h, dx, dy, x0, y0)``.
+        """Undeformed gap at flat position ``s`` (m) on an ``nx x ny`` PCA: ``(h, dx, dy, x0,
+        y0)``, all in m.
 
         ``h`` has shape ``(nx, ny)`` (i along the rail), element centres at ``x0 + (i - (nx-1)/2)
         dx``, ``y0 + (j - (ny-1)/2) dy``, ``h >= 0`` with ``min h = 0`` at the first contact
         point (on the grid, h is 0 there only when an element centre falls on it). The PCA is, in
-        order of precedence: ``window`` (x_min, x_max, y_min, y_max) as given; the window of
-        ``{h < approach}`` grown by ``margin`` (it contains the contact at that approach); or the
-        PCA fitted to the contact area under ``force`` (N) for steel of modulus ``E`` and
-        Poisson's ratio ``nu`` (the contact problem is solved to fit it; see
+        order of precedence: ``window`` (x_min, x_max, y_min, y_max; m) as given; the window of
+        ``{h < approach}`` (``approach`` in m) grown by the fraction ``margin`` of its size (it
+        contains the contact at that approach); or the PCA fitted to the contact area under
+        ``force`` (N) for steel of modulus ``E`` (Pa) and Poisson's ratio ``nu`` (the contact
+        problem is solved to fit it; see
         :func:`wheelflat_rs.flat_contact`).
         """
         nx = _count("nx", nx)
@@ -257,9 +268,10 @@ def _rebuild_flat(cls: type, kwargs: dict[str, Any]) -> _Flat:
 
 
 class FreshFlat(_Flat):
-    """Fresh flat (eqs. 5, 6): give its chord ``length`` Lo or its ``depth`` d; the other follows
-    from ``Lo = sqrt(8 R d - 4 d^2)``. ``FreshFlat(length=0.05)`` is the paper's flat (d = 0.625
-    mm on R = 0.5 m)."""
+    """Fresh flat (eqs. 5, 6): give its chord ``length`` Lo (m) or its ``depth`` d (m); the other
+    follows from ``Lo = sqrt(8 R d - 4 d^2)``. ``wheel_radius`` R and ``rail_radius`` (the rail
+    head's transverse radius) in m; ``lateral``: the depth falls off across the tread on the
+    crowned rail. ``FreshFlat(length=0.05)`` is the paper's flat (d = 0.625 mm on R = 0.5 m)."""
 
     kind = "fresh"
     _rebuild_args = ("depth", "wheel_radius", "rail_radius", "lateral")
@@ -335,24 +347,27 @@ class _RoundedBase(_Flat):
 
 
 class RoundedFlat(_RoundedBase):
-    """Rounded flat of eq. 7, taken literally, of length ``length`` (default ``4 sqrt(R d)``,
-    70.7 mm for d = 0.625 mm on R = 0.5 m); ``depth`` is the depth d of the fresh flat it wore
-    from and must give ``length >= Lo(d)``."""
+    """Rounded flat of eq. 7, taken literally, of length ``length`` (m; default ``4 sqrt(R d)``,
+    70.7 mm for d = 0.625 mm on R = 0.5 m); ``depth`` (m) is the depth d of the fresh flat it
+    wore from and must give ``length >= Lo(d)``. ``wheel_radius`` and ``rail_radius`` in m, as
+    for :class:`FreshFlat`."""
 
     kind = "rounded"
 
 
 class IntermediateFlat(_RoundedBase):
-    """Mean of the fresh flat of depth ``depth`` and the eq. 7 rounded flat of length ``length``
-    (default ``4 sqrt(R d)``) (paper, section 5)."""
+    """Mean of the fresh flat of depth ``depth`` (m) and the eq. 7 rounded flat of length
+    ``length`` (m; default ``4 sqrt(R d)``) (paper, section 5). ``wheel_radius`` and
+    ``rail_radius`` in m, as for :class:`FreshFlat`."""
 
     kind = "intermediate"
 
 
 class CosineFlat(_Flat):
     """The "1 - cos" flat of the literature: ``Delta = d/2 (1 + cos(2 pi xi / L))`` on ``|xi| <=
-    L/2``, of depth ``depth`` (at the centre) and length ``length``. Unlike eq. 7 it keeps the
-    depth d; it stays convex only for ``L >= pi sqrt(2 R d)``."""
+    L/2``, of depth ``depth`` (m, at the centre) and length ``length`` (m). Unlike eq. 7 it keeps
+    the depth d; it stays convex only for ``L >= pi sqrt(2 R d)``. ``wheel_radius`` and
+    ``rail_radius`` in m, as for :class:`FreshFlat`."""
 
     kind = "cosine"
 
@@ -378,7 +393,8 @@ class SampledPerimeter(_Flat):
     """A user's wheel perimeter: heights ``z`` (m) above the lowest point of the round wheel at
     strictly increasing arc coordinates ``xi`` (m, from the defect centre), linear in between,
     round outside. ``z`` must not lie inside the round wheel (a flat only removes material:
-    measure from the largest radius). Every lateral section carries the same perimeter."""
+    measure from the largest radius). Every lateral section carries the same perimeter.
+    ``wheel_radius`` and ``rail_radius`` in m."""
 
     kind = "sampled"
     _rebuild_args = ("xi", "z", "wheel_radius", "rail_radius")

@@ -61,8 +61,10 @@ def _vector(name: str, values: Any, increasing: bool) -> np.ndarray:
 class FlatContact:
     """Contact of a flat at one position and force on a PCA fitted to the contact area.
 
-    ``pressure`` and ``gap`` have shape ``(nx, ny)``; element centres at ``x0 + (i - (nx-1)/2)
-    dx``, ``y0 + (j - (ny-1)/2) dy``. ``solves`` counts the normal solves spent fitting the PCA.
+    ``position`` (m), ``force`` (N), ``approach`` (m), ``contact_area`` (m^2),
+    ``peak_pressure`` (Pa); ``pressure`` (Pa) and ``gap`` (m) have shape ``(nx, ny)``; element
+    centres at ``x0 + (i - (nx-1)/2) dx``, ``y0 + (j - (ny-1)/2) dy`` (all m). ``iterations`` of
+    the last solve; ``solves`` counts the normal solves spent fitting the PCA.
     """
 
     position: float
@@ -84,8 +86,9 @@ class FlatContact:
 class TableFit:
     """Least-squares fit ``F = K delta^a`` per position (eq. 10), in log space.
 
-    ``residual`` holds the relative force residuals ``K delta^a / F - 1`` (n_positions,
-    n_forces); ``rms`` their root mean square per position.
+    ``positions`` (m); ``K`` (N/m^a) and the exponent ``a`` (1), one per position; ``residual``
+    holds the relative force residuals ``K delta^a / F - 1`` (n_positions, n_forces); ``rms``
+    their root mean square per position.
     """
 
     positions: np.ndarray
@@ -97,7 +100,12 @@ class TableFit:
 
 class ContactTable:
     """Approach ``delta(s, F)`` of a flat (m), with the contact areas, peak pressures and the PCA
-    of every solve, and the provenance of the table (``metadata``)."""
+    of every solve, and the provenance of the table (``metadata``).
+
+    ``positions`` (m) and ``forces`` (N) are 1-D; ``approach`` (m), ``contact_area`` (m^2),
+    ``peak_pressure`` (Pa), ``pca_dx``, ``pca_dy`` (element size, m), ``pca_x0``, ``pca_y0``
+    (PCA centre, m), ``iterations`` and ``solves`` have shape (positions, forces).
+    """
 
     def __init__(self, positions, forces, arrays: dict[str, np.ndarray], metadata: dict):
         self.positions = np.asarray(positions, dtype=np.float64)
@@ -265,8 +273,9 @@ class ContactTable:
         E_rail: float | None = None,
         nu_rail: float | None = None,
     ) -> ContactTable:
-        """Reads a table written by :meth:`save`. With ``flat`` (and the material), the file must
-        have been computed for that flat and material: anything else is a ``ValueError``.
+        """Reads a table written by :meth:`save`. With ``flat`` (and the material: ``E``,
+        ``E_rail`` in Pa), the file must have been computed for that flat and material: anything
+        else is a ``ValueError``.
 
         The file is checked as a table before it is used, and anything else is a ``ValueError``
         naming the file and what is wrong with it (a missing file or one that cannot be read is
@@ -476,7 +485,7 @@ def flat_contact(
 ) -> FlatContact:
     """Kalker's normal contact of ``flat`` at ``position`` (m) under ``force`` (N), or at the
     rigid ``approach`` (m), on a ``grid`` PCA fitted to the contact area (see
-    :func:`contact_table`)."""
+    :func:`contact_table`; ``E`` and ``E_rail`` in Pa)."""
     core = _core_flat(flat)
     nx, ny = _grid(grid)
     mat = _material(E, nu, E_rail, nu_rail)
@@ -524,8 +533,10 @@ def contact_table(
     contact area (bounding box of the contact grown by ``margin`` plus one element; a PCA that
     clips the contact is rejected and enlarged, never used), warm-started from the previous
     force at the same position; positions run in parallel. ``tol`` is the relative tolerance of
-    each normal solve. ``progress`` shows a terminal bar (default: when stderr is a terminal);
-    the work goes to the core in chunks of ``chunk_size`` positions.
+    each normal solve. ``E`` (Pa) and ``nu`` are the wheel's (and the rail's unless ``E_rail``
+    (Pa) and ``nu_rail`` are given); ``margin`` is a fraction of the contact's size.
+    ``progress`` shows a terminal bar (default: when stderr is a terminal); the work goes to
+    the core in chunks of ``chunk_size`` positions.
     """
     core = _core_flat(flat)
     positions = _vector("positions", positions, True)
