@@ -6,9 +6,11 @@ included) and never open a window; save with ``fig.savefig(path)``.
 - :func:`irregularity_figure`: Fig. 2, irregularity functions of the fresh and rounded flats;
 - :func:`approach_position_figure`: Fig. 5, approach at a force vs flat position, with Hertz;
 - :func:`table_figure`: Figs. 6 and 7, approach vs force and position;
+- :func:`table_map_figure`: Figs. 6 and 7 as a colour map over position and force, with a colour
+  bar (the approach, or the contact area or peak pressure of the same solves);
 - :func:`fit_figure`: the fitted exponent ``a(s)`` and constant ``K(s)`` of eq. 10.
 
-Lengths are plotted in mm, approaches in um, forces in kN.
+Lengths are plotted in mm, approaches in µm, forces in kN.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ __all__ = [
     "irregularity_figure",
     "approach_position_figure",
     "table_figure",
+    "table_map_figure",
     "fit_figure",
     "approach_at_force",
 ]
@@ -77,7 +80,7 @@ def approach_at_force(table: ContactTable, force: float) -> np.ndarray:
 def approach_position_figure(
     tables: Mapping[str, ContactTable], force: float = 100e3, hertz: bool = True
 ) -> Figure:
-    """Fig. 5: approach at ``force`` vs flat position for each ``{label: table}``, with the
+    """Fig. 5: approach at ``force`` (N) vs flat position for each ``{label: table}``, with the
     Hertz approach of the round wheel as a horizontal line."""
     fig = Figure(figsize=(6.4, 4.0), layout="constrained")
     ax = fig.add_subplot()
@@ -101,7 +104,7 @@ def approach_position_figure(
         )
         ax.axhline(h.approach * 1e6, color="k", ls="--", lw=1, label="Hertz")
     ax.set_xlabel("flat position s (mm)")
-    ax.set_ylabel(f"approach at {force / 1e3:g} kN (um)")
+    ax.set_ylabel(f"approach at {force / 1e3:g} kN (µm)")
     ax.set_title("Approach vs flat position (Fig. 5)")
     ax.grid(True, alpha=0.3)
     ax.legend()
@@ -120,13 +123,13 @@ def table_figure(table: ContactTable, title: str | None = None, surface: bool = 
         ax.plot_surface(S, F, table.approach * 1e6, cmap="viridis", linewidth=0)
         ax.set_xlabel("flat position s (mm)")
         ax.set_ylabel("force (kN)")
-        ax.set_zlabel("approach (um)")
+        ax.set_zlabel("approach (µm)")
     else:
         ax = fig.add_subplot()
         for j, f in enumerate(f_kn):
             ax.plot(s_mm, table.approach[:, j] * 1e6, lw=1, label=f"{f:g} kN")
         ax.set_xlabel("flat position s (mm)")
-        ax.set_ylabel("approach (um)")
+        ax.set_ylabel("approach (µm)")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="x-small", ncol=2)
     kind = table.flat_params["kind"]
@@ -134,8 +137,58 @@ def table_figure(table: ContactTable, title: str | None = None, surface: bool = 
     return fig
 
 
+#: What :func:`table_map_figure` can show: table attribute, factor to the plotted unit, label.
+MAP_QUANTITIES = {
+    "approach": ("approach", 1e6, "approach (µm)"),
+    "contact_area": ("contact_area", 1e6, "contact area (mm²)"),
+    "peak_pressure": ("peak_pressure", 1e-6, "peak pressure (MPa)"),
+}
+
+
+def table_map_figure(
+    table: ContactTable,
+    quantity: str = "approach",
+    title: str | None = None,
+    contours: int | Sequence[float] | None = 10,
+    cmap: str = "viridis",
+) -> Figure:
+    """Figs. 6 and 7 as a map: ``quantity`` (``"approach"``, ``"contact_area"`` or
+    ``"peak_pressure"``, see :data:`MAP_QUANTITIES`) of every solve of ``table`` in colour over
+    the flat position (mm, x axis) and the force (kN, y axis, logarithmic like the table's
+    forces), with a colour bar.
+
+    The colours are the table's values themselves, placed at the table's positions and forces
+    and shaded in between (``pcolormesh`` with Gouraud shading: no resampling, no smoothing).
+    ``contours``: the number of labelled contour lines drawn over the map, or their levels, or
+    None for none.
+    """
+    if quantity not in MAP_QUANTITIES:
+        raise ValueError(
+            f"invalid quantity: got {quantity!r}, expected one of {', '.join(MAP_QUANTITIES)}"
+        )
+    attr, scale, label = MAP_QUANTITIES[quantity]
+    s_mm = table.positions * 1e3
+    f_kn = table.forces / 1e3
+    z = np.asarray(getattr(table, attr), dtype=float).T * scale  # (forces, positions)
+    fig = Figure(figsize=(6.8, 4.4), layout="constrained")
+    ax = fig.add_subplot()
+    mesh = ax.pcolormesh(s_mm, f_kn, z, shading="gouraud", cmap=cmap)
+    if contours is not None and f_kn.size > 1 and s_mm.size > 1:
+        cs = ax.contour(s_mm, f_kn, z, levels=contours, colors="k", linewidths=0.6)
+        ax.clabel(cs, fontsize="x-small", fmt="%g")
+    fig.colorbar(mesh, ax=ax, label=label)
+    if f_kn.size > 1 and f_kn[0] > 0:
+        ax.set_yscale("log")
+    ax.set_xlabel("flat position s (mm)")
+    ax.set_ylabel("force (kN)")
+    kind = table.flat_params["kind"]
+    ax.set_title(title or f"{label.split(' (')[0].capitalize()} of the {kind} flat")
+    return fig
+
+
 def fit_figure(tables: Mapping[str, ContactTable] | Sequence[ContactTable]) -> Figure:
-    """Fitted exponent ``a(s)`` and constant ``K(s)`` of ``F = K delta^a`` (eq. 10)."""
+    """Fitted exponent ``a(s)`` (1) and constant ``K(s)`` (N/m^a) of ``F = K delta^a`` (eq.
+    10) of each table."""
     if not isinstance(tables, Mapping):
         tables = {t.flat_params["kind"]: t for t in tables}
     fig = Figure(figsize=(6.4, 5.6), layout="constrained")

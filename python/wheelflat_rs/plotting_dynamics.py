@@ -85,7 +85,8 @@ def history_figure(results: Mapping[str, Any], title: str = "Contact force") -> 
 
 
 def fig8_figure(results: Mapping[tuple[str, str], Any], speed_kmh: float = 50.0) -> Figure:
-    """Fig. 8: ``{(case, flat kind): result}`` (table contact), one panel per case."""
+    """Fig. 8: ``{(case, flat kind): result}`` (table contact), one panel per case; ``speed_kmh``
+    (km/h) for the title."""
     cases = sorted({c for c, _ in results})
     fig = Figure(figsize=(6.4, 2.8 * len(cases) + 0.6), layout="constrained")
     axes = fig.subplots(len(cases), 1, sharex=True, squeeze=False)[:, 0]
@@ -109,7 +110,7 @@ def fig9_figure(
     kalker_speeds_kmh: Sequence[float] | None = None,
 ) -> Figure:
     """Fig. 9: peak force (kN) vs speed; ``peaks[(case, flat, contact)]`` in N, one value per
-    speed (``kalker_speeds_kmh`` for the ``"kalker"`` entries)."""
+    speed of ``speeds_kmh`` (km/h; ``kalker_speeds_kmh`` for the ``"kalker"`` entries)."""
     speeds = np.asarray(speeds_kmh, dtype=float)
     cases = sorted({k[0] for k in peaks})
     kinds = [k for k in ("fresh", "rounded") if any(p[1] == k for p in peaks)]
@@ -140,8 +141,9 @@ def fig10_figure(
     peaks: Mapping[tuple[str, str, str], np.ndarray],
     kalker_speeds_kmh: Sequence[float] | None = None,
 ) -> Figure:
-    """Fig. 10: relative error of the Hertz peak, eq. 11, vs speed, one panel per case; with
-    the in-loop Kalker runs, also the error against them (dotted)."""
+    """Fig. 10: relative error of the Hertz peak, eq. 11 (%), vs speed, one panel per case; with
+    the in-loop Kalker runs, also the error against them (dotted). Arguments as for
+    :func:`fig9_figure` (speeds in km/h, peaks in N)."""
     speeds = np.asarray(speeds_kmh, dtype=float)
     cases = sorted({k[0] for k in peaks})
     fig = Figure(figsize=(6.4, 2.8 * len(cases) + 0.6), layout="constrained")
@@ -180,7 +182,8 @@ def fig10_figure(
 def fig11_figure(
     results: Mapping[tuple[str, str, str], Any], speeds_kmh: Mapping[str, float]
 ) -> Figure:
-    """Fig. 11: ``{(case, flat, contact): result}``, Hertz vs table, panels case x flat."""
+    """Fig. 11: ``{(case, flat, contact): result}``, Hertz vs table, panels case x flat;
+    ``speeds_kmh[flat]`` the speed (km/h) of each flat's runs, for the titles."""
     cases = sorted({k[0] for k in results})
     kinds = [k for k in ("fresh", "rounded") if any(r[1] == k for r in results)]
     fig = Figure(figsize=(7.6, 2.9 * len(cases) + 0.6), layout="constrained")
@@ -229,7 +232,9 @@ def peak_figure(rows: Sequence[Mapping[str, Any]], title: str = "Peak contact fo
 def write_histories_csv(
     path: str | Path, items: Sequence[tuple[tuple[str, str, str, float], Any]]
 ) -> None:
-    """Long-format CSV of force histories: one row per (run, time sample)."""
+    """Long-format CSV of force histories: one row per (run, time sample), for ``items`` of
+    ``((case, flat, contact, speed_kmh), result)``; the unit is in each column's name (time in
+    s and ms, flat position in mm, forces in kN)."""
     import csv
 
     from ._files import atomic_open

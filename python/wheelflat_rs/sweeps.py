@@ -36,7 +36,13 @@ __all__ = ["SweepTable", "sweep", "distributed_sweep", "SampledFlat"]
 
 
 class SweepTable:
-    """Rows of a sweep (one per run: its parameters and outputs), with column access and CSV."""
+    """Rows of a sweep (one per run: its parameters and outputs), with column access and CSV.
+
+    Columns: ``track``, ``contact``, the ``vary`` parameters, ``speed_kmh`` (km/h), ``speed``
+    (m/s), ``peak_force`` (N) and ``peak_time`` (s) of the flat wheel, its ``static_force`` and
+    ``min_force`` (N), ``lost_contact`` (bool) and ``lost_contact_duration`` (s),
+    ``rhs_evaluations`` of the integrator and ``wall_time`` (s) of the run.
+    """
 
     def __init__(self, rows: list[dict[str, Any]]):
         self.rows = rows
@@ -104,10 +110,10 @@ def sweep(
     store: str | os.PathLike[str] | None = None,
     **kwargs: Any,
 ) -> SweepTable:
-    """Runs :func:`simulate` over ``speeds_kmh`` (x every ``contact`` given, x every combination
-    of the keyword values in ``vary``) on a thread pool (each run releases the GIL), with a
-    progress bar on a terminal. Other keywords go to every run. Returns one row per run, in the
-    order of the arguments, whatever the number of workers.
+    """Runs :func:`simulate` over ``speeds_kmh`` (km/h) (x every ``contact`` given, x every
+    combination of the keyword values in ``vary``) on a thread pool (each run releases the GIL),
+    with a progress bar on a terminal. Other keywords go to every run. Returns one row per run
+    (a :class:`SweepTable`), in the order of the arguments, whatever the number of workers.
 
     With ``scheduler`` (``"threads"``, ``"processes"``, a ``dask.distributed.Client`` or a
     scheduler address ``"tcp://host:8786"``) or ``store`` (a directory: results written as they
@@ -299,7 +305,8 @@ def distributed_sweep(
     rows, as a DataFrame.
 
     The rows are in the order of the local sweep (contact slowest, then ``vary``, speed
-    fastest), with the local sweep's columns plus ``run_id`` and ``run_index``. The track,
+    fastest; ``speeds_kmh`` in km/h), with the local sweep's columns (units as in
+    :class:`SweepTable`) plus ``run_id`` and ``run_index``. The track,
     vehicle, flat and keywords (a contact ``table=`` among them) are sent to each worker once.
     A flat of :mod:`wheelflat_rs.geometry` (a compiled object, not picklable) is rebuilt on each
     worker from its parameters; any other flat that cannot be pickled is sent as its
