@@ -249,19 +249,8 @@ def _add_sim(p: argparse.ArgumentParser) -> None:
     )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``wheelflat`` argument parser (every option documented with its unit)."""
-    top = _Parser(
-        prog="wheelflat",
-        description="Wheel-flat impact forces with Hertzian and non-Hertzian (Kalker) contact "
-        "(Baeza et al., Nonlinear Dynamics 45, 2006). Start with 'wheelflat reproduce'.",
-        formatter_class=_Fmt,
-    )
-    from . import __version__
-
-    top.add_argument("--version", action="version", version=f"wheelflat_rs {__version__}")
-    sub = top.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-
+def _add_reproduce(sub: Any) -> None:
+    """The ``reproduce`` subcommand: the paper's study end to end."""
     p = sub.add_parser(
         "reproduce",
         help="reproduce the paper's Sections 5 and 6: figures, data and a report",
@@ -313,6 +302,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
     p.set_defaults(func=cmd_reproduce)
 
+
+def _add_table(sub: Any) -> None:
+    """The ``table`` subcommand: one non-Hertzian contact table."""
     p = sub.add_parser(
         "table",
         help="compute a non-Hertzian contact table (approach vs force and flat position)",
@@ -334,6 +326,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_table)
 
+
+def _add_simulate(sub: Any) -> None:
+    """The ``simulate`` subcommand: one run through a flat."""
     p = sub.add_parser(
         "simulate",
         help="one run of the vehicle-track model through a flat",
@@ -356,6 +351,40 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", default=None, metavar="FILE.png", help="plot the contact force")
     p.set_defaults(func=cmd_simulate)
 
+
+def _add_study_options(p: argparse.ArgumentParser) -> None:
+    """The options of ``sweep --study``."""
+    p.add_argument(
+        "--study",
+        default=None,
+        metavar="FILE.toml",
+        help="run the study described in this TOML file instead (see docs/distributed.md)",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDR",
+        help="with --study: 'threads' (default), 'processes' or a Dask scheduler address "
+        "such as tcp://host:8786",
+    )
+    p.add_argument(
+        "--csv",
+        default=None,
+        metavar="FILE.csv",
+        help="with --study: also write all result rows as CSV",
+    )
+    p.add_argument(
+        "--allow-code",
+        action="store_true",
+        help="with --study: let the study's flat.type = 'module:Class' and table.builder = "
+        "'module:function' name code outside wheelflat_rs. This is code execution: the named "
+        "module is imported and the object called with the study's arguments (here and on every "
+        "worker), so use it only for a study file you trust. Without it such a study is refused",
+    )
+
+
+def _add_sweep(sub: Any) -> None:
+    """The ``sweep`` subcommand: a speed sweep, or a study file."""
     p = sub.add_parser(
         "sweep",
         help="peak contact force over speeds (or a study file, locally or on Dask)",
@@ -377,42 +406,19 @@ def build_parser() -> argparse.ArgumentParser:
         "--jobs", type=int, default=None, metavar="N", help="parallel runs (default: CPUs)"
     )
     p.add_argument(
-        "--study",
-        default=None,
-        metavar="FILE.toml",
-        help="run the study described in this TOML file instead (see docs/distributed.md)",
-    )
-    p.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDR",
-        help="with --study: 'threads' (default), 'processes' or a Dask scheduler address "
-        "such as tcp://host:8786",
-    )
-    p.add_argument(
         "--out",
         default=None,
         metavar="PATH",
         help="speed sweep: CSV file of the rows (peak force in N); with --study: directory of "
         "the resumable Parquet store",
     )
-    p.add_argument(
-        "--csv",
-        default=None,
-        metavar="FILE.csv",
-        help="with --study: also write all result rows as CSV",
-    )
-    p.add_argument(
-        "--allow-code",
-        action="store_true",
-        help="with --study: let the study's flat.type = 'module:Class' and table.builder = "
-        "'module:function' name code outside wheelflat_rs. This is code execution: the named "
-        "module is imported and the object called with the study's arguments (here and on every "
-        "worker), so use it only for a study file you trust. Without it such a study is refused",
-    )
+    _add_study_options(p)
     p.add_argument("--plot", default=None, metavar="FILE.png", help="plot peak force vs speed")
     p.set_defaults(func=cmd_sweep)
 
+
+def _add_params(sub: Any) -> None:
+    """The ``params`` subcommand: a built-in track case file."""
     p = sub.add_parser(
         "params",
         help="write a built-in track case file (TOML) to stdout, as a template to edit",
@@ -423,6 +429,25 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("which", choices=["case-a", "case-b"], help="which case file")
     p.set_defaults(func=cmd_params)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``wheelflat`` argument parser (every option documented with its unit)."""
+    top = _Parser(
+        prog="wheelflat",
+        description="Wheel-flat impact forces with Hertzian and non-Hertzian (Kalker) contact "
+        "(Baeza et al., Nonlinear Dynamics 45, 2006). Start with 'wheelflat reproduce'.",
+        formatter_class=_Fmt,
+    )
+    from . import __version__
+
+    top.add_argument("--version", action="version", version=f"wheelflat_rs {__version__}")
+    sub = top.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    _add_reproduce(sub)
+    _add_table(sub)
+    _add_simulate(sub)
+    _add_sweep(sub)
+    _add_params(sub)
     return top
 
 

@@ -660,25 +660,35 @@ def _json_default(o: Any) -> Any:
 
 
 def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) -> None:
-    from . import plotting, plotting_dynamics
-    from .contact import hertz as hertz_solution
-    from .dynamics import Vehicle, simulate
-
-    cfg, res = st.cfg, st.res
-    summary = st.summary
-    summary["settings"] = {
-        **res,
-        "quick": cfg.quick,
+    """Every step of the study in turn, each writing its figures and data and filling the
+    summary; the steps are those of the progress output and the report's timings."""
+    st.summary["settings"] = {
+        **st.res,
+        "quick": st.cfg.quick,
         "kalker": use_kalker,
         "kalker_available": have_kalker,
-        "flat_length": cfg.flat_length,
-        "wheel_radius": cfg.wheel_radius,
-        "rail_radius": cfg.rail_radius,
+        "flat_length": st.cfg.flat_length,
+        "wheel_radius": st.cfg.wheel_radius,
+        "rail_radius": st.cfg.rail_radius,
         "version": _core.__version__,
     }
-    progress = cfg.progress
+    flats = _step_geometry(st)
+    tables = _step_tables(st, flats, out)
+    _step_contact_figures(st, tables)
+    runner = _Runner.build(st, flats, tables)
+    _step_histories(st, runner)
+    sweep = _step_speed_sweep(st, runner)
+    if use_kalker and sweep.kalker_speeds.size:
+        _step_kalker_sweep(st, runner, sweep)
+    _step_sweep_figures(st, sweep, tables, use_kalker)
+    st.summary["checks"] = checks(st.summary)
 
-    # -- geometry ---------------------------------------------------------------------------
+
+def _step_geometry(st: _State) -> dict[str, Any]:
+    """Fig. 2: the three flats' irregularities."""
+    from . import plotting
+
+    cfg, summary = st.cfg, st.summary
     with st.step("geometry (Fig. 2)") as h:
         flats = make_flats(cfg.flat_length, cfg.wheel_radius, cfg.rail_radius)
         fig = plotting.irregularity_figure(
@@ -704,13 +714,20 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
             k: {"depth_mm": f.depth * 1e3, "length_mm": f.length * 1e3} for k, f in flats.items()
         }
         h["detail"] = "3 flats"
+    return flats
 
-    # -- contact tables ---------------------------------------------------------------------
+
+def _table_caches(cache_dir: Path | None, out: Path) -> list[Path]:
+    """Where the contact tables are looked up, in order: the shared cache, then the tables of
+    the previous output in ``out``."""
+    return [*([Path(cache_dir)] if cache_dir is not None else []), out / "tables"]
+
+
+def _step_tables(st: _State, flats: dict[str, Any], out: Path) -> dict[str, Any]:
+    """The three contact tables: reused from a cache or computed (Kalker's normal problem)."""
+    cfg, res = st.cfg, st.res
     with st.step("contact tables (Kalker, 3 flats)") as h:
-        caches: list[Path] = []
-        if cfg.cache_dir is not None:
-            caches.append(Path(cfg.cache_dir))
-        caches.append(out / "tables")
+        caches = _table_caches(cfg.cache_dir, out)
         tables: dict[str, Any] = {}
         reused: list[bool] = []
         names: list[str] = []
@@ -723,7 +740,7 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
                 res["grid"],
                 cache_dirs=caches,
                 store_dir=st.root / "tables",
-                progress=progress,
+                progress=cfg.progress,
                 # keep the shared cache filled too
                 fill_dirs=[Path(cfg.cache_dir)] if cfg.cache_dir is not None else [],
                 log=lambda msg: st.log(f"  {msg}"),
@@ -736,13 +753,20 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
                 f"{'reused ' + name if was_reused else 'computed'} "
                 f"({time.perf_counter() - t0:.1f} s)"
             )
-        summary["tables"] = {
+        st.summary["tables"] = {
             k: {"file": f"tables/{n}", "reused": r}
             for k, n, r in zip(tables, names, reused, strict=True)
         }
         h["detail"] = f"{sum(reused)} reused, {len(reused) - sum(reused)} computed"
+    return tables
 
-    # -- Figs. 5, 6, 7 and the fit -----------------------------------------------------------
+
+def _step_contact_figures(st: _State, tables: dict[str, Any]) -> None:
+    """Figs. 5, 6, 7 and the eq. 10 fit, with the Hertz reference and the table findings."""
+    from . import plotting
+    from .contact import hertz as hertz_solution
+
+    cfg, summary = st.cfg, st.summary
     with st.step("contact figures (Figs. 5, 6, 7, fit)") as h:
         hz = hertz_solution(100e3, cfg.wheel_radius, cfg.rail_radius)
         fig = plotting.approach_position_figure(tables, 100e3)
@@ -805,25 +829,63 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
         summary["table_findings"] = table_findings(tables, hz.approach)
         h["detail"] = "5 figures"
 
-    # -- simulations ------------------------------------------------------------------------
-    tracks = make_tracks()
-    vehicle = Vehicle.default()
-    summary["tracks"] = {c: t.to_toml() for c, t in tracks.items()}
-    summary["vehicle"] = vehicle.to_dict()
-    summary["flat_rail_position"] = {c: t.default_flat_position() for c, t in tracks.items()}
-    for t in tracks.values():
-        t.model()  # build the modes once, before the threads
-    workers = res["jobs"]
 
-    def run(case: str, kind: str, contact: str, v: float):
+@dataclass
+class _Runner:
+    """One simulation of the study: ``runner(case, flat kind, contact, speed in km/h)``."""
+
+    tracks: dict[str, Any]
+    vehicle: Any
+    flats: dict[str, Any]
+    tables: dict[str, Any]
+    workers: int
+    progress: bool | None
+
+    @classmethod
+    def build(cls, st: _State, flats: dict[str, Any], tables: dict[str, Any]) -> _Runner:
+        """The tracks (modes built once, before the threads) and vehicle, recorded in the
+        summary."""
+        from .dynamics import Vehicle
+
+        tracks = make_tracks()
+        vehicle = Vehicle.default()
+        st.summary["tracks"] = {c: t.to_toml() for c, t in tracks.items()}
+        st.summary["vehicle"] = vehicle.to_dict()
+        st.summary["flat_rail_position"] = {c: t.default_flat_position() for c, t in tracks.items()}
+        for t in tracks.values():
+            t.model()
+        return cls(tracks, vehicle, flats, tables, st.res["jobs"], st.cfg.progress)
+
+    def __call__(self, case: str, kind: str, contact: str, v: float):
+        from .dynamics import simulate
+
         t0 = time.perf_counter()
         kw: dict[str, Any] = {}
         if contact == "table":
-            kw["table"] = tables[kind]
-        r = simulate(tracks[case], vehicle, flats[kind], speed_kmh=v, contact=contact, **kw)
+            kw["table"] = self.tables[kind]
+        r = simulate(
+            self.tracks[case], self.vehicle, self.flats[kind], speed_kmh=v, contact=contact, **kw
+        )
         r.wall_time = time.perf_counter() - t0  # type: ignore[attr-defined]
         return r
 
+    def or_error(self, case: str, kind: str, contact: str, v: float):
+        """The run, or its error: a failed in-loop solve loses one point of the third curve,
+        not the study."""
+        try:
+            return self(case, kind, contact, v)
+        except _core.WheelflatError as e:
+            return e
+
+    def parallel(self, jobs: list[tuple[Any, ...]], desc: str, fn=None) -> list[Any]:
+        return _run_parallel(jobs, fn or self, self.workers, desc, self.progress)
+
+
+def _step_histories(st: _State, runner: _Runner) -> None:
+    """Figs. 8 and 11: force histories, and how Hertz and the table agree away from the impact."""
+    from . import plotting_dynamics
+
+    summary = st.summary
     with st.step("simulations: force histories (Figs. 8, 11)") as h:
         jobs = [(c, k, "table", FIG8_SPEED_KMH) for c in CASES for k in FLAT_KINDS]
         jobs += [
@@ -832,7 +894,7 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
             for k, v in FIG11_SPEEDS_KMH.items()
             for m in ("hertz", "table")
         ]
-        results = _run_parallel(jobs, run, workers, "histories", progress)
+        results = runner.parallel(jobs, "histories")
         hist = dict(zip(jobs, results, strict=True))
         fig8 = {(c, k): hist[(c, k, "table", FIG8_SPEED_KMH)] for c in CASES for k in FLAT_KINDS}
         fig11 = {
@@ -865,7 +927,7 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
                         rh.flat_position,
                         rh.force,
                         rt.force,
-                        flats[k].length,
+                        runner.flats[k].length,
                         float(rh.static_force[rh.settings["flat_wheel"]]),
                     ),
                     "peak_hertz_kN": rh.peak_force / 1e3,
@@ -878,50 +940,68 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
         }
         h["detail"] = f"{len(jobs)} runs"
 
-    speeds = np.asarray(res["speeds_kmh"])
+
+@dataclass
+class _Sweep:
+    """Peak force, loss of contact and flat position at the peak per (case, flat, contact)
+    curve, over ``speeds`` (``kalker_speeds`` for the Kalker curves)."""
+
+    speeds: np.ndarray
+    kalker_speeds: np.ndarray
+    peaks: dict[tuple[str, str, str], Any] = field(default_factory=dict)
+    lost: dict[tuple[str, str, str], Any] = field(default_factory=dict)
+    s_peak: dict[tuple[str, str, str], Any] = field(default_factory=dict)
+
+    def collect(self, jobs, results) -> None:
+        _collect(jobs, results, self.peaks, self.lost, self.s_peak)
+
+
+def _step_speed_sweep(st: _State, runner: _Runner) -> _Sweep:
+    """The Hertz and table runs of Figs. 9 and 10 at every speed."""
+    sweep = _Sweep(np.asarray(st.res["speeds_kmh"]), np.asarray(st.res["kalker_speeds_kmh"]))
     with st.step("simulations: peak force vs speed (Figs. 9, 10)") as h:
         jobs = [
             (c, k, m, float(v))
             for c in CASES
             for k in ("fresh", "rounded")
             for m in ("hertz", "table")
-            for v in speeds
+            for v in sweep.speeds
         ]
-        results = _run_parallel(jobs, run, workers, "speed sweep", progress)
-        peaks: dict[tuple[str, str, str], Any] = {}
-        lost: dict[tuple[str, str, str], Any] = {}
-        s_peak: dict[tuple[str, str, str], Any] = {}
-        _collect(jobs, results, peaks, lost, s_peak)
-        summary["sim_wall_time_median_s"] = float(np.median([r.wall_time for r in results]))
+        results = runner.parallel(jobs, "speed sweep")
+        sweep.collect(jobs, results)
+        st.summary["sim_wall_time_median_s"] = float(np.median([r.wall_time for r in results]))
         h["detail"] = f"{len(jobs)} runs"
+    return sweep
 
-    kalker_speeds = np.asarray(res["kalker_speeds_kmh"])
-    if use_kalker and kalker_speeds.size:
-        with st.step("simulations: in-loop Kalker contact (Figs. 9, 10)") as h:
-            jobs = [
-                (c, k, "kalker", float(v))
-                for c in CASES
-                for k in ("fresh", "rounded")
-                for v in kalker_speeds
-            ]
 
-            def run_or_fail(case: str, kind: str, contact: str, v: float):
-                # a failed in-loop solve loses one point of the third curve, not the study
-                try:
-                    return run(case, kind, contact, v)
-                except _core.WheelflatError as e:
-                    return e
+def _step_kalker_sweep(st: _State, runner: _Runner, sweep: _Sweep) -> None:
+    """The in-loop Kalker runs of Figs. 9 and 10 (a third curve, at ``kalker_speeds``)."""
+    with st.step("simulations: in-loop Kalker contact (Figs. 9, 10)") as h:
+        jobs = [
+            (c, k, "kalker", float(v))
+            for c in CASES
+            for k in ("fresh", "rounded")
+            for v in sweep.kalker_speeds
+        ]
+        results = runner.parallel(jobs, "kalker sweep", runner.or_error)
+        failures = [
+            {"case": c, "flat": k, "speed_kmh": v, "error": _one_line(r)}
+            for (c, k, _m, v), r in zip(jobs, results, strict=True)
+            if isinstance(r, Exception)
+        ]
+        sweep.collect(jobs, results)
+        st.summary["kalker_failures"] = failures
+        h["detail"] = f"{len(jobs)} runs" + (f", {len(failures)} failed" if failures else "")
 
-            results = _run_parallel(jobs, run_or_fail, workers, "kalker sweep", progress)
-            failures = [
-                {"case": c, "flat": k, "speed_kmh": v, "error": _one_line(r)}
-                for (c, k, _m, v), r in zip(jobs, results, strict=True)
-                if isinstance(r, Exception)
-            ]
-            _collect(jobs, results, peaks, lost, s_peak)
-            summary["kalker_failures"] = failures
-            h["detail"] = f"{len(jobs)} runs" + (f", {len(failures)} failed" if failures else "")
 
+def _step_sweep_figures(
+    st: _State, sweep: _Sweep, tables: dict[str, Any], use_kalker: bool
+) -> None:
+    """Figs. 9 and 10, their data, and the sweep's findings."""
+    from . import plotting_dynamics
+
+    summary = st.summary
+    speeds, kalker_speeds, peaks = sweep.speeds, sweep.kalker_speeds, sweep.peaks
     with st.step("sweep figures (Figs. 9, 10)") as h:
         _save(
             plotting_dynamics.fig9_figure(speeds, peaks, kalker_speeds if use_kalker else None),
@@ -931,83 +1011,97 @@ def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) ->
             plotting_dynamics.fig10_figure(speeds, peaks, kalker_speeds if use_kalker else None),
             st.fig / "fig10_relative_error.png",
         )
-        rows = []
-        for (c, k, m), v in peaks.items():
-            sp = kalker_speeds if m == "kalker" else speeds
-            ls = lost[(c, k, m)]
-            sk = s_peak[(c, k, m)]
-            for i, (sv, pv) in enumerate(zip(sp, v, strict=True)):
-                rows.append((c, k, m, sv, pv / 1e3, ls[i] * 1e3, sk[i] * 1e3))
-        write_csv(
-            st.data / "fig09_peak_force.csv",
-            [
-                "case",
-                "flat",
-                "contact",
-                "speed_kmh",
-                "peak_force_kN",
-                "lost_contact_ms",
-                "flat_position_at_peak_mm",
-            ],
-            rows,
-        )
-        rows = []
-        for c in CASES:
-            for k in ("fresh", "rounded"):
-                eps = relative_error(peaks[(c, k, "hertz")], peaks[(c, k, "table")])
-                kal = peaks.get((c, k, "kalker"))
-                for i, v in enumerate(speeds):
-                    row = [
-                        c,
-                        k,
-                        v,
-                        peaks[(c, k, "hertz")][i] / 1e3,
-                        peaks[(c, k, "table")][i] / 1e3,
-                        eps[i],
-                    ]
-                    if kal is not None:
-                        j = np.nonzero(np.isclose(kalker_speeds, v))[0]
-                        if j.size:
-                            fk = kal[j[0]]
-                            row += [
-                                fk / 1e3,
-                                float(relative_error(peaks[(c, k, "hertz")][i], fk)),
-                                float(relative_error(peaks[(c, k, "table")][i], fk)),
-                            ]
-                        else:
-                            row += ["", "", ""]
-                    rows.append(row)
-        header = ["case", "flat", "speed_kmh", "peak_hertz_kN", "peak_table_kN", "error_pct"]
+        _write_fig09_csv(st.data / "fig09_peak_force.csv", sweep)
+        _write_fig10_csv(st.data / "fig10_relative_error.csv", sweep, use_kalker)
+        summary["sweep_findings"] = sweep_findings(peaks, speeds, sweep.s_peak, tables)
         if use_kalker:
-            header += ["peak_kalker_kN", "error_hertz_vs_kalker_pct", "error_table_vs_kalker_pct"]
-        write_csv(st.data / "fig10_relative_error.csv", header, rows)
-        summary["sweep_findings"] = sweep_findings(peaks, speeds, s_peak, tables)
-        if use_kalker:
-            kd = {}
-            for c in CASES:
-                for k in ("fresh", "rounded"):
-                    kal = peaks.get((c, k, "kalker"))
-                    if kal is None:
-                        continue
-                    idx = [int(np.argmin(np.abs(speeds - v))) for v in kalker_speeds]
-                    e = relative_error(peaks[(c, k, "table")][idx], kal)
-                    eh = relative_error(peaks[(c, k, "hertz")][idx], kal)
-                    ok = np.isfinite(e)
-                    if not np.any(ok):
-                        continue
-                    i = int(np.nanargmax(np.abs(e)))
-                    j = int(np.nanargmax(np.abs(eh)))
-                    kd[f"{k}/{c}"] = {
-                        "max_abs_table_vs_kalker_pct": float(e[i]),
-                        "speed_kmh": float(kalker_speeds[i]),
-                        "max_abs_hertz_vs_kalker_pct": float(eh[j]),
-                        "speed_hertz_kmh": float(kalker_speeds[j]),
-                        "runs": int(np.sum(ok)),
-                    }
-            summary["kalker_findings"] = kd
+            summary["kalker_findings"] = _kalker_findings(sweep)
         summary["peaks_kN"] = {f"{k}/{c}/{m}": (v / 1e3).tolist() for (c, k, m), v in peaks.items()}
         h["detail"] = "2 figures"
-    summary["checks"] = checks(summary)
+
+
+def _write_fig09_csv(path: Path, sweep: _Sweep) -> None:
+    rows = []
+    for (c, k, m), v in sweep.peaks.items():
+        sp = sweep.kalker_speeds if m == "kalker" else sweep.speeds
+        ls = sweep.lost[(c, k, m)]
+        sk = sweep.s_peak[(c, k, m)]
+        for i, (sv, pv) in enumerate(zip(sp, v, strict=True)):
+            rows.append((c, k, m, sv, pv / 1e3, ls[i] * 1e3, sk[i] * 1e3))
+    write_csv(
+        path,
+        [
+            "case",
+            "flat",
+            "contact",
+            "speed_kmh",
+            "peak_force_kN",
+            "lost_contact_ms",
+            "flat_position_at_peak_mm",
+        ],
+        rows,
+    )
+
+
+def _write_fig10_csv(path: Path, sweep: _Sweep, use_kalker: bool) -> None:
+    speeds, kalker_speeds, peaks = sweep.speeds, sweep.kalker_speeds, sweep.peaks
+    rows = []
+    for c in CASES:
+        for k in ("fresh", "rounded"):
+            eps = relative_error(peaks[(c, k, "hertz")], peaks[(c, k, "table")])
+            kal = peaks.get((c, k, "kalker"))
+            for i, v in enumerate(speeds):
+                row = [
+                    c,
+                    k,
+                    v,
+                    peaks[(c, k, "hertz")][i] / 1e3,
+                    peaks[(c, k, "table")][i] / 1e3,
+                    eps[i],
+                ]
+                if kal is not None:
+                    j = np.nonzero(np.isclose(kalker_speeds, v))[0]
+                    if j.size:
+                        fk = kal[j[0]]
+                        row += [
+                            fk / 1e3,
+                            float(relative_error(peaks[(c, k, "hertz")][i], fk)),
+                            float(relative_error(peaks[(c, k, "table")][i], fk)),
+                        ]
+                    else:
+                        row += ["", "", ""]
+                rows.append(row)
+    header = ["case", "flat", "speed_kmh", "peak_hertz_kN", "peak_table_kN", "error_pct"]
+    if use_kalker:
+        header += ["peak_kalker_kN", "error_hertz_vs_kalker_pct", "error_table_vs_kalker_pct"]
+    write_csv(path, header, rows)
+
+
+def _kalker_findings(sweep: _Sweep) -> dict[str, Any]:
+    """Largest differences of the table and Hertz peaks from the in-loop Kalker ones."""
+    speeds, kalker_speeds, peaks = sweep.speeds, sweep.kalker_speeds, sweep.peaks
+    kd = {}
+    for c in CASES:
+        for k in ("fresh", "rounded"):
+            kal = peaks.get((c, k, "kalker"))
+            if kal is None:
+                continue
+            idx = [int(np.argmin(np.abs(speeds - v))) for v in kalker_speeds]
+            e = relative_error(peaks[(c, k, "table")][idx], kal)
+            eh = relative_error(peaks[(c, k, "hertz")][idx], kal)
+            ok = np.isfinite(e)
+            if not np.any(ok):
+                continue
+            i = int(np.nanargmax(np.abs(e)))
+            j = int(np.nanargmax(np.abs(eh)))
+            kd[f"{k}/{c}"] = {
+                "max_abs_table_vs_kalker_pct": float(e[i]),
+                "speed_kmh": float(kalker_speeds[i]),
+                "max_abs_hertz_vs_kalker_pct": float(eh[j]),
+                "speed_hertz_kmh": float(kalker_speeds[j]),
+                "runs": int(np.sum(ok)),
+            }
+    return kd
 
 
 def _one_line(e: BaseException) -> str:
