@@ -24,7 +24,8 @@ def combined_modulus(e1: float, nu1: float, e2: float, nu2: float) -> float: ...
 def hertz(
     force: float, curvature_x: float, curvature_y: float, e_star: float
 ) -> tuple[float, float, float, float, float, float]:
-    """(a, b, approach, p0, stiffness_constant, eccentricity)."""
+    """(a, b, approach) in m, p0 in Pa, stiffness_constant in N/m^1.5, eccentricity; for
+    ``force`` (N), gap curvatures (1/m) and ``e_star`` (Pa)."""
 
 def influence_matrix(
     nx: int, ny: int, dx: float, dy: float, e_star: float

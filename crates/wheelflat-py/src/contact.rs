@@ -113,13 +113,16 @@ fn solution_dict<'py>(
     Ok(d)
 }
 
-/// Combined modulus E* (Pa) of two bodies.
+/// Combined modulus E* (Pa) of two bodies of moduli `e1`, `e2` (Pa) and Poisson's ratios `nu1`,
+/// `nu2`.
 #[pyfunction]
 fn combined_modulus(e1: f64, nu1: f64, e2: f64, nu2: f64) -> PyResult<f64> {
     py_result(contact::combined_modulus(e1, nu1, e2, nu2))
 }
 
-/// Hertz solution: (a, b, approach, p0, stiffness_constant, eccentricity).
+/// Hertz solution under `force` (N) for the gap curvatures `curvature_x`, `curvature_y` (1/m,
+/// the gap is `curvature_x x^2 + curvature_y y^2`) and `e_star` (Pa): (a, b, approach) in m, p0
+/// in Pa, stiffness_constant in N/m^1.5, eccentricity.
 #[pyfunction]
 fn hertz(
     force: f64,
@@ -138,7 +141,8 @@ fn hertz(
     ))
 }
 
-/// Dense influence matrix (nx*ny, nx*ny) in m/Pa.
+/// Dense influence matrix (nx*ny, nx*ny) in m/Pa of `nx` x `ny` elements of `dx` x `dy` (m) for
+/// `e_star` (Pa).
 #[pyfunction]
 fn influence_matrix<'py>(
     py: Python<'py>,
@@ -155,7 +159,10 @@ fn influence_matrix<'py>(
     Ok(arr.into_pyarray(py))
 }
 
-/// One normal contact solve; returns a dict of the solution fields.
+/// One normal contact solve of the gap `gap` (m, (nx, ny)) on elements `dx` x `dy` (m) for
+/// `e_star` (Pa), under `force` (N) or at `approach` (m), warm-started from `initial_pressure`
+/// (Pa); returns a dict of the solution fields: approach (m), force (N), pressure (Pa),
+/// contact_mask, contact_area (m^2), iterations, the relative residuals, method.
 #[pyfunction]
 #[pyo3(signature = (gap, dx, dy, e_star, force=None, approach=None, method="auto", tol=1e-10, max_iter=2000, initial_pressure=None))]
 #[allow(clippy::too_many_arguments)]
@@ -202,7 +209,9 @@ fn solve_normal<'py>(
     solution_dict(py, sol, nx, ny)
 }
 
-/// Many independent solves in parallel. Returns, per problem, a solution dict or the exception.
+/// Many independent solves in parallel, in the units of `solve_normal` (gaps in m, spacings
+/// `dxs`, `dys` in m, `forces` in N or `approaches` in m, `e_star` in Pa). Returns, per problem,
+/// a solution dict or the exception.
 #[pyfunction]
 #[pyo3(signature = (gaps, dxs, dys, e_star, forces=None, approaches=None, method="auto", tol=1e-10, max_iter=2000, initial_pressures=None))]
 #[allow(clippy::too_many_arguments)]

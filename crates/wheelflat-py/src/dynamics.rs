@@ -340,7 +340,8 @@ impl DynTrackModel {
         Ok(d)
     }
 
-    /// Receptance (m/N) at `x`: returns (real, imag) arrays.
+    /// Receptance (m/N) at rail position `x` (m) for frequencies in Hz: returns (real, imag)
+    /// arrays.
     fn receptance<'py>(
         &self,
         py: Python<'py>,
@@ -383,7 +384,8 @@ fn dyn_vehicle_matrices(params: &Bound<'_, PyDict>) -> PyResult<Matrices> {
     ))
 }
 
-/// Hertz constant K_H (N/m^1.5) from the radii and the two materials.
+/// Hertz constant K_H (N/m^1.5) from the wheel and rail radii (m) and the two materials (moduli
+/// in Pa, Poisson's ratios).
 #[pyfunction]
 #[pyo3(signature = (wheel_radius, rail_radius, young, poisson, young_rail, poisson_rail))]
 fn dyn_hertz_constant(
@@ -457,7 +459,8 @@ fn run_inputs(
     Ok((veh, law, st, irr))
 }
 
-/// One run. `irregularity` is None or (s, r) arrays; returns a dict of outputs.
+/// One run. `irregularity` is None or (s, r) arrays (m), `wheel_radius` in m; returns a dict of
+/// outputs in SI units (times in s, forces in N, displacements and positions in m).
 #[pyfunction]
 #[pyo3(signature = (track, vehicle_params, contact, irregularity, wheel_radius, settings, flat_geometry=None))]
 #[allow(clippy::too_many_arguments)]

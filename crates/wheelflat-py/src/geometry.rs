@@ -139,13 +139,13 @@ impl FlatGeometry {
         Ok(out.into_pyarray(py))
     }
 
-    /// (r, x, eta) of the first contact point at flat position s.
+    /// (r, x, eta) (m) of the first contact point at flat position s (m).
     fn first_contact(&self, s: f64) -> PyResult<(f64, f64, f64)> {
         py_result(wheelflat_core::error::check_finite_slice("s", &[s]))?;
         Ok(self.inner.first_contact(s))
     }
 
-    /// Perimeter height z(xi) at the centre of the tread.
+    /// Perimeter height z(xi) (m) at the centre of the tread, for arc coordinates xi (m).
     fn profile<'py>(
         &self,
         py: Python<'py>,
@@ -168,7 +168,7 @@ impl FlatGeometry {
             .into_pyarray(py))
     }
 
-    /// Removed material Delta_eta(u).
+    /// Removed material Delta_eta(u) (m) at arc coordinates u (m) of the lateral section eta (m).
     fn removed<'py>(
         &self,
         py: Python<'py>,
@@ -199,13 +199,14 @@ impl FlatGeometry {
             .into_pyarray(py))
     }
 
-    /// Window (x_min, x_max, y_min, y_max) holding {h < approach} at flat position s.
+    /// Window (x_min, x_max, y_min, y_max) (m) holding {h < approach} at flat position s (m),
+    /// approach in m.
     fn contact_window(&self, s: f64, approach: f64) -> PyResult<(f64, f64, f64, f64)> {
         let w = py_result(self.inner.contact_window(s, approach))?;
         Ok((w.x_min, w.x_max, w.y_min, w.y_max))
     }
 
-    /// Gap on the nx x ny PCA spanning the window: (h (nx, ny), dx, dy, x0, y0).
+    /// Gap on the nx x ny PCA spanning the window (m): (h (nx, ny), dx, dy, x0, y0), all in m.
     #[allow(clippy::too_many_arguments)]
     #[allow(clippy::type_complexity)]
     fn gap<'py>(
@@ -280,7 +281,9 @@ fn row_error(e: Error, s: f64) -> PyErr {
     PyErr::from(crate::errors::CoreError(e))
 }
 
-/// The contact table: dict of (n_positions, n_forces) arrays.
+/// The contact table for `positions` (m) and `forces` (N) on `e_star` (Pa): dict of
+/// (n_positions, n_forces) arrays (approach in m, contact_area in m^2, peak_pressure in Pa, the
+/// PCA's pca_dx, pca_dy, pca_x0, pca_y0 in m, iterations, solves).
 #[pyfunction]
 #[pyo3(signature = (flat, positions, forces, nx, ny, e_star, tol, method, max_iter, margin))]
 #[allow(clippy::too_many_arguments)]
@@ -337,8 +340,9 @@ fn flat_contact_table<'py>(
     Ok(d)
 }
 
-/// One contact on a fitted PCA: dict with approach, force, contact_area, peak_pressure,
-/// pressure (nx, ny), gap (nx, ny), dx, dy, x0, y0, iterations, solves.
+/// One contact on a fitted PCA at flat position `s` (m) under `force` (N) or at `approach` (m),
+/// on `e_star` (Pa): dict with approach (m), force (N), contact_area (m^2), peak_pressure (Pa),
+/// pressure (Pa, (nx, ny)), gap (m, (nx, ny)), dx, dy, x0, y0 (m), iterations, solves.
 #[pyfunction]
 #[pyo3(signature = (flat, s, force, approach, nx, ny, e_star, tol, method, max_iter, margin))]
 #[allow(clippy::too_many_arguments)]
