@@ -67,6 +67,25 @@ def test_params_writes_the_builtin_case_file(which, file, capsys, tmp_path):
     assert Track.from_toml(p).to_dict() == builtin.to_dict()
 
 
+def test_a_track_name_with_newlines_quotes_and_backslashes_round_trips(capsys, tmp_path):
+    from wheelflat_rs.cli import make_track
+
+    rc, out, _ = run(capsys, "params", "case-a")
+    assert rc == 0
+    template = tmp_path / "template.toml"
+    template.write_text(out)
+    track = Track.from_toml(template)
+    track.name = 'my "new"\nline\\with\\backslashes\tand a tab'
+    track.description = 'two\nlines, a quote " and a backslash \\ at the end\\'
+    text = track.to_toml()
+    doc = tomllib.loads(text)  # valid TOML
+    assert doc["name"] == track.name and doc["description"] == track.description
+    p = tmp_path / "mytrack.toml"
+    p.write_text(text, encoding="utf-8")
+    back = make_track(str(p))  # what --case mytrack.toml reads
+    assert back == track
+
+
 def test_parse_quantity_units():
     assert parse_quantity("50", "speed", "km/h", "--speed") == pytest.approx(50 / 3.6)
     assert parse_quantity("13.9 m/s", "speed", "km/h", "--speed") == pytest.approx(13.9)

@@ -1,7 +1,7 @@
-"""A small terminal progress bar for long computations.
+"""Progress bars for long computations, drawn by tqdm (``tqdm.auto``: a widget in a notebook).
 
-Shown on stderr only when it is a terminal (or when forced), so logs and pipes stay clean. Use as a
-context manager and call ``update(n)`` as work completes.
+Shown on stderr only when it is a terminal or a notebook (or when forced), so logs and pipes stay
+clean. Use as a context manager and call ``update(n)`` as work completes.
 """
 
 from __future__ import annotations
@@ -10,11 +10,16 @@ import sys
 import time
 from typing import TextIO
 
+from tqdm.auto import tqdm as _tqdm
+
+# tqdm.auto draws the notebook widget inside Jupyter, whose stderr is no terminal
+_IN_NOTEBOOK = any(c.__module__ == "tqdm.notebook" for c in _tqdm.__mro__)
+
 
 class Progress:
     """Progress over ``total`` units of work, labelled ``desc``.
 
-    ``enabled=None`` shows the bar only when the stream is a terminal.
+    ``enabled=None`` shows the bar only when the stream is a terminal (or in a notebook).
     """
 
     def __init__(
@@ -30,47 +35,40 @@ class Progress:
         self.stream = stream if stream is not None else sys.stderr
         if enabled is None:
             isatty = getattr(self.stream, "isatty", None)
-            enabled = bool(isatty and isatty())
+            enabled = bool(isatty and isatty()) or _IN_NOTEBOOK
         self.enabled = enabled
-        self.done = 0
         self.min_interval = min_interval
+        self.done = 0
+        self._bar: _tqdm | None = None
         self._start = time.perf_counter()
-        self._last = 0.0
 
     def __enter__(self) -> Progress:
         self._start = time.perf_counter()
-        self._draw(force=True)
+        self._bar = _tqdm(
+            total=self.total,
+            desc=self.desc,
+            file=self.stream,
+            disable=not self.enabled,
+            mininterval=self.min_interval,
+            ascii=" #",
+            dynamic_ncols=True,
+            # "desc [#####     ] 3/10 00:04<00:06": the layout of the earlier bar
+            bar_format="{desc} [{bar}] {n_fmt}/{total_fmt} {elapsed}<{remaining}",
+        )
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:
-        self._draw(force=True)
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
+        if self._bar is not None:
+            self._bar.close()
 
     def update(self, n: int = 1) -> None:
         """Record ``n`` more units of work as done."""
-        self.done = min(self.done + n, self.total)
-        self._draw()
+        n = min(n, self.total - self.done)
+        self.done += n
+        if self._bar is not None:
+            self._bar.update(n)
 
     @property
     def elapsed(self) -> float:
         """Seconds since the start."""
         return time.perf_counter() - self._start
-
-    def _draw(self, force: bool = False) -> None:
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if not force and now - self._last < self.min_interval and self.done < self.total:
-            return
-        self._last = now
-        frac = self.done / self.total if self.total else 1.0
-        width = 30
-        filled = int(round(width * frac))
-        elapsed = now - self._start
-        eta = elapsed / frac - elapsed if frac > 0 else float("nan")
-        eta_s = f"{eta:5.1f}s left" if frac < 1 and frac > 0 else f"{elapsed:5.1f}s"
-        bar = "#" * filled + "-" * (width - filled)
-        self.stream.write(f"\r{self.desc} [{bar}] {self.done}/{self.total} {eta_s}")
-        self.stream.flush()

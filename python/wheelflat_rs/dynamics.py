@@ -29,7 +29,6 @@ A table given only for ``s >= 0`` is taken as symmetric and mirrored to ``s < 0`
 from __future__ import annotations
 
 import dataclasses
-import io
 import math
 import os
 import tomllib
@@ -39,6 +38,7 @@ from importlib import resources
 from typing import Any
 
 import numpy as np
+import tomli_w
 
 from . import _core
 
@@ -192,7 +192,8 @@ class Support:
 
 _SECTIONS = {"track", "rail", "sleeper", "railpad", "ballast"}
 _TOP = {"name", "description"}
-_TRACK_KEYS = {"n_bays", "sleeper_spacing", "gauge", "rail_max_frequency"}
+_TRACK_KEYS_ORDER = ("n_bays", "sleeper_spacing", "gauge", "rail_max_frequency")
+_TRACK_KEYS = set(_TRACK_KEYS_ORDER)
 
 
 @dataclass
@@ -297,23 +298,18 @@ class Track:
 
     def to_toml(self) -> str:
         """The track as a TOML document that :meth:`from_toml` reads back."""
-        out = io.StringIO()
-        out.write(f"name = {_toml_value(self.name)}\n")
-        out.write(f"description = {_toml_value(self.description)}\n\n[track]\n")
-        for k in ("n_bays", "sleeper_spacing", "gauge", "rail_max_frequency"):
-            out.write(f"{k} = {_toml_value(getattr(self, k))}\n")
-        for name, obj in (
-            ("rail", self.rail),
-            ("sleeper", self.sleeper),
-            ("railpad", self.railpad),
-            ("ballast", self.ballast),
-        ):
-            out.write(f"\n[{name}]\n")
-            for k, v in dataclasses.asdict(obj).items():
-                if v is None or (name == "railpad" and k == "n_points"):
-                    continue
-                out.write(f"{k} = {_toml_value(v)}\n")
-        return out.getvalue()
+        doc: dict[str, Any] = {
+            "name": str(self.name),
+            "description": str(self.description),
+            "track": {k: _toml_plain(getattr(self, k)) for k in _TRACK_KEYS_ORDER},
+        }
+        for name in ("rail", "sleeper", "railpad", "ballast"):
+            doc[name] = {
+                k: _toml_plain(v)
+                for k, v in dataclasses.asdict(getattr(self, name)).items()
+                if v is not None and not (name == "railpad" and k == "n_points")
+            }
+        return tomli_w.dumps(doc)
 
     # ---- the modal model ---------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
@@ -382,15 +378,15 @@ class Track:
 _MODEL_CACHE: dict[str, Any] = {}
 
 
-def _toml_value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        return repr(v)
-    s = str(v).replace("\\", "\\\\").replace('"', '\\"')
-    return f'"{s}"'
+def _toml_plain(v: Any) -> Any:
+    """A value as the TOML writer takes it (a NumPy scalar as the Python number it holds)."""
+    if isinstance(v, bool | str):
+        return v
+    if isinstance(v, int | np.integer):
+        return int(v)
+    if isinstance(v, float | np.floating):
+        return float(v)
+    return v
 
 
 @dataclass
