@@ -23,8 +23,7 @@ extensions = [
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
-# Not pages: the mutation script's list of files, the rendered figures' folder.
-exclude_patterns = ["_build", "mutation-subset.txt", "figures/*.md"]
+exclude_patterns = ["_build"]
 
 myst_heading_anchors = 3
 myst_enable_extensions = ["dollarmath"]
