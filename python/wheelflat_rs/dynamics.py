@@ -442,7 +442,7 @@ class Vehicle:
         """A user vehicle from the matrices of eq. 4 (validated by the core): ``mass`` (kg, or
         kg m^2 for rotations), ``damping`` (N s/m), ``stiffness`` (N/m), both n x n in the same
         DOF units, ``force`` (N, n, constant, gravity included, down positive) and ``wheel_map``
-        (2 x n, 1)."""
+        (2 x n: wheel displacement per unit DOF; m/rad for a rotation)."""
         m = {
             "mass": np.asarray(mass, dtype=float).tolist(),
             "damping": np.asarray(damping, dtype=float).tolist(),
