@@ -174,7 +174,7 @@ def _key_numbers(summary: dict[str, Any]) -> list[str]:
     hz = summary["hertz"]
     lines += [
         "",
-        f"Hertz, round wheel at 100 kN: approach {hz['approach_100kN_um']:.2f} um, semi-axes "
+        f"Hertz, round wheel at 100 kN: approach {hz['approach_100kN_um']:.2f} µm, semi-axes "
         f"a = {hz['a_mm']:.3f} mm (rolling) and b = {hz['b_mm']:.3f} mm, p0 = "
         f"{hz['p0_MPa']:.0f} MPa, K_H = {hz['stiffness_constant']:.4g} N/m^1.5.",
         "",
@@ -320,7 +320,7 @@ def _parameters(summary: dict[str, Any]) -> list[str]:
         "",
         "From the paper (fixed by its text): wheel diameter 1000 mm; UIC60 rail with its head a "
         "cylinder of transverse radius 300 mm; GV40 tread as a 1:40 cone; fresh flat Lo = "
-        f"{flats['fresh']['length_mm']:.1f} mm, depth {flats['fresh']['depth_mm'] * 1e3:.0f} um; "
+        f"{flats['fresh']['length_mm']:.1f} mm, depth {flats['fresh']['depth_mm'] * 1e3:.0f} µm; "
         f"rounded flat (eq. 7, taken literally) L = {flats['rounded']['length_mm']:.1f} mm of the "
         "same depth; intermediate flat the mean of the two; contact grid "
         f"{st['grid'][0]} x {st['grid'][1]} fitted to the contact area; Fig. 5 at 100 kN; the "
