@@ -48,6 +48,12 @@ pub enum Error {
         /// What went wrong.
         detail: String,
     },
+    /// Parallel work stopped on request ([`crate::cancel::Cancel`]) before it was done.
+    #[error("{work} interrupted")]
+    Interrupted {
+        /// The work that stopped.
+        work: String,
+    },
 }
 
 impl Error {

@@ -14,6 +14,7 @@
 //!
 //! Everything a caller can get wrong is reported as an [`Error`]; nothing here panics on user input.
 
+pub mod cancel;
 pub mod contact;
 pub mod error;
 pub mod geometry;

@@ -12,7 +12,7 @@ use wheelflat_core::contact::{
     self, BatchProblem, Grid, Load, Method, NormalSolution, NormalSolver, SolveOptions,
 };
 
-use crate::errors::{py_result, without_gil, CoreError};
+use crate::errors::{interruptible, py_result, without_gil, CoreError};
 
 /// Solvers of recent grids, so that repeated single solves on one grid build the kernel once.
 /// A solver is taken out while it is used (threads never share one) and put back afterwards;
@@ -293,7 +293,9 @@ fn solve_normal_batch<'py>(
             initial_pressure,
         });
     }
-    let results = without_gil(py, || contact::solve_normal_batch(&problems, e_star, &opts));
+    let results = interruptible(py, |cancel| {
+        contact::solve_normal_batch_cancellable(&problems, e_star, &opts, cancel)
+    })?;
     results
         .into_iter()
         .zip(shapes)

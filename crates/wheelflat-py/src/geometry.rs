@@ -6,12 +6,12 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use wheelflat_core::contact::{Load, SolveOptions};
 use wheelflat_core::geometry::flat_contact::{
-    contact_table, FlatContact, FlatContactOptions, FlatContactSolver,
+    contact_table_cancellable, FlatContact, FlatContactOptions, FlatContactSolver,
 };
 use wheelflat_core::geometry::{FlatShape, WheelFlat, Window};
 use wheelflat_core::Error;
 
-use crate::errors::{py_result, without_gil};
+use crate::errors::{interruptible, py_result, without_gil};
 
 /// A wheel flat on a crowned rail (the compiled core of the Python flat classes).
 #[pyclass(module = "wheelflat_rs._core", frozen)]
@@ -304,7 +304,9 @@ fn flat_contact_table<'py>(
     let pos = slice("positions", &positions)?;
     let frc = slice("forces", &forces)?;
     let inner = &flat.inner;
-    let rows = py_result(without_gil(py, || contact_table(inner, pos, frc, &opts)))?;
+    let rows = py_result(interruptible(py, |cancel| {
+        contact_table_cancellable(inner, pos, frc, &opts, cancel)
+    })?)?;
     // The first failed row is the error, before the columns are allocated.
     let rows: Vec<Vec<FlatContact>> = rows
         .into_iter()

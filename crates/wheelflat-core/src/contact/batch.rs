@@ -40,6 +40,17 @@ pub fn solve_normal_batch(
     e_star: f64,
     opts: &SolveOptions,
 ) -> Vec<Result<NormalSolution>> {
+    solve_normal_batch_cancellable(problems, e_star, opts, &crate::cancel::NEVER)
+}
+
+/// [`solve_normal_batch`], stopping early when `cancel` is set: every problem not yet started
+/// then gets [`crate::Error::Interrupted`].
+pub fn solve_normal_batch_cancellable(
+    problems: &[BatchProblem],
+    e_star: f64,
+    opts: &SolveOptions,
+    cancel: &crate::cancel::Cancel,
+) -> Vec<Result<NormalSolution>> {
     if let Err(e) = check_positive("e_star", e_star) {
         return problems.iter().map(|_| Err(e.clone())).collect();
     }
@@ -55,6 +66,7 @@ pub fn solve_normal_batch(
         .map_init(
             HashMap::new,
             |solvers: &mut HashMap<_, NormalSolver>, prob| {
+                cancel.check("contact batch")?;
                 let key = grid_key(&prob.grid);
                 let kernel = match kernels.get(&key) {
                     Some(Ok(k)) => k,

@@ -29,7 +29,7 @@ mod norm;
 
 use std::sync::Arc;
 
-pub use batch::{solve_normal_batch, BatchProblem};
+pub use batch::{solve_normal_batch, solve_normal_batch_cancellable, BatchProblem};
 pub use hertz::{carlson_rd, carlson_rf, ellipe, ellipk, hertz, HertzSolution};
 pub use influence::{influence_matrix, love_coefficient};
 pub use material::{check_grid_size, combined_modulus, Grid, MAX_ELEMENTS, STEEL_E, STEEL_NU};

@@ -519,6 +519,18 @@ pub fn contact_table(
     forces: &[f64],
     opts: &FlatContactOptions,
 ) -> Result<Vec<Result<Vec<FlatContact>>>> {
+    contact_table_cancellable(flat, positions, forces, opts, &crate::cancel::NEVER)
+}
+
+/// [`contact_table`], stopping early when `cancel` is set: every row not yet started then
+/// gets [`Error::Interrupted`].
+pub fn contact_table_cancellable(
+    flat: &WheelFlat,
+    positions: &[f64],
+    forces: &[f64],
+    opts: &FlatContactOptions,
+    cancel: &crate::cancel::Cancel,
+) -> Result<Vec<Result<Vec<FlatContact>>>> {
     use rayon::prelude::*;
     opts.validate()?;
     crate::error::check_finite_slice("positions", positions)?;
@@ -551,6 +563,7 @@ pub fn contact_table(
         .map_init(
             || FlatContactSolver::new(*opts),
             |solver, &s| {
+                cancel.check("contact table")?;
                 let solver = solver.as_mut().map_err(|e| e.clone())?;
                 let mut row: Vec<FlatContact> = Vec::with_capacity(forces.len());
                 for &f in forces {

@@ -19,7 +19,9 @@ pub mod flat_contact;
 pub mod shape;
 
 pub use flat::{FlatGap, Pca, WheelFlat, Window};
-pub use flat_contact::{contact_table, FlatContact, FlatContactOptions, FlatContactSolver};
+pub use flat_contact::{
+    contact_table, contact_table_cancellable, FlatContact, FlatContactOptions, FlatContactSolver,
+};
 pub use shape::{
     circle, default_rounded_length, fresh_depth, fresh_length, FlatShape, MAX_DEPTH_FRACTION,
 };
