@@ -86,8 +86,9 @@ class _Flat:
 
     @property
     def depth(self) -> float:
-        """Nominal depth ``d`` (m): the fresh flat's depth for fresh, rounded and intermediate
-        flats, the cosine flat's depth, the largest removed material of a sampled perimeter."""
+        """Nominal depth ``d`` (m). For fresh, rounded and intermediate flats the fresh flat's
+        depth, for the cosine flat its depth, for a sampled perimeter the largest removed
+        material."""
         return self._core.depth
 
     @property
