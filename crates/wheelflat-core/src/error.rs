@@ -63,9 +63,16 @@ impl Error {
         value: impl std::fmt::Display,
         expected: impl Into<String>,
     ) -> Self {
+        // A float's `Display` never uses an exponent: 1e-16 would print as 0.0000000000000001
+        // and 1e300 with 301 digits. Long numbers are written in exponent form instead.
+        let value = value.to_string();
+        let value = match value.parse::<f64>() {
+            Ok(v) if value.len() > 16 => format!("{v:e}"),
+            _ => value,
+        };
         Error::InvalidInput {
             param: param.into(),
-            value: value.to_string(),
+            value,
             expected: expected.into(),
         }
     }
@@ -117,5 +124,20 @@ mod tests {
         assert!(check_non_negative("x", 0.0).is_ok());
         let e = check_finite_slice("gap", &[0.0, f64::INFINITY]).unwrap_err();
         assert!(e.to_string().contains("gap[1]"));
+    }
+
+    #[test]
+    fn tiny_and_huge_values_are_written_with_an_exponent() {
+        let msg = |v: f64| {
+            check_positive("tol", v)
+                .map(|_| ())
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(msg(-1e-16).contains("got -1e-16,"), "{}", msg(-1e-16));
+        assert!(msg(-1e300).contains("got -1e300,"), "{}", msg(-1e300));
+        // Ordinary numbers keep their plain form.
+        assert!(msg(-0.25).contains("got -0.25,"), "{}", msg(-0.25));
+        assert!(msg(-123456.5).contains("got -123456.5,"));
     }
 }
