@@ -33,7 +33,7 @@ import math
 import os
 import tomllib
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import InitVar, dataclass, field
 from importlib import resources
 from typing import Any
 
@@ -179,15 +179,22 @@ class Support:
     k3: float = 0.0
     n_points: int | None = None
 
-    def __post_init__(self) -> None:
+    #: Which support this is in error messages (``"railpad"``, ``"ballast"``); not a parameter.
+    where: InitVar[str] = ""
+
+    def __post_init__(self, where: str = "") -> None:
+        self._validate(f"{where}." if where else "")
+
+    def _validate(self, prefix: str) -> None:
+        """Checks the values; errors name them with ``prefix`` (``"railpad."``, ...)."""
         if self.law not in ("linear", "tensionless", "cubic"):
             raise ValueError(
-                f"invalid support law: got {self.law!r}, "
+                f"invalid {prefix or 'support '}law: got {self.law!r}, "
                 "expected 'linear', 'tensionless' or 'cubic'"
             )
-        _check("stiffness", self.stiffness, positive=True)
-        _check("damping", self.damping, nonneg=True)
-        _check("k3", self.k3)
+        _check(f"{prefix}stiffness", self.stiffness, positive=True)
+        _check(f"{prefix}damping", self.damping, nonneg=True)
+        _check(f"{prefix}k3", self.k3)
 
 
 _SECTIONS = {"track", "rail", "sleeper", "railpad", "ballast"}
@@ -289,8 +296,8 @@ class Track:
         return cls(
             rail=Rail(**section("rail", rail_keys)),
             sleeper=Sleeper(**section("sleeper", sleeper_keys)),
-            railpad=Support(**pad),
-            ballast=Support(**bal),
+            railpad=Support(**pad, where="railpad"),
+            ballast=Support(**bal, where="ballast"),
             name=str(data.get("name", "custom")),
             description=str(data.get("description", "")),
             **tr,
@@ -329,8 +336,10 @@ class Track:
     def model(self) -> Any:
         """The built modal track (cached on the parameter values)."""
         self.__post_init__()
-        for s in (self.rail, self.sleeper, self.railpad, self.ballast):
+        for s in (self.rail, self.sleeper):
             s.__post_init__()
+        self.railpad._validate("railpad.")
+        self.ballast._validate("ballast.")
         key = repr(self.to_dict())
         m = _MODEL_CACHE.get(key)
         if m is None:
