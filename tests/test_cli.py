@@ -9,6 +9,7 @@ import subprocess
 import sys
 import tomllib
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -165,6 +166,9 @@ def _case_file(tmp_path, old, new):
         ("sleeper_spacing = 0.6", 'sleeper_spacing = "0.6 m"', "plain numbers in SI units"),
         ("[ballast]", "[balast]", "unknown key"),
         ("stiffness = 180e6", "stiffness = -180e6", "expected a finite number > 0"),
+        ("stiffness = 120e6", "stiffness = -120e6", "invalid railpad.stiffness: got -120000000.0"),
+        ("stiffness = 180e6", "stiffness = -180e6", "invalid ballast.stiffness: got -180000000.0"),
+        ('law = "linear"', 'law = "springy"', "invalid railpad.law: got 'springy'"),
     ],
 )
 def test_bad_case_file_is_one_line_error(old, new, match, capsys, tmp_path):
@@ -216,7 +220,7 @@ def test_sweep_hertz_csv(capsys, tmp_path):
     assert rc == 0, err
     rows = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
     assert list(rows["speed_kmh"]) == [30.0, 60.0]
-    assert np.all(rows["peak_force"] > 100e3)
+    assert np.all(rows["peak_force_kN"] > 100.0)
 
 
 def test_console_script_entry_point_no_traceback(tmp_path):
@@ -259,9 +263,9 @@ def test_sweep_study_file_runs_through_the_study_engine(capsys, tmp_path):
     out = tmp_path / "sweep.csv"
     rc, _, err = run(capsys, "sweep", "--speeds", "30,60", "--out", str(out), "--jobs", "1")
     assert rc == 0, err
-    direct = {float(r["speed_kmh"]): float(r["peak_force"]) for r in _read_csv(out)}
+    direct = {float(r["speed_kmh"]): float(r["peak_force_kN"]) for r in _read_csv(out)}
     for r in rows:
-        assert float(r["peak_force"]) == direct[float(r["speed_kmh"])]
+        assert float(r["peak_force_kN"]) == direct[float(r["speed_kmh"])]
 
 
 def test_sweep_study_bad_file_is_one_line_error(capsys, tmp_path):
@@ -377,7 +381,7 @@ def test_sweep_study_naming_other_code_needs_allow_code(capsys, tmp_path):
     rc, stdout, err = run(capsys, "sweep", "--study", str(study), "--allow-code")
     assert rc == 0, err
     rows = list(csv.DictReader(io.StringIO(stdout)))
-    assert len(rows) == 1 and float(rows[0]["peak_force"]) > 1e5
+    assert len(rows) == 1 and float(rows[0]["peak_force_kN"]) > 100.0
 
 
 def test_sweep_help_says_allow_code_executes_code(capsys):
@@ -385,3 +389,186 @@ def test_sweep_help_says_allow_code_executes_code(capsys):
         main(["sweep", "--help"])
     out = " ".join(capsys.readouterr().out.split())
     assert "--allow-code" in out and "code execution" in out
+
+
+# ---------------------------------------------------------------------------------------------
+# Messages in the command line's terms
+
+
+@pytest.mark.parametrize(
+    "argv,says,not_says",
+    [
+        (
+            ["simulate", "--speed", "1000"],
+            "--speed 1000 km/h is out of range: expected a speed in (0, 720] km/h",
+            "m/s",
+        ),
+        (
+            ["simulate", "--speed", "300 m/s"],
+            "--speed 300 m/s is out of range: expected a speed in (0, 720] km/h",
+            "277",
+        ),
+        (["sweep", "--speeds", "800"], "--speeds: 800 km/h is out of range", "222"),
+        (
+            ["simulate", "--speed", "80", "--flat", "rounded", "--flat-length", "30"],
+            "--flat-length 30 mm is out of range: expected a rounded length >= the fresh chord "
+            "Lo = 50 mm",
+            "0.03",
+        ),
+        (
+            ["simulate", "--speed", "80", "--flat-depth", "30"],
+            "--flat-depth 30 mm is out of range: expected a depth in (0, 3] mm",
+            "0.003",
+        ),
+        (
+            ["simulate", "--speed", "80", "--flat-length", "600"],
+            "the flat depth 100 mm (from --flat-length 600 mm) is out of range",
+            "0.0999",
+        ),
+        (
+            ["simulate", "--speed", "80", "--wheel-radius", "1"],
+            "the flat length 50 mm (from --wheel-radius 1 mm) is out of range: expected a chord "
+            "shorter than the diameter 2 mm",
+            "0.002",
+        ),
+        (
+            ["simulate", "--speed", "80", "--output-step", "100"],
+            "--output-step 100 ms is out of range: expected a step no longer than the run, "
+            "29.25 ms",
+            "0.1,",
+        ),
+        (
+            ["simulate", "--speed", "80", "--time-after", "200000"],
+            "--speed 80 km/h is out of range: expected a speed at which the run (--time-before "
+            "+ flat passage + --time-after",
+            "time_after",
+        ),
+        (["simulate", "--speed", "-5"], "invalid --speed: got -5 km/h", "'-5'"),
+        (["simulate", "--speed", "5", "--time-before", "-1"], "got -1 ms", "'-1'"),
+        (["table", "--out", "t.npz", "--tol", "10"], "invalid --tol: got 10", "invalid tol"),
+        (["table", "--out", "t.npz", "--grid", "2x2"], "invalid --grid: got (2, 2)", "id grid"),
+    ],
+)
+def test_errors_speak_the_options_and_units_typed(
+    argv, says, not_says, capsys, tmp_path, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)
+    rc, _, err = run(capsys, *argv)
+    _assert_one_line_error(rc, err)
+    assert says in err
+    assert not_says not in err
+
+
+def test_the_speed_limit_in_km_h_is_the_core_s():
+    # 720 km/h is the core's 200 m/s: a run just below it is accepted by the checks
+    from wheelflat_rs.cli import in_cli_units
+
+    msg = "invalid speed: got 277.77777777777777, expected a speed in (0, 200] m/s"
+    args = argparse.Namespace(speed="1000")
+    assert in_cli_units(msg, args) == (
+        "--speed 1000 km/h is out of range: expected a speed in (0, 720] km/h"
+    )
+
+
+@pytest.mark.parametrize(
+    "argv,name",
+    [
+        (["simulate", "--speeed", "80"], "--speeed (did you mean --speed?)"),
+        (["simulate", "--spee", "80"], "--spee (did you mean --speed?)"),  # no abbreviations
+        (["sweep", "--speeds", "30", "--job", "2"], "--job (did you mean --jobs?)"),
+        (["table", "--out", "t.npz", "--grd", "8x8"], "--grd (did you mean --grid?)"),
+        (["--verbose", "params", "case-a"], "--verbose"),
+        (["simulate", "--speed", "80", "--flat-lenght=30"], "--flat-lenght"),
+    ],
+)
+def test_an_unknown_option_is_named_before_anything_else(argv, name, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    err = capsys.readouterr().err
+    _assert_one_line_error(e.value.code, err)
+    assert f"unrecognized argument: {name}" in err
+    assert "required" not in err
+
+
+def test_values_that_look_like_options_are_values(capsys, tmp_path):
+    # negative numbers and ranges are values, not unknown options
+    with pytest.raises(SystemExit):
+        main(["table", "--positions", "-5:5:5", "--forces", "-10,20", "--out", "t.npz", "-h"])
+    assert "unrecognized" not in capsys.readouterr().err
+
+
+def test_loss_of_contact_none_or_its_duration(capsys):
+    rc, out, err = run(capsys, "simulate", "--speed", "80", "--flat-length", "30")
+    assert rc == 0, err
+    assert out.strip().endswith("loss of contact: none")
+    rc, out, err = run(capsys, "simulate", "--speed", "80")
+    assert rc == 0, err
+    tail = out.split("loss of contact: ")[1]
+    assert tail.split(" ms")[0].replace(".", "").isdigit() and "from t = " in tail
+
+
+def test_table_with_one_force_writes_nothing(capsys, tmp_path):
+    t, c, png = tmp_path / "t.npz", tmp_path / "t.csv", tmp_path / "t.png"
+    argv = ["table", "--forces", "100", "--out", str(t), "--csv", str(c), "--plot", str(png)]
+    rc, _, err = run(capsys, *argv)
+    _assert_one_line_error(rc, err)
+    assert "invalid --forces: got '100', expected at least 2 forces" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_table_out_must_end_in_npz(capsys, tmp_path):
+    rc, _, err = run(capsys, "table", "--out", str(tmp_path / "x.csv"), "--forces", "50,100")
+    _assert_one_line_error(rc, err)
+    assert "does not end in .npz" in err and "--csv" in err
+    assert list(tmp_path.iterdir()) == []
+    subs = _subparsers(build_parser())
+    out = next(a for a in subs["table"]._actions if a.dest == "out")
+    assert "must end in .npz" in out.help
+
+
+def test_simulate_table_reuses_the_cached_tables(capsys, tmp_path, monkeypatch):
+    from wheelflat_rs import cli
+    from wheelflat_rs import reproduce as rp
+
+    spec = {"positions": [-0.03, 0.0, 0.03], "forces": [50e3, 150e3], "grid": [16, 16]}
+    monkeypatch.setattr(cli, "_default_table_spec", lambda: spec)
+    monkeypatch.chdir(tmp_path)
+    argv = ["simulate", "--speed", "80", "--contact", "table"]
+    rc, first, err = run(capsys, *argv, "--cache-dir", "cache")
+    assert rc == 0, err
+    assert "computing the contact table" in err and "kept as cache/fresh-" in err
+    (kept,) = (tmp_path / "cache").iterdir()
+    # the name is the content hash 'wheelflat reproduce' gives the same table
+    flat = rp.make_flats()["fresh"]
+    _, name, _ = rp.get_table(flat, **spec, cache_dirs=[tmp_path / "cache"], store_dir=None)
+    assert kept.name == name
+    rc, again, err = run(capsys, *argv, "--cache-dir", "cache")
+    assert rc == 0 and again == first
+    assert f"contact table {Path('cache') / name} (3 x 2 positions x forces, cached)" in err
+    assert "computing" not in err
+    # the tables 'wheelflat reproduce' left in its default output
+    (tmp_path / "wheelflat-out" / "tables").mkdir(parents=True)
+    kept.rename(tmp_path / "wheelflat-out" / "tables" / name)
+    rc, again, err = run(capsys, *argv)
+    assert rc == 0 and again == first
+    assert f"contact table {Path('wheelflat-out') / 'tables' / name}" in err
+    assert not any((tmp_path / "cache").iterdir())  # nothing written without --cache-dir
+
+
+def test_simulate_and_sweep_csv_agree_in_names_and_units(capsys, tmp_path):
+    hist, rows = tmp_path / "run.csv", tmp_path / "sweep.csv"
+    assert run(capsys, "simulate", "--speed", "50", "--out", str(hist))[0] == 0
+    assert run(capsys, "sweep", "--speeds", "50", "--out", str(rows), "--jobs", "1")[0] == 0
+    h = np.genfromtxt(hist, delimiter=",", names=True)
+    (row,) = _read_csv(rows)
+    assert set(row) >= {"speed_kmh", "peak_force_kN", "peak_time_s", "static_force_kN"}
+    assert "speed" not in row and "peak_force" not in row  # no column without its unit
+    i = int(np.argmax(h["force_flat_wheel_kN"]))
+    assert float(row["peak_force_kN"]) == pytest.approx(h["force_flat_wheel_kN"][i], abs=0.05)
+    assert float(row["peak_time_s"]) == pytest.approx(h["time_s"][i], abs=2e-5)
+    assert float(row["static_force_kN"]) == pytest.approx(h["force_flat_wheel_kN"][0], rel=1e-3)
+
+
+def test_an_exponent_is_no_unit():
+    assert parse_values("0.5,1e3", "force", "kN", "--forces") == [500.0, 1e6]
+    assert parse_values("1e2,2e2 N", "force", "kN", "--forces") == [100.0, 200.0]

@@ -11,11 +11,12 @@ and exit status 2 (1 for a failed computation), never a traceback.
 from __future__ import annotations
 
 import argparse
+import difflib
 import math
 import os
 import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any, NoReturn
@@ -66,7 +67,8 @@ def parse_values(text: str, dim: str, default_unit: str, option: str) -> list[fl
     ``default_unit`` unless a unit follows (``"10:200:5 km/h"``); values in SI units."""
     text = str(text).strip()
     unit = ""
-    m = re.fullmatch(rf"(.*?{_NUM})\s*([^\s\d,:.+-][^,:]*)", text)
+    # a unit after the last number ("10:200:5 km/h"); not the exponent of "1e9"
+    m = re.fullmatch(rf"(.*?{_NUM})\s*(?![eE][-+]?\d)([^\s\d,:.+-][^,:]*)", text)
     if m:
         text, unit = m.group(1), m.group(2)
 
@@ -90,6 +92,91 @@ def parse_values(text: str, dim: str, default_unit: str, option: str) -> list[fl
     return vals
 
 
+# The library's parameters that options set in other units: (option, dimension, unit, dest).
+_OPTION_OF = {
+    "speed": ("--speed", "speed", "km/h", "speed"),
+    "length": ("--flat-length", "length", "mm", "flat_length"),
+    "depth": ("--flat-depth", "length", "mm", "flat_depth"),
+    "wheel_radius": ("--wheel-radius", "length", "mm", "wheel_radius"),
+    "rail_radius": ("--rail-radius", "length", "mm", "rail_radius"),
+    "time_before": ("--time-before", "time", "ms", "time_before"),
+    "time_after": ("--time-after", "time", "ms", "time_after"),
+    "output_step": ("--output-step", "time", "ms", "output_step"),
+}
+# ... and those it names as they are
+_PLAIN_OPTION_OF = {"grid": "--grid", "tol": "--tol", "positions": "--positions"}
+_SI_UNIT = {"speed": "m/s", "length": "m", "time": "s"}
+_INVALID = re.compile(rf"invalid ([\w.]+): got ({_NUM}), expected (.+)")
+_DEFAULT_RADII = {"wheel_radius": "500", "rail_radius": "300"}  # mm
+
+
+def _si_to(text: str, dim: str, unit: str) -> str:
+    """``text`` with its quantities in SI units of ``dim`` given in ``unit`` instead."""
+    factor = _UNITS[dim][unit]
+    si = re.escape(_SI_UNIT[dim])
+
+    def num(x: str) -> str:
+        return f"{float(x) / factor:.6g}"
+
+    text = re.sub(
+        rf"([(\[])\s*({_NUM})\s*,\s*({_NUM})\s*([)\]])\s*{si}(?![\w/])",
+        lambda m: f"{m[1]}{num(m[2])}, {num(m[3])}{m[4]} {unit}",
+        text,
+    )
+    text = re.sub(rf"(?<![\w.])({_NUM})\s*{si}(?![\w/])", lambda m: f"{num(m[1])} {unit}", text)
+    if dim == "length":  # lengths the geometry gives without their unit
+        text = re.sub(
+            rf"(^|\b(?:diameter|length|depth) )({_NUM})(?![\w.]|\s*(?:{si}|{unit})\b)",
+            lambda m: f"{m[1]}{num(m[2])} {unit}",
+            text,
+        )
+    return text
+
+
+def in_cli_units(message: str, args: argparse.Namespace) -> str:
+    """A library error about a value the options set, told in the options' units and names:
+    ``invalid speed: got 277.8, expected a speed in (0, 200] m/s`` for ``--speed 1000`` becomes
+    ``--speed 1000 km/h is out of range: expected a speed in (0, 720] km/h``."""
+    plain = re.fullmatch(r"invalid (\w+): (.+)", message)
+    if plain and plain[1] in _PLAIN_OPTION_OF:
+        return f"invalid {_PLAIN_OPTION_OF[plain[1]]}: {plain[2]}"
+    m = _INVALID.fullmatch(message)
+    if m is None:
+        return message
+    name, got, rest = m[1], m[2], m[3]
+    if name not in _OPTION_OF:
+        return message
+    option, dim, unit, dest = _OPTION_OF[name]
+    for other, (opt, *_rest) in _OPTION_OF.items():
+        if "_" in other:  # names that are no plain words
+            rest = re.sub(rf"\b{other}\b", opt, rest)
+    rest = _si_to(rest, dim, unit)
+    value = f"{float(got) / _UNITS[dim][unit]:.6g} {unit}"
+    if dest == "speed" and getattr(args, "speeds", None) is not None:
+        option, typed = "--speeds", None  # one of the list's speeds
+    else:
+        typed = getattr(args, dest, None)
+    if typed is None and option == "--speeds":
+        return f"--speeds: {value} is out of range: expected {rest}"
+    if typed is None:
+        # the flat options given (the radii only when not the defaults)
+        given = [
+            f"{opt} {_as_typed(getattr(args, d), u)}"
+            for opt, _dim, u, d in _OPTION_OF.values()
+            if (d.startswith("flat_") and getattr(args, d, None) is not None)
+            or (d in _DEFAULT_RADII and getattr(args, d, None) not in (None, _DEFAULT_RADII[d]))
+        ]
+        origin = f"from {', '.join(given)}" if given else "the default"
+        return f"the {dest.replace('_', ' ')} {value} ({origin}) is out of range: expected {rest}"
+    return f"{option} {_as_typed(typed, unit)} is out of range: expected {rest}"
+
+
+def _as_typed(text: str, unit: str) -> str:
+    """An option's value as typed, with the option's unit when it was typed without one."""
+    text = str(text).strip()
+    return f"{text} {unit}" if re.fullmatch(_NUM, text) else text
+
+
 def _positive(values: Sequence[float], option: str, unit: str, factor: float) -> None:
     for v in values:
         if not v > 0:
@@ -102,12 +189,31 @@ def _positive(values: Sequence[float], option: str, unit: str, factor: float) ->
 
 class _Parser(argparse.ArgumentParser):
     def __init__(self, *a: Any, **kw: Any) -> None:
+        # no abbreviations: "--spee" is not "--speed", and a new option never changes what an
+        # abbreviation meant
+        kw.setdefault("allow_abbrev", False)
         super().__init__(*a, **kw)
         # values such as "-60:60:1" (mm) are values, not options
         self._negative_number_matcher = re.compile(r"^-\d|^-\.\d")
 
     def error(self, message: str) -> NoReturn:  # one line, no usage block
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+    def check_unknown(self, argv: Sequence[str]) -> None:
+        """Reports the first option of ``argv`` this parser does not know, before argparse
+        would report anything else about the command line (such as a required option missing
+        because its name was mistyped)."""
+        known = self._option_string_actions
+        for tok in argv:
+            if tok == "--":
+                return
+            if tok == "-" or not tok.startswith("-") or self._negative_number_matcher.match(tok):
+                continue
+            name = tok.split("=", 1)[0]
+            if name not in known:
+                close = difflib.get_close_matches(name, list(known), n=1)
+                hint = f" (did you mean {close[0]}?)" if close else ""
+                self.error(f"unrecognized argument: {name}{hint}")
 
 
 class _Fmt(argparse.RawDescriptionHelpFormatter):
@@ -160,11 +266,14 @@ def _add_flat(p: argparse.ArgumentParser, allow_none: bool = True) -> None:
         help="flat depth d in mm (default: that of the 50 mm fresh flat, 0.625 mm on R = 500 mm)",
     )
     p.add_argument(
-        "--wheel-radius", default="500", metavar="MM", help="nominal wheel rolling radius R in mm"
+        "--wheel-radius",
+        default=_DEFAULT_RADII["wheel_radius"],
+        metavar="MM",
+        help="nominal wheel rolling radius R in mm",
     )
     p.add_argument(
         "--rail-radius",
-        default="300",
+        default=_DEFAULT_RADII["rail_radius"],
         metavar="MM",
         help="transverse radius of the rail head in mm (the contact's lateral curvature)",
     )
@@ -172,6 +281,8 @@ def _add_flat(p: argparse.ArgumentParser, allow_none: bool = True) -> None:
 
 # Defaults of the table grid options (also the table a simulation builds when given none).
 _TABLE_DEFAULTS = {"positions": "-60:60:1", "forces": None, "grid": "50x50", "tol": 1e-8}
+#: Where ``wheelflat reproduce`` keeps its contact tables by default (``--out``'s ``tables/``).
+REPRODUCE_TABLES = Path("wheelflat-out") / "tables"
 
 
 def _add_table_grid(p: argparse.ArgumentParser) -> None:
@@ -216,8 +327,18 @@ def _add_sim(p: argparse.ArgumentParser) -> None:
         "--table",
         default=None,
         metavar="FILE.npz",
-        help="contact table for --contact table (written by 'wheelflat table'); default: "
-        "computed for the flat with the 'wheelflat table' defaults",
+        help="contact table for --contact table (written by 'wheelflat table'); default: the "
+        "table of the flat with the 'wheelflat table' defaults (those of 'wheelflat reproduce'), "
+        "from --cache-dir or the tables of 'wheelflat reproduce' when they hold it, else computed",
+    )
+    p.add_argument(
+        "--cache-dir",
+        default=None,
+        metavar="DIR",
+        help="contact tables for --contact table without --table: looked up here, then in "
+        f"{REPRODUCE_TABLES} (where 'wheelflat reproduce' keeps them), by the same content "
+        "hash as 'wheelflat reproduce --cache-dir DIR'; a table computed is kept here "
+        "(default: computed when not found, and not kept)",
     )
     p.add_argument(
         "--table-method",
@@ -314,7 +435,12 @@ def _add_table(sub: Any) -> None:
     )
     _add_flat(p, allow_none=False)
     _add_table_grid(p)
-    p.add_argument("--out", required=True, metavar="FILE.npz", help="table file to write (.npz)")
+    p.add_argument(
+        "--out",
+        required=True,
+        metavar="FILE.npz",
+        help="table file to write; its name must end in .npz (a NumPy archive: use --csv for CSV)",
+    )
     p.add_argument(
         "--csv",
         default=None,
@@ -371,7 +497,8 @@ def _add_study_options(p: argparse.ArgumentParser) -> None:
         "--csv",
         default=None,
         metavar="FILE.csv",
-        help="with --study: also write all result rows as CSV",
+        help="with --study: also write all result rows as CSV (the outputs in the units of the "
+        "speed sweep's CSV: peak_force_kN, peak_time_s, lost_contact_ms, ...)",
     )
     p.add_argument(
         "--allow-code",
@@ -409,8 +536,9 @@ def _add_sweep(sub: Any) -> None:
         "--out",
         default=None,
         metavar="PATH",
-        help="speed sweep: CSV file of the rows (peak force in N); with --study: directory of "
-        "the resumable Parquet store",
+        help="speed sweep: CSV file of the rows, units in the column names as in the "
+        "'simulate' history (peak_force_kN, peak_time_s, lost_contact_ms, speed_kmh); with "
+        "--study: directory of the resumable Parquet store (SI, the API's column names)",
     )
     _add_study_options(p)
     p.add_argument("--plot", default=None, metavar="FILE.png", help="plot peak force vs speed")
@@ -461,7 +589,7 @@ def _mm(args, name: str, option: str) -> float | None:
         return None
     x = parse_quantity(v, "length", "mm", option)
     if not x > 0:
-        raise CliError(f"invalid {option}: got {v!r}, expected a length > 0")
+        raise CliError(f"invalid {option}: got {_as_typed(v, 'mm')}, expected a length > 0")
     return x
 
 
@@ -509,6 +637,8 @@ def make_track(case: str) -> Any:
         msg = str(e)
         if "expected a number" in msg and "got '" in msg:
             msg += " (case files take plain numbers in SI units: m, kg, N, Pa, s)"
+        if not msg.startswith(str(p)):
+            msg = f"{p}: {msg}"  # which file, as for an unknown key
         raise CliError(msg) from None
 
 
@@ -533,14 +663,6 @@ def _positions(text: str) -> list[float]:
     return parse_values(text, "length", "mm", "--positions")
 
 
-def _build_table(flat, args) -> Any:
-    from .tables import contact_table
-
-    return contact_table(
-        flat, _positions(args.positions), _forces(args.forces), grid=_grid(args.grid), tol=args.tol
-    )
-
-
 def _load_or_build_table(flat, args) -> Any:
     from .tables import ContactTable
 
@@ -550,9 +672,53 @@ def _load_or_build_table(flat, args) -> Any:
         return ContactTable.load(args.table, flat=flat)
     if flat is None:
         raise CliError("invalid --contact table: a table needs a flat (not --flat none)")
-    ns = argparse.Namespace(**_TABLE_DEFAULTS)
-    _say("computing the contact table for this flat (121 x 20 solves) ...")
-    return _build_table(flat, ns)
+    return _default_table(flat, args.cache_dir)
+
+
+def _default_table_spec() -> dict[str, Any]:
+    """The default table: that of a full ``wheelflat reproduce`` run (121 positions from -60 to
+    60 mm, 20 forces from 10 to 250 kN, a 50 x 50 grid), which the 'wheelflat table' defaults
+    also describe."""
+    from .reproduce import ReproduceConfig
+
+    res = ReproduceConfig().resolved()
+    return {"positions": res["positions"], "forces": res["forces"], "grid": res["grid"]}
+
+
+def _default_table(flat, cache_dir: str | None) -> Any:
+    """The default contact table of ``flat``: read from ``cache_dir`` or the tables of
+    ``wheelflat reproduce`` (by the same content hash), else computed (and kept in
+    ``cache_dir``). Says which on stderr."""
+    from .reproduce import _mat, get_table, table_key
+
+    spec = _default_table_spec()
+    size = f"{len(spec['positions'])} x {len(spec['forces'])}"
+    lookup = [
+        d for d in ([Path(cache_dir)] if cache_dir else []) + [REPRODUCE_TABLES] if d.is_dir()
+    ]
+    key = table_key(flat, spec["positions"], spec["forces"], spec["grid"], _mat(), 1e-8)
+    name = f"{flat.kind}-{key}.npz"
+    if not any((d / name).is_file() for d in lookup):
+        keep = f"it is kept in {cache_dir}" if cache_dir else "--cache-dir DIR keeps it"
+        _say(f"computing the contact table for this flat ({size} solves; {keep}) ...")
+    found: list[Path] = []
+    table, name, reused = get_table(
+        flat,
+        spec["positions"],
+        spec["forces"],
+        spec["grid"],
+        cache_dirs=lookup,
+        store_dir=None,
+        fill_dirs=[Path(cache_dir)] if cache_dir else [],
+        log=_say,
+        on_reuse=found.append,
+        progress=None,
+    )
+    if reused:
+        _say(f"contact table {found[0]} ({size} positions x forces, cached)")
+    elif cache_dir:
+        _say(f"contact table kept as {Path(cache_dir) / name}")
+    return table
 
 
 def _table_kwargs(flat, args) -> dict[str, Any]:
@@ -591,7 +757,9 @@ def _sim_kwargs(args) -> dict[str, Any]:
     ):
         v = parse_quantity(getattr(args, name), "time", "ms", opt)
         if v < 0 or (name == "output_step" and v == 0):
-            raise CliError(f"invalid {opt}: got {getattr(args, name)!r}, expected a time >= 0")
+            bound = "> 0" if name == "output_step" else ">= 0"
+            got = _as_typed(getattr(args, name), "ms")
+            raise CliError(f"invalid {opt}: got {got}, expected a time {bound}")
         kw[name] = v
     return kw
 
@@ -639,16 +807,28 @@ def cmd_reproduce(args) -> int:
 def cmd_table(args) -> int:
     import numpy as np
 
-    out = _writable_file(args.out, "--out")
+    from .tables import contact_table
+
+    # everything is checked before the solves start and before any file is written
+    path = _writable_file(args.out, "--out")
+    if path.suffix != ".npz":
+        raise CliError(
+            f"invalid --out: {args.out!r} does not end in .npz (the table is a NumPy .npz file; "
+            "--csv FILE.csv writes it as CSV too)"
+        )
     if args.csv:
         _writable_file(args.csv, "--csv")
     if args.plot:
         _writable_file(args.plot, "--plot")
     flat = make_flat(args)
-    table = _build_table(flat, args)
-    path = out if out.suffix == ".npz" else out.with_name(out.name + ".npz")
-    table.save(path)
+    positions, forces, grid = _positions(args.positions), _forces(args.forces), _grid(args.grid)
+    if len(forces) < 2:
+        raise CliError(
+            f"invalid --forces: got {args.forces!r}, expected at least 2 forces to fit eq. 10"
+        )
+    table = contact_table(flat, positions, forces, grid=grid, tol=args.tol)
     fit = table.fit()
+    table.save(path)
     if args.csv:
         from .reproduce import write_csv
 
@@ -679,7 +859,9 @@ def cmd_simulate(args) -> int:
 
     speed = parse_quantity(args.speed, "speed", "km/h", "--speed")
     if not speed > 0:
-        raise CliError(f"invalid --speed: got {args.speed!r}, expected a speed > 0 km/h")
+        raise CliError(
+            f"invalid --speed: got {_as_typed(args.speed, 'km/h')}, expected a speed > 0"
+        )
     if args.out:
         _writable_file(args.out, "--out")
     if args.plot:
@@ -740,13 +922,24 @@ def cmd_simulate(args) -> int:
         history_figure(
             {f"{contact}": r}, title=f"{track.name}, {args.flat} flat, {speed * 3.6:g} km/h"
         ).savefig(args.plot, dpi=130)
-    lost = r.lost_contact_duration
     print(
         f"peak contact force {r.peak_force / 1e3:.1f} kN at t = {r.peak_time * 1e3:.2f} ms "
         f"(static {r.static_force[r.settings['flat_wheel']] / 1e3:.1f} kN); "
-        f"loss of contact {lost * 1e3:.2f} ms"
+        f"loss of contact: {_lost_contact(r)}"
     )
     return 0
+
+
+def _lost_contact(r) -> str:
+    """The flat wheel's loss of contact in words: "none", or its duration."""
+    fw = r.settings["flat_wheel"]
+    spans = [(a, b) for (w, a, b) in r.lost_contact if w == fw]
+    if not spans:
+        return "none"
+    total = f"{r.lost_contact_duration * 1e3:.2f} ms"
+    if len(spans) == 1:
+        return f"{total} (from t = {spans[0][0] * 1e3:.2f} ms)"
+    return f"{total} in {len(spans)} intervals (the first from t = {spans[0][0] * 1e3:.2f} ms)"
 
 
 def cmd_sweep(args) -> int:
@@ -754,7 +947,7 @@ def cmd_sweep(args) -> int:
         return _sweep_study(args)
     if args.allow_code:
         raise CliError("invalid --allow-code: it applies to a study file (--study) only")
-    from .sweeps import sweep
+    from .sweeps import SweepTable, sweep
 
     if args.jobs is not None and args.jobs < 1:
         raise CliError(f"invalid --jobs: got {args.jobs}, expected an integer >= 1")
@@ -771,7 +964,8 @@ def cmd_sweep(args) -> int:
     if "table" in contacts:
         kw.update(_table_kwargs(flat, args))
     rows = sweep(track, None, flat, speeds, contact=contacts, workers=args.jobs, **kw)
-    text = rows.to_csv(args.out) if args.out else rows.to_csv()
+    table = SweepTable([_in_csv_units(r) for r in rows])
+    text = table.to_csv(args.out) if args.out else table.to_csv()
     if not args.out:
         sys.stdout.write(text)
     if args.plot:
@@ -785,6 +979,36 @@ def cmd_sweep(args) -> int:
             f"({best['contact']}, {best['speed_kmh']:g} km/h)"
         )
     return 0
+
+
+# The outputs of a sweep row (SI) as the CSV files give them: units in the column names, in the
+# units of the 'simulate' history (forces in kN, times in s) and of 'reproduce' (loss of contact
+# in ms); the speed once, in km/h (speed_kmh).
+_CSV_UNITS: dict[str, tuple[str, Callable[[float], float]]] = {
+    "peak_force": ("peak_force_kN", lambda v: v / 1e3),
+    "static_force": ("static_force_kN", lambda v: v / 1e3),
+    "min_force": ("min_force_kN", lambda v: v / 1e3),
+    "peak_time": ("peak_time_s", lambda v: v),
+    "lost_contact_duration": ("lost_contact_ms", lambda v: v * 1e3),
+    "wall_time": ("wall_time_s", lambda v: v),
+}
+_CSV_DROPPED = ["speed"]  # m/s, the same as speed_kmh
+_CSV_NAMES = {k: name for k, (name, _) in _CSV_UNITS.items()}
+_CSV_SCALES = {name: f for name, f in _CSV_UNITS.values()}
+
+
+def _in_csv_units(row: dict[str, Any]) -> dict[str, Any]:
+    """One sweep row with its outputs in the CSV files' units and names."""
+    out = {}
+    for k, v in row.items():
+        if k in _CSV_DROPPED:
+            continue
+        if k in _CSV_UNITS and isinstance(v, int | float) and not isinstance(v, bool):
+            name, f = _CSV_UNITS[k]
+            out[name] = f(v)
+        else:
+            out[_CSV_NAMES.get(k, k)] = v
+    return out
 
 
 def _sweep_study(args) -> int:
@@ -802,6 +1026,10 @@ def _sweep_study(args) -> int:
         args.study, scheduler=args.scheduler, out=args.out, allow_code=args.allow_code
     )
     n = len(frame)
+    frame = frame.rename(columns=_CSV_NAMES).drop(columns=_CSV_DROPPED, errors="ignore")
+    for col, scale in _CSV_SCALES.items():
+        if col in frame.columns:
+            frame[col] = frame[col].map(scale)
     if args.csv:
         frame.to_csv(args.csv, index=False)
     if args.out or args.csv:
@@ -824,6 +1052,19 @@ def cmd_params(args) -> int:
 # ---------------------------------------------------------------------------------------------
 
 
+def _check_unknown(parser: _Parser, argv: list[str]) -> None:
+    """An unknown option is reported as such, naming it, before any other error."""
+    subs = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for i, tok in enumerate(argv):
+        if tok in subs.choices:
+            parser.check_unknown(argv[:i])
+            subs.choices[tok].check_unknown(argv[i + 1 :])
+            return
+        if not tok.startswith("-"):
+            return  # an unknown command: argparse names it
+    parser.check_unknown(argv)
+
+
 def _one_line(e: BaseException) -> str:
     msg = str(e) or e.__class__.__name__
     if isinstance(e, OSError) and e.filename and str(e.filename) not in msg:
@@ -834,6 +1075,8 @@ def _one_line(e: BaseException) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``wheelflat`` console script; returns the exit status."""
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    _check_unknown(parser, argv)
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
@@ -855,7 +1098,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         hint = ""
         if isinstance(e, ImportError):
             hint = " (pip install wheelflat_rs[distributed])"
-        sys.stderr.write(f"{prog}: error: {_one_line(e)}{hint}\n")
+        msg = _one_line(e)
+        if isinstance(e, ValueError) and not isinstance(e, CliError):
+            msg = in_cli_units(msg, args)
+        sys.stderr.write(f"{prog}: error: {msg}{hint}\n")
         return 2
     except (WheelflatError, NotImplementedError, RuntimeError) as e:
         sys.stderr.write(f"{prog}: error: {e.__class__.__name__}: {_one_line(e)}\n")

@@ -300,6 +300,7 @@ def get_table(
     tol: float = 1e-8,
     fill_dirs: Sequence[Path] = (),
     log: Callable[[str], None] | None = None,
+    on_reuse: Callable[[Path], None] | None = None,
 ) -> tuple[Any, str, bool]:
     """The contact table of ``flat``: loaded from the first cache directory that has a valid
     copy (by content hash), else computed. Stored in ``store_dir`` and in every ``fill_dirs``
@@ -308,7 +309,8 @@ def get_table(
 
     A file under the table's name that cannot be used (truncated, empty, invalid, or computed for
     something else) is never used: it is reported through ``log`` (a ``UserWarning`` without
-    one) and the table recomputed."""
+    one) and the table recomputed. ``on_reuse(path)`` is told the file a reused table was read
+    from."""
     from .tables import contact_table
 
     mat = _mat()
@@ -325,6 +327,8 @@ def get_table(
         checked[p] = t is not None
         if t is not None:
             table = t
+            if on_reuse is not None:
+                on_reuse(p)
             break
         say(f"cached contact table {str(p)!r} is unusable ({problem}); recomputing it")
     reused = table is not None
