@@ -44,4 +44,25 @@ if [ "$rc" -eq 5 ]; then
     echo "pytest collected no tests: that is a failure" >&2
     exit 1
 fi
-exit "$rc"
+if [ "$rc" -ne 0 ]; then
+    exit "$rc"
+fi
+
+# The Python checks against closed forms once more at every other instruction set this CPU has
+# (the run above used the one the dispatch picks).
+AUTO=$("$VPY" -c "import wheelflat_rs._core as c; print(c.SIMD_LEVEL)")
+for level in $LEVELS; do
+    if [ "$level" = "$AUTO" ]; then
+        continue
+    fi
+    echo "== python: closed forms, WHEELFLAT_SIMD=$level"
+    set +e
+    WHEELFLAT_SIMD=$level "$VPY" -m pytest -q -p no:cacheprovider \
+        tests/test_api_closed_forms.py tests/test_dynamics_static.py
+    rc=$?
+    set -e
+    if [ "$rc" -ne 0 ]; then
+        echo "closed-form tests failed (or collected nothing, rc $rc) at WHEELFLAT_SIMD=$level" >&2
+        exit 1
+    fi
+done
