@@ -410,6 +410,11 @@ def test_sweep_help_says_allow_code_executes_code(capsys):
         ),
         (["sweep", "--speeds", "800"], "--speeds: 800 km/h is out of range", "222"),
         (
+            ["reproduce", "--speeds", "10,1000", "--out", "o", "--quiet"],
+            "invalid --speeds: got 1000.0 km/h, expected speeds in (0, 720] km/h",
+            "speeds_kmh",
+        ),
+        (
             ["simulate", "--speed", "80", "--flat", "rounded", "--flat-length", "30"],
             "--flat-length 30 mm is out of range: expected a rounded length >= the fresh chord "
             "Lo = 50 mm",

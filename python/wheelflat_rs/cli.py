@@ -104,7 +104,13 @@ _OPTION_OF = {
     "output_step": ("--output-step", "time", "ms", "output_step"),
 }
 # ... and those it names as they are
-_PLAIN_OPTION_OF = {"grid": "--grid", "tol": "--tol", "positions": "--positions"}
+_PLAIN_OPTION_OF = {
+    "grid": "--grid",
+    "tol": "--tol",
+    "positions": "--positions",
+    "speeds_kmh": "--speeds",
+    "jobs": "--jobs",
+}
 _SI_UNIT = {"speed": "m/s", "length": "m", "time": "s"}
 _INVALID = re.compile(rf"invalid ([\w.]+): got ({_NUM}), expected (.+)")
 _DEFAULT_RADII = {"wheel_radius": "500", "rail_radius": "300"}  # mm

@@ -661,6 +661,10 @@ def _sample_flat(flat: Any, n: int, wheel_radius: float) -> tuple[np.ndarray, np
     return s, r
 
 
+#: The highest speed of a run (m/s, 720 km/h): the core's limit, checked here before any work.
+MAX_SPEED = 200.0
+
+
 def _speed(speed: float | None, speed_kmh: float | None) -> float:
     if (speed is None) == (speed_kmh is None):
         raise ValueError("give exactly one of speed (m/s) and speed_kmh (km/h)")
@@ -670,6 +674,8 @@ def _speed(speed: float | None, speed_kmh: float | None) -> float:
             f"invalid speed: got {speed if speed is not None else speed_kmh!r}"
             f"{' m/s' if speed is not None else ' km/h'}, expected a finite speed > 0"
         )
+    if v > MAX_SPEED:
+        raise ValueError(f"invalid speed: got {v!r}, expected a speed in (0, {MAX_SPEED:g}] m/s")
     return v
 
 

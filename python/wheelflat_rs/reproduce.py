@@ -145,6 +145,11 @@ class ReproduceConfig:
             if v.size and (not np.all(np.isfinite(v)) or np.any(v <= 0)):
                 bad = v[~(np.isfinite(v) & (v > 0))][0]
                 raise ValueError(f"invalid {name}: got {bad!r} km/h, expected speeds > 0")
+            if v.size and np.any(v > _max_speed_kmh()):
+                raise ValueError(
+                    f"invalid {name}: got {float(np.max(v))!r} km/h, expected speeds in "
+                    f"(0, {_max_speed_kmh():g}] km/h"
+                )
         sp = np.asarray(r["speeds_kmh"])
         for v in r["kalker_speeds_kmh"]:
             if not np.any(np.isclose(sp, v, rtol=0, atol=1e-9)):
@@ -1106,6 +1111,12 @@ def _kalker_findings(sweep: _Sweep) -> dict[str, Any]:
                 "runs": int(np.sum(ok)),
             }
     return kd
+
+
+def _max_speed_kmh() -> float:
+    from .dynamics import MAX_SPEED
+
+    return MAX_SPEED * 3.6
 
 
 def _one_line(e: BaseException) -> str:
