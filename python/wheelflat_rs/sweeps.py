@@ -216,7 +216,8 @@ class SampledFlat:
 
     Stands in, on other processes, for a flat object that cannot be pickled: at the sampled
     positions it returns the very values the original flat gave (so results are identical);
-    elsewhere it interpolates linearly.
+    elsewhere it interpolates linearly. ``s`` (flat positions), ``r`` (irregularity),
+    ``length`` and ``wheel_radius`` in m.
     """
 
     def __init__(self, s: np.ndarray, r: np.ndarray, length: float, wheel_radius: Any) -> None:
