@@ -4,7 +4,11 @@ A 50 mm fresh flat (depth 0.625 mm) on a 0.5 m wheel, a rail head of 0.3 m trans
 steel on steel, 100 kN. Hertz's closed form knows only the round wheel; Kalker's normal contact
 problem, solved on a grid fitted to the contact area, sees the flat's edges. At each flat position
 ``s`` (m, the flat centre ahead of the nominal contact point) the script prints the approach, the
-contact area and the peak pressure of both; far from the flat (s = 50 mm) they agree.
+contact area and the peak pressure of both; far from the flat (s = 50 mm) they agree. The
+approach is measured from the first contact of the rigid bodies: the wheel centre drops by the
+irregularity r(s) plus the approach. With the flat face on the rail (s = 0) the load spreads
+over the whole face; near the flat's edges it concentrates at the edge, at several times
+Hertz's peak pressure.
 
     python examples/hertz_vs_kalker.py [--force 100e3] [--quick]
 """
