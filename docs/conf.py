@@ -79,5 +79,31 @@ def _help(parser) -> str:
             os.environ["COLUMNS"] = old
 
 
+# -- links from the guide to Markdown files of the repository outside docs/ --------------------
+
+from pathlib import Path  # noqa: E402
+
+from sphinx import addnodes  # noqa: E402
+from sphinx.transforms.post_transforms import SphinxPostTransform  # noqa: E402
+
+
+class RepositoryLinks(SphinxPostTransform):
+    """A link such as ``[README](../README.md)`` works on the repository's pages but names no
+    page of this site: its text is kept, without the link, instead of a warning. A link to a
+    Markdown file that exists nowhere still warns (it runs before MyST's resolver)."""
+
+    default_priority = 8
+
+    def run(self, **kwargs) -> None:
+        src = Path(self.env.srcdir).resolve()
+        for node in list(self.document.findall(addnodes.pending_xref)):
+            if node.get("refdomain") != "doc" or node["reftarget"] in self.env.all_docs:
+                continue
+            target = Path(node["reftarget"] + ".md")
+            if target.is_absolute() and target.is_file() and src not in target.resolve().parents:
+                node.replace_self(node[0].deepcopy() if len(node) else nodes.Text(""))
+
+
 def setup(app):
     app.add_directive("wheelflat-help", WheelflatHelp)
+    app.add_post_transform(RepositoryLinks)
