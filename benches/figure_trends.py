@@ -22,6 +22,7 @@ each). Definitions (t0: the flat's centre at the contact, s = 0; s > 0 before it
   bouncing on the track (the P2 resonance, 4.6 ms after t0), in Case B a maximum 1.9 ms after t0;
 - ``peak``: the run's peak force (``SimulationResult.peak_force``), ``which`` says whether it is
   P1 or a later maximum (``late``; ``t_peak`` says when);
+- ``d_peak``: the approach (compression) of the contact at the peak;
 - ``Fmin``: the least force while the flat's leading half passes; ``F0``: the force at t0;
   ``drop``: the wheel's displacement at t0 below its static position;
   ``rise``: the rail's rise under the wheel at t0 above its static (loaded) position;
@@ -119,6 +120,8 @@ def measure(r, flat) -> dict:
         "s_peak": float(np.interp(r.peak_time, t, r.flat_position)),
         "t_peak": r.peak_time - t0,
         "P1": float(f[i1]),
+        "d_P1": float(d[i1]),
+        "d_peak": float(np.interp(r.peak_time, t, d)),
         "t_P1": float(t[i1] - t_land),
         "P2": float(f[p2].max()),
         "F0": float(f[k0]),
@@ -267,7 +270,10 @@ def section_speed(ctx) -> None:
                 + f", {pk[-1] / 1e3:.1f} kN at {low[-1]:.0f} km/h"
             )
     header("Fig. 10: eq. 11 error of the Hertz peak and which event each peak is")
-    print("case km/h  Hertz  which   table  which  eps_pct   kalker  which  eps_kalker_pct")
+    print(
+        "case km/h  Hertz  which   table  which  eps_pct   kalker  which  eps_kalker_pct"
+        "  approach at the peak (µm): Hertz table;  closing speed after t0 (m/s): Hertz table"
+    )
     for c in "AB":
         for v in speeds[speeds <= 40.0 + 1e-9]:
             h, t, k = (res[(c, m, float(v))] for m in contacts)
@@ -276,6 +282,8 @@ def section_speed(ctx) -> None:
                 f"{t['which']:>6} {100 * (h['peak'] - t['peak']) / t['peak']:7.1f} "
                 f"{k['peak'] / 1e3:8.1f} {k['which']:>6} "
                 f"{100 * (h['peak'] - k['peak']) / k['peak']:10.1f}"
+                f"  {h['d_peak'] * 1e6:6.1f} {t['d_peak'] * 1e6:6.1f}"
+                f"  {h['vc']:5.2f} {t['vc']:5.2f}"
             )
     header("P2 peak position: where the contact is when the P2 peak comes")
     print("case contact km/h  t_peak(ms)  s_peak(mm)  (the trailing edge is at -25 mm)")
