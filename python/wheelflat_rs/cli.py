@@ -426,7 +426,7 @@ def _add_reproduce(sub: Any) -> None:
         metavar="KMH",
         help="override the speeds of Figs. 9 and 10 in km/h (START:STOP:STEP or a comma list)",
     )
-    p.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+    p.add_argument("--quiet", action="store_true", help="no progress messages or bars on stderr")
     p.set_defaults(func=cmd_reproduce)
 
 
@@ -801,6 +801,7 @@ def cmd_reproduce(args) -> int:
         cache_dir=Path(args.cache_dir) if args.cache_dir else None,
         speeds_kmh=speeds,
         verbose=not args.quiet,
+        progress=False if args.quiet else None,  # no bars either
     )
     summary = reproduce(cfg)
     failed = [k for k, c in summary["checks"].items() if not c["holds"]]
