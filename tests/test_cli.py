@@ -452,6 +452,16 @@ def test_sweep_help_says_allow_code_executes_code(capsys):
         (["simulate", "--speed", "5", "--time-before", "-1"], "got -1 ms", "'-1'"),
         (["table", "--out", "t.npz", "--tol", "10"], "invalid --tol: got 10", "invalid tol"),
         (["table", "--out", "t.npz", "--grid", "2x2"], "invalid --grid: got (2, 2)", "id grid"),
+        (
+            ["table", "--out", "t.npz", "--forces", "100,50"],
+            "invalid --forces: got '100,50', expected strictly increasing forces",
+            "array",
+        ),
+        (
+            ["table", "--out", "t.npz", "--positions", "5,-5"],
+            "invalid --positions: got '5,-5', expected strictly increasing positions",
+            "0.005",
+        ),
     ],
 )
 def test_errors_speak_the_options_and_units_typed(
@@ -577,3 +587,14 @@ def test_simulate_and_sweep_csv_agree_in_names_and_units(capsys, tmp_path):
 def test_an_exponent_is_no_unit():
     assert parse_values("0.5,1e3", "force", "kN", "--forces") == [500.0, 1e6]
     assert parse_values("1e2,2e2 N", "force", "kN", "--forces") == [100.0, 200.0]
+
+
+def test_a_study_names_the_support_of_a_bad_value(capsys, tmp_path):
+    study = tmp_path / "study.toml"
+    study.write_text(
+        "[fixed]\nspeed_kmh = 50.0\ntrack.railpad.stiffness = -1.0\n"
+        "[grid]\ntrack.ballast.damping = [1e4]\n"
+    )
+    rc, _, err = run(capsys, "sweep", "--study", str(study))
+    _assert_one_line_error(rc, err)
+    assert "invalid track.railpad.stiffness: got -1.0" in err

@@ -29,7 +29,7 @@ from typing import Any
 
 from . import geometry
 from ._engine import Deferred, ResultStore, RunFn, _resolve, content_key, execute
-from .dynamics import Track, Vehicle, simulate
+from .dynamics import Support, Track, Vehicle, simulate
 from .study import Run, Study, load_study
 from .sweeps import _sweep_row
 
@@ -90,6 +90,8 @@ def _replace(obj: Any, overrides: Mapping[str, Any], where: str) -> Any:
         if not dataclasses.is_dataclass(inner):
             raise ValueError(f"unknown parameter '{where}.{head}.{next(iter(sub))}'")
         flat[head] = _replace(inner, sub, f"{where}.{head}")
+    if isinstance(obj, Support):
+        flat["where"] = where  # its errors name the study's parameter: track.railpad.stiffness
     return dataclasses.replace(obj, **flat)
 
 

@@ -662,11 +662,19 @@ def _forces(text: str | None) -> list[float]:
         return list(np.geomspace(10e3, 250e3, 20))
     f = parse_values(text, "force", "kN", "--forces")
     _positive(f, "--forces", "kN", 1e3)
+    _increasing(f, text, "--forces", "forces")
     return f
 
 
 def _positions(text: str) -> list[float]:
-    return parse_values(text, "length", "mm", "--positions")
+    p = parse_values(text, "length", "mm", "--positions")
+    _increasing(p, text, "--positions", "positions")
+    return p
+
+
+def _increasing(values: Sequence[float], text: str, option: str, what: str) -> None:
+    if any(b <= a for a, b in zip(values, values[1:], strict=False)):
+        raise CliError(f"invalid {option}: got {text!r}, expected strictly increasing {what}")
 
 
 def _load_or_build_table(flat, args) -> Any:
