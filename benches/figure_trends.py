@@ -6,9 +6,9 @@ the impact looks like: the peak force and where it happens, the impact peak just
 flat's centre and the wheel-on-track (P2) peak a few ms later, the force, wheel drop and rail
 rise when the flat's centre reaches the contact, loss of contact and where the wheel lands.
 
-    python benches/figure_trends.py                 # all sections (about 5 min on 2 cores)
+    python benches/figure_trends.py                 # all sections (about 8 min on 2 cores)
     python benches/figure_trends.py --quick         # coarser speed steps (about 1 min)
-    python benches/figure_trends.py --section pad   # one section: setup, speed, numerics, pad, fit
+    python benches/figure_trends.py --section pad   # one of: setup speed numerics pad rounded fit
     python benches/figure_trends.py --section fit --maps docs/figures   # and the Fig. 6, 7 maps
 
 ``--tables DIR`` reuses the contact tables of a reproduce run (``DIR`` = its ``tables/``
@@ -125,7 +125,7 @@ def measure(r, flat) -> dict:
         "t_P1": float(t[i1] - t_land),
         "P2": float(f[p2].max()),
         "F0": float(f[k0]),
-        "Fmin": float(f[(t >= t0 - LO / 2 / r.settings["speed"]) & (t <= t0)].min()),
+        "Fmin": float(f[(t >= t0 - flat.length / 2 / r.settings["speed"]) & (t <= t0)].min()),
         "drop": float(w[k0]),
         "rise": float(-u[k0]),
         "w_dot": float(np.gradient(w, t)[k0]),
@@ -339,6 +339,54 @@ def section_numerics(ctx) -> None:
             print(f"{n:<14} {cells}   {speeds[int(np.argmin(pk))]:.0f} km/h")
 
 
+def section_rounded(ctx) -> None:
+    header("the rounded flat (eq. 7): r(s) near its centre and a speed series, 10-70 km/h")
+    fl = ctx["flats"]["rounded"]
+    fr = ctx["flats"]["fresh"]
+    ds = 1e-5
+    ss = np.arange(-4e-3, 4e-3 + ds / 2, ds)
+    slope = np.gradient(np.asarray(fl.irregularity(ss)), ds)
+    print(
+        f"rounded flat: L = {fl.length * 1e3:.1f} mm, r(0) = {fl.irregularity(0.0) * 1e6:.1f} µm; "
+        f"the fresh flat's slope r'(s) jumps by Lo/R = {fr.length / R:.3f} at s = 0"
+    )
+    print("  s(mm)  rounded r'(s)")
+    for x in (-2.0, -1.0, -0.5, -0.2, 0.0, 0.2, 0.5, 1.0, 2.0):
+        print(f"  {x:5.1f}  {slope[int(np.argmin(np.abs(ss - x * 1e-3)))]:+.4f}")
+    tab = ctx["table"]("rounded")
+    step = 10.0 if ctx["quick"] else 2.0
+    speeds = np.arange(10.0, 70.0 + step / 2, step)
+    tracks = {c: track(c) for c in "AB"}
+
+    def one(case, contact, v):
+        kw = {"table": tab} if contact == "table" else {}
+        r = wf.simulate(tracks[case], None, fl, speed_kmh=v, contact=contact, **kw)
+        return measure(r, fl)
+
+    jobs = [(c, m, float(v)) for c in "AB" for m in ("hertz", "table") for v in speeds]
+    res = dict(zip(jobs, run_all(jobs, one, ctx["jobs"]), strict=True))
+    print(SPEED_COLS)
+    print(SPEED_UNITS)
+    for j in jobs:
+        print(speed_row(*j, res[j]))
+    for c in "AB":
+        for m in ("hertz", "table"):
+            qs = [res[(c, m, float(v))] for v in speeds]
+            first = next((v for v, q in zip(speeds, qs, strict=True) if q["which"] == "P1"), None)
+            pk = np.array([q["peak"] for q in qs])
+            ext = [
+                f"{'max' if pk[i] > pk[i - 1] else 'min'} {pk[i] / 1e3:.1f} kN at {speeds[i]:.0f}"
+                for i in range(1, pk.size - 1)
+                if (pk[i] - pk[i - 1]) * (pk[i + 1] - pk[i]) < 0
+            ]
+            print(
+                f"Case {c} {m:>6}: the peak is P1 from "
+                + (f"{first:.0f} km/h" if first is not None else "no speed here")
+                + "; "
+                + (", ".join(ext) + " km/h" if ext else "no local extremum")
+            )
+
+
 PADS = (60e6, 120e6, 250e6, 500e6, 1e9)
 PAD_SPEEDS = (40.0, 60.0, 80.0, 100.0, 120.0)
 
@@ -541,6 +589,7 @@ SECTIONS = {
     "speed": section_speed,
     "numerics": section_numerics,
     "pad": section_pad,
+    "rounded": section_rounded,
     "fit": section_fit,
 }
 
