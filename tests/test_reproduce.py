@@ -29,6 +29,8 @@ FIGURES = [
     "fig11_force_histories.png",
 ]
 DATA = [f.replace(".png", ".csv") for f in FIGURES]
+# Figures drawn from the data of another figure (no CSV of their own).
+MAPS = ["fig06_map_fresh.png", "fig07_map_rounded.png"]
 
 
 def _config(out, **kw):
@@ -63,7 +65,7 @@ def _rows(path):
 
 def test_every_figure_and_its_data_is_written(run):
     root, out, summary = run
-    for f in FIGURES:
+    for f in FIGURES + MAPS:
         assert (out / "figures" / f).stat().st_size > 5000, f
     for f in DATA:
         rows = _rows(out / "data" / f)
@@ -77,7 +79,7 @@ def test_every_figure_and_its_data_is_written(run):
 def test_report_shows_figures_parameters_key_numbers_and_timings(run):
     _, out, summary = run
     text = (out / "report.md").read_text()
-    for f in FIGURES:
+    for f in FIGURES + MAPS:
         assert f"(figures/{f})" in text
     for section in (
         "## Where this run differs from the paper",

@@ -67,6 +67,17 @@ _FIGURES = [
         "Data: `data/fig07_table_rounded.csv`.",
     ),
     (
+        "fig06_map_fresh.png",
+        "Fig. 6 as a colour map",
+        "The fresh flat's table over position and force (log scale), the approach in colour "
+        "with contour lines. Data: `data/fig06_table_fresh.csv`.",
+    ),
+    (
+        "fig07_map_rounded.png",
+        "Fig. 7 as a colour map",
+        "Data: `data/fig07_table_rounded.csv`.",
+    ),
+    (
         "fit_a_K.png",
         "Fitted exponent a(s) and constant K(s) of eq. 10",
         "Least-squares fit F = K delta^a per flat position; a = 1.5 is Hertz. Data: "

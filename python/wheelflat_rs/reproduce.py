@@ -796,6 +796,10 @@ def _step_contact_figures(st: _State, tables: dict[str, Any]) -> None:
             t = tables[kind]
             fig = plotting.table_figure(t, title=f"Fig. {int(num)}: approach of the {kind} flat")
             _save(fig, st.fig / f"fig{num}_table_{kind}.png")
+            fig = plotting.table_map_figure(
+                t, title=f"Fig. {int(num)}: approach of the {kind} flat (map)"
+            )
+            _save(fig, st.fig / f"fig{num}_map_{kind}.png")
             rows = []
             for i, p in enumerate(t.positions):
                 for j, f in enumerate(t.forces):
@@ -836,7 +840,7 @@ def _step_contact_figures(st: _State, tables: dict[str, Any]) -> None:
             "p0_MPa": hz.p0 / 1e6,
         }
         summary["table_findings"] = table_findings(tables, hz.approach)
-        h["detail"] = "5 figures"
+        h["detail"] = "7 figures"
 
 
 @dataclass
