@@ -140,3 +140,40 @@ def test_doc_block(page: str, k: int, tmp_path: Path):
     assert res.stdout.strip(), f"{page} block {k} printed nothing"
     for name in re.findall(r"savefig\(\"([^\"]+)\"\)", code):
         assert (tmp_path / name).read_bytes()[:8] == PNG_MAGIC, f"{page} block {k}: {name}"
+
+
+def _shell_blocks(page: str) -> list[str]:
+    text = (ROOT / page).read_text(encoding="utf-8")
+    return re.findall(r"^```sh\n(.*?)^```", text, flags=re.MULTILINE | re.DOTALL)
+
+
+@pytest.mark.slow
+def test_readme_command_line_example(tmp_path: Path):
+    """The README's ```sh block, line by line as a user types it, with this Python's
+    ``wheelflat``; every file it names with --out or --plot is written."""
+    blocks = _shell_blocks("README.md")
+    assert blocks, "README.md has no ```sh block"
+    bindir = Path(sys.executable).parent
+    env = {**os.environ, "MPLBACKEND": "Agg", "PATH": f"{bindir}{os.pathsep}{os.environ['PATH']}"}
+    env.pop("PYTHONPATH", None)
+    for block in blocks:
+        for line in block.splitlines():
+            cmd = line.split("#", 1)[0].strip()
+            if not cmd:
+                continue
+            assert cmd.startswith("wheelflat "), cmd
+            res = subprocess.run(
+                ["bash", "-c", cmd],
+                cwd=tmp_path,
+                env=env,
+                capture_output=True,
+                text=True,
+                timeout=600,
+            )
+            assert res.returncode == 0, f"{cmd}\n{res.stderr}"
+            for name in re.findall(r"--(?:out|plot) (\S+)", cmd):
+                assert (tmp_path / name).stat().st_size > 0, f"{cmd}: {name}"
+                if name.endswith(".png"):
+                    assert (tmp_path / name).read_bytes()[:8] == PNG_MAGIC, name
+                if name.endswith(".csv"):
+                    assert len(pd.read_csv(tmp_path / name)) > 1, name
