@@ -4,6 +4,8 @@
 //! - [`irregularity`]: the sampled wheel-centre drop `r(s)`;
 //! - [`system`]: the coupled ODE (eq. 3 for rails and sleepers, eq. 4 for the vehicle) and its
 //!   static equilibrium;
+//! - `kernels` (private): the vector kernels of the ODE's right-hand side, the sums in fixed
+//!   lanes that give the same bits on every instruction set, each tested against a plain loop;
 //! - [`simulate`]: one run from static equilibrium through the flat impact.
 //!
 //! A run: the wheelset moves at constant speed `v`; the flat (on `flat_wheel`) meets the rail at
@@ -18,6 +20,7 @@
 pub mod contact;
 pub mod irregularity;
 pub mod kalker;
+mod kernels;
 pub mod system;
 
 use crate::error::{check_positive, Error, Result};
