@@ -1,0 +1,260 @@
+//! Tests of the flat geometry ([`super`]): the irregularity and the gap against closed forms and
+//! brute-force minima, and the searches.
+
+use super::search::golden;
+use super::*;
+use crate::geometry::shape::{default_rounded_length, fresh_depth};
+
+const R: f64 = 0.5;
+const RR: f64 = 0.3;
+
+/// Searches whose bracket reaches the ulps of its ends terminate (they used to alternate
+/// between two states forever): the golden search itself, and the two flats where it hung,
+/// an intermediate flat 1e-6 longer than its fresh chord and a lateral one on R = 0.46 m.
+#[test]
+fn golden_search_terminates_at_the_resolution_of_its_bracket() {
+    let f = |x: f64| (x - 0.01).powi(2);
+    let (v, x) = golden(&f, 0.01 - 1e-15, 0.01 + 3e-15);
+    assert!(v <= 1e-29 && (x - 0.01).abs() < 1e-14, "{v} {x}");
+    let d = 6.25e-4;
+    let near_fresh = WheelFlat::new(
+        FlatShape::Intermediate {
+            depth: d,
+            length: crate::geometry::fresh_length(d, R) * (1.0 + 1e-6),
+        },
+        R,
+        RR,
+        false,
+    )
+    .expect("valid");
+    let r = near_fresh.irregularity(0.01);
+    assert!(r.is_finite() && r > 0.0, "{r}");
+    let lateral = WheelFlat::new(
+        FlatShape::Intermediate {
+            depth: 2.9175e-3,
+            length: 0.1035,
+        },
+        0.46,
+        RR,
+        true,
+    )
+    .expect("valid");
+    for k in 0..=24 {
+        let s = -0.06 + 0.005 * k as f64;
+        lateral.contact_window(s, 1e-4).expect("window");
+    }
+}
+
+fn fresh() -> WheelFlat {
+    WheelFlat::new(
+        FlatShape::fresh_from_length(0.05, R).expect("valid"),
+        R,
+        RR,
+        true,
+    )
+    .expect("valid")
+}
+
+#[test]
+fn fresh_irregularity_closed_form() {
+    let f = fresh();
+    let lo = 0.05;
+    for k in -80..=80 {
+        let s = k as f64 * 0.0004;
+        let exact = if s.abs() < lo / 2.0 {
+            circle(R, lo / 2.0 - s.abs())
+        } else {
+            0.0
+        };
+        let r = f.irregularity(s);
+        assert!((r - exact).abs() <= 1e-18, "s = {s}: {r} vs {exact}");
+        let small = (lo / 2.0 - s.abs()).max(0.0).powi(2) / (2.0 * R);
+        // c_R(x) - x^2 / (2R) grows with |x|: its value at the chord end bounds the difference.
+        let bound = circle(R, lo / 2.0) - (lo / 2.0).powi(2) / (2.0 * R);
+        assert!((r - small).abs() <= bound);
+    }
+    assert!((f.irregularity(0.0) - fresh_depth(lo, R)).abs() < 1e-18);
+}
+
+#[test]
+fn sampled_fresh_matches_analytic() {
+    let lo = 0.05;
+    let d = fresh_depth(lo, R);
+    // The chord ends are samples (k = 200, 2200), so only the concave chord-minus-circle is
+    // interpolated.
+    let xi: Vec<f64> = (0..=2400)
+        .map(|k| -0.03 + 0.06 * k as f64 / 2400.0)
+        .collect();
+    let z: Vec<f64> = xi
+        .iter()
+        .map(|&x| if x.abs() < lo / 2.0 { d } else { circle(R, x) })
+        .collect();
+    let sf = WheelFlat::new(FlatShape::sampled(&xi, &z, R).expect("ok"), R, RR, false).expect("ok");
+    let f = fresh();
+    for k in -40..=40 {
+        let s = k as f64 * 0.0007;
+        // Linear interpolation of the chord-minus-circle: error <= h^2 / (8R).
+        let tol = (0.06f64 / 2400.0).powi(2) / (8.0 * R) * 1.01 + 1e-18;
+        assert!((sf.irregularity(s) - f.irregularity(s)).abs() <= tol);
+    }
+}
+
+#[test]
+fn rounded_is_brute_force_minimum_and_symmetric() {
+    let d = 0.000625;
+    let shape = FlatShape::Rounded {
+        depth: d,
+        length: default_rounded_length(d, R),
+    };
+    let f = WheelFlat::new(shape, R, RR, true).expect("ok");
+    for k in -30..=30 {
+        let s = k as f64 * 0.0013;
+        let brute = (0..=200_000)
+            .map(|i| {
+                let x = -0.06 + 0.12 * i as f64 / 200_000.0;
+                circle(R, x) + f.removed(x - s, 0.0)
+            })
+            .fold(f64::INFINITY, f64::min);
+        let r = f.irregularity(s);
+        assert!(
+            r <= brute + 1e-15 && brute - r < 1e-12,
+            "s={s}: {r} vs {brute}"
+        );
+        assert!((r - f.irregularity(-s)).abs() < 1e-15);
+    }
+    // Eq. 7 literally: centre depth L^2 / (2 pi^2 R) = 8 d / pi^2.
+    let c0 = f.profile(0.0);
+    assert!((c0 - 8.0 * d / std::f64::consts::PI.powi(2)).abs() < 1e-15);
+}
+
+#[test]
+fn gap_min_zero_and_window_contains_sublevel_set() {
+    let f = fresh();
+    for &s in &[0.0, 0.01, -0.02, 0.024, 0.03, 0.06] {
+        let w = f.contact_window(s, 80e-6).expect("ok");
+        let pca = Pca::from_window(&w.scaled(1.3), 101, 61).expect("ok");
+        let mut h = vec![0.0; pca.len()];
+        f.gap_into(s, &pca, &mut h).expect("ok");
+        assert!(h.iter().all(|&v| v >= 0.0));
+        let (r, x, eta) = f.first_contact(s);
+        assert!(f.gap_at(s, x, eta).abs() < 1e-18, "r={r}");
+        // Every element with h < approach lies inside the window.
+        for i in 0..pca.nx {
+            for j in 0..pca.ny {
+                if h[i * pca.ny + j] < 80e-6 {
+                    let (x, y) = (pca.x(i), pca.y(j));
+                    assert!(x >= w.x_min && x <= w.x_max && y.abs() <= w.y_max);
+                }
+            }
+        }
+    }
+    // Centred fresh flat: exactly flat over the chord.
+    let (_, x, _) = f.first_contact(0.0);
+    assert!(x.abs() <= 0.025);
+    assert_eq!(f.gap_at(0.0, 0.01, 0.0), 0.0);
+    assert_eq!(f.gap_at(0.0, -0.02, 0.005), 0.0);
+}
+
+#[test]
+fn long_rounded_searches_sections() {
+    let d = 0.000625;
+    let shape = FlatShape::Rounded {
+        depth: d,
+        length: 0.1,
+    };
+    let f = WheelFlat::new(shape, R, RR, true).expect("ok");
+    assert!(!f.centre_governs);
+    for &s in &[0.0, 0.01, 0.03] {
+        let (r, x, eta) = f.first_contact(s);
+        let mut brute = f64::INFINITY;
+        for i in 0..=400 {
+            for j in 0..=200 {
+                let xx = -0.06 + 0.12 * i as f64 / 400.0;
+                let yy = 0.02 * j as f64 / 200.0;
+                let v = circle(R, xx) + f.removed(xx - s, yy) + circle(RR, yy);
+                brute = brute.min(v);
+            }
+        }
+        assert!(r <= brute + 1e-12, "{r} {brute}");
+        assert!(f.gap_at(s, x, eta) < 1e-15);
+    }
+}
+
+/// The basin check of the in-loop contact gives the answer of the intervals it replaces
+/// (some interval of `{min_y h < level}` clear of the window), on every shape (a rounded
+/// flat whose centre does not govern, a two-basin sampled perimeter among them), flat
+/// positions across the flat, levels from a graze to a deep contact, and windows inside,
+/// across and clear of the sampled range; and both answers occur.
+#[test]
+fn basin_check_agrees_with_the_sublevel_intervals() {
+    let d = 0.625e-3;
+    let n = 200;
+    let xi: Vec<f64> = (0..n)
+        .map(|k| -0.03 + 0.06 * k as f64 / (n - 1) as f64)
+        .collect();
+    // Two dents 30 mm apart: two basins for a range of positions.
+    let removed: Vec<f64> = xi
+        .iter()
+        .map(|&x| {
+            let dent = |c: f64| (0.4e-3 - (x - c).powi(2) / 0.25).max(0.0);
+            dent(-0.015) + dent(0.015)
+        })
+        .collect();
+    let flat = |shape: FlatShape, lateral: bool| WheelFlat::new(shape, R, RR, lateral).unwrap();
+    let flats = [
+        fresh(),
+        flat(
+            FlatShape::Rounded {
+                depth: d,
+                length: 0.1,
+            },
+            true,
+        ),
+        flat(
+            FlatShape::Intermediate {
+                depth: d,
+                length: 0.1,
+            },
+            true,
+        ),
+        flat(
+            FlatShape::Cosine {
+                depth: d,
+                length: 0.06,
+            },
+            false,
+        ),
+        flat(FlatShape::Sampled { xi, removed }, false),
+    ];
+    assert!(!flats[1].centre_governs);
+    let (mut yes, mut no) = (0, 0);
+    for f in &flats {
+        for ks in -12..=12 {
+            let s = ks as f64 * 0.0025;
+            let r = f.irregularity(s);
+            for level in [1e-6, 2e-5, 1e-4, 4e-4] {
+                let iv = f.sublevel_intervals(s, level).unwrap();
+                for (c, w) in [
+                    (0.0, 0.004),
+                    (0.01, 0.003),
+                    (-0.02, 0.01),
+                    (0.05, 0.01),
+                    (-0.05, 0.01),
+                    (0.0, 0.2),
+                    (0.012, 0.0),
+                ] {
+                    let (lo, hi) = (c - w, c + w);
+                    let expect = iv.iter().any(|(a, b)| *b < lo || *a > hi);
+                    let got = f.basin_outside_at(s, r, level, (lo, hi)).unwrap();
+                    assert_eq!(got, expect, "s {s} level {level} window {lo}..{hi}: {iv:?}");
+                    if got {
+                        yes += 1;
+                    } else {
+                        no += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(yes > 50 && no > 50, "{yes} {no}");
+}
