@@ -33,6 +33,8 @@
 //! convex and its stationary point is explicit) and, for the analytic shapes, sampled at 64 points
 //! per smooth piece (between the kinks of Delta) and refined by golden-section search in every
 //! sampled local minimum; their features have length scales of the flat length, well resolved.
+//! These one-dimensional searches, and those of the sublevel sets that bound the contact window,
+//! are in `flat/search.rs`.
 
 mod search;
 
