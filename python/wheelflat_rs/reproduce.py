@@ -28,23 +28,22 @@ shared ``cache_dir``, where a damaged entry is replaced.
 Peak forces are the largest contact force of the wheel with the flat in the run window (the
 flat's passage and ``time_after`` seconds after it). The relative error is eq. 11,
 ``eps = (F_H - F_NH) / F_NH * 100`` with the table (non-Hertzian) peak as the reference.
+
+The pipeline and its steps are here; the output directory and its writers are in
+``_reproduce_output``, the cached contact tables in ``_reproduce_tables``, and the findings
+computed from the results in ``_reproduce_findings``.
 """
 
 from __future__ import annotations
 
 import contextlib
-import csv
-import hashlib
 import json
 import math
 import os
-import re
 import shutil
 import sys
-import tempfile
 import time
-import warnings
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -53,23 +52,44 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._files import atomic_open, lock_dir, remove_stale
+from ._files import lock_dir
 from ._progress import Progress
+from ._reproduce_findings import (
+    CASES,
+    _kalker_findings,
+    _Sweep,
+    checks,
+    history_agreement,
+    sweep_findings,
+    table_findings,
+)
+from ._reproduce_findings import position_at as position_at
+from ._reproduce_findings import relative_error as relative_error
+from ._reproduce_output import (
+    MARKER,
+    OutputError,
+    _check_out,
+    _finite,
+    _json_default,
+    _make_tmp,
+    _remove_stale_runs,
+    _save,
+    _swap_into_place,
+    _write_fig09_csv,
+    _write_fig10_csv,
+    write_csv,
+)
+from ._reproduce_tables import _mat as _mat
+from ._reproduce_tables import _one_line, get_table
+from ._reproduce_tables import table_key as table_key
 
 __all__ = ["ReproduceConfig", "reproduce", "MARKER", "OutputError"]
 
-#: File that marks a directory as written by :func:`reproduce` (so it may be replaced).
-MARKER = ".wheelflat-reproduce"
 
 FLAT_KINDS = ("fresh", "rounded", "intermediate")
-CASES = ("A", "B")
 #: Paper, Section 6: Fig. 8 at 50 km/h; Fig. 11 at 40 km/h (fresh) and 70 km/h (rounded).
 FIG8_SPEED_KMH = 50.0
 FIG11_SPEEDS_KMH = {"fresh": 40.0, "rounded": 70.0}
-
-
-class OutputError(ValueError):
-    """The output directory cannot be used (not writable, or not ours to replace)."""
 
 
 @dataclass
@@ -174,56 +194,6 @@ class ReproduceConfig:
 
 
 # ---------------------------------------------------------------------------------------------
-# Output directory: write beside it, rename into place at the end
-
-
-def _check_out(out: Path) -> None:
-    if out.exists():
-        if not out.is_dir():
-            raise OutputError(f"cannot write output to {str(out)!r}: it exists and is a file")
-        if any(out.iterdir()) and not (out / MARKER).exists():
-            raise OutputError(
-                f"cannot write output to {str(out)!r}: the directory is not empty and was not "
-                "written by 'wheelflat reproduce' (choose another --out)"
-            )
-
-
-def _partial_prefix(out: Path) -> str:
-    return f".{out.name}.partial-"
-
-
-def _remove_stale_runs(out: Path, log: Callable[[str], None]) -> None:
-    """Removes the temporary directories killed runs left beside ``out`` (lock free, old)."""
-    # mkdtemp's names: the prefix and 8 characters of [a-z0-9_]
-    for p in remove_stale(out.parent, re.escape(_partial_prefix(out)) + r"[a-z0-9_]{8}"):
-        log(f"removed {str(p)!r}, left behind by an interrupted run")
-
-
-def _make_tmp(out: Path) -> Path:
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=_partial_prefix(out), dir=out.parent))
-        umask = os.umask(0)
-        os.umask(umask)
-        tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; the output is not
-    except OSError as e:
-        raise OutputError(
-            f"cannot write output to {str(out)!r}: {e.strerror or e} ({e.filename or out.parent})"
-        ) from None
-    return tmp
-
-
-def _swap_into_place(tmp: Path, out: Path) -> None:
-    old = None
-    if out.exists():
-        old = out.parent / f".{out.name}.old-{os.getpid()}"
-        os.rename(out, old)
-    os.rename(tmp, out)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
-
-
-# ---------------------------------------------------------------------------------------------
 # Small helpers
 
 
@@ -237,42 +207,6 @@ class _Log:
             t = time.perf_counter() - self.t0
             sys.stderr.write(f"[{t:6.1f} s] {msg}\n")
             sys.stderr.flush()
-
-
-def write_csv(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
-    """Writes a CSV file (numbers with full precision)."""
-    with atomic_open(path, "w", encoding="utf-8", newline="") as fh:
-        w = csv.writer(fh, lineterminator="\n")
-        w.writerow(header)
-        for r in rows:
-            w.writerow([_fmt(x) for x in r])
-
-
-def _fmt(x: Any) -> Any:
-    if isinstance(x, float | np.floating):
-        return repr(float(x))
-    if isinstance(x, np.integer | np.bool_):
-        return x.item()
-    return x
-
-
-def _save(fig, path: Path, dpi: int = 130) -> None:
-    fig.savefig(path, dpi=dpi)
-
-
-def table_key(flat, positions, forces, grid, material: dict[str, float], tol: float) -> str:
-    """Content hash of everything a contact table depends on (16 hex digits)."""
-    doc = {
-        "flat": flat.params(),
-        "positions": [repr(float(p)) for p in positions],
-        "forces": [repr(float(f)) for f in forces],
-        "grid": list(grid),
-        "material": {k: repr(float(v)) for k, v in sorted(material.items())},
-        "tol": repr(float(tol)),
-        "version": _core.__version__,
-    }
-    text = json.dumps(doc, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def make_flats(length: float = 0.05, wheel_radius: float = 0.5, rail_radius: float = 0.3):
@@ -291,83 +225,6 @@ def make_tracks():
     from .dynamics import Track
 
     return {"A": Track.case_a(), "B": Track.case_b()}
-
-
-def get_table(
-    flat,
-    positions,
-    forces,
-    grid,
-    *,
-    cache_dirs: Sequence[Path],
-    store_dir: Path | None,
-    progress: bool | None = None,
-    tol: float = 1e-8,
-    fill_dirs: Sequence[Path] = (),
-    log: Callable[[str], None] | None = None,
-    on_reuse: Callable[[Path], None] | None = None,
-) -> tuple[Any, str, bool]:
-    """The contact table of ``flat``: loaded from the first cache directory that has a valid
-    copy (by content hash), else computed. Stored in ``store_dir`` and in every ``fill_dirs``
-    directory (a shared cache) that does not hold a valid copy yet, atomically, replacing a
-    damaged one. Returns (table, file name, reused).
-
-    A file under the table's name that cannot be used (truncated, empty, invalid, or computed for
-    something else) is never used: it is reported through ``log`` (a ``UserWarning`` without
-    one) and the table recomputed. ``on_reuse(path)`` is told the file a reused table was read
-    from."""
-    from .tables import contact_table
-
-    mat = _mat()
-    key = table_key(flat, positions, forces, grid, mat, tol)
-    name = f"{flat.kind}-{key}.npz"
-    say = log if log is not None else (lambda msg: warnings.warn(msg, stacklevel=3))
-    checked: dict[Path, bool] = {}  # cache file -> holds this table
-    table = None
-    for d in cache_dirs:
-        p = Path(d) / name
-        if not os.path.lexists(p):
-            continue
-        t, problem = _cached_table(p, flat, mat, positions, forces)
-        checked[p] = t is not None
-        if t is not None:
-            table = t
-            if on_reuse is not None:
-                on_reuse(p)
-            break
-        say(f"cached contact table {str(p)!r} is unusable ({problem}); recomputing it")
-    reused = table is not None
-    if table is None:
-        table = contact_table(flat, positions, forces, grid=tuple(grid), tol=tol, progress=progress)
-    for d in [*([store_dir] if store_dir is not None else []), *fill_dirs]:
-        d = Path(d)
-        target = d / name
-        remove_stale(d)  # temporaries of killed writers (see _files)
-        good = checked.get(target)
-        if good is None and os.path.lexists(target):
-            good = _cached_table(target, flat, mat, positions, forces)[0] is not None
-        if not good:
-            d.mkdir(parents=True, exist_ok=True)
-            table.save(target)  # written whole or not at all, replacing a damaged file
-    return table, name, reused
-
-
-def _cached_table(path: Path, flat, mat, positions, forces) -> tuple[Any, str]:
-    """The table in ``path`` if it is a valid table of exactly this flat, material, positions
-    and forces, else (None, what is wrong)."""
-    from .tables import ContactTable
-
-    try:
-        t = ContactTable.load(path, flat=flat, E=mat["E"], nu=mat["nu"])
-    except (ValueError, OSError) as e:
-        # the path is in the message that reports the problem
-        return None, _one_line(e).removeprefix(f"invalid table file {str(path)!r}: ")
-    if not (
-        np.array_equal(t.positions, np.asarray(positions))
-        and np.array_equal(t.forces, np.asarray(forces))
-    ):
-        return None, "it holds other positions or forces"
-    return t, ""
 
 
 def _run_parallel(
@@ -394,21 +251,6 @@ def _run_parallel(
     return out
 
 
-def _collect(jobs, results, peaks: dict, lost: dict, s_peak: dict) -> None:
-    """Adds each curve of ``(case, flat, contact, speed)`` jobs to the peak force, lost-contact
-    and peak-position arrays (NaN for a run that failed)."""
-    new: dict[tuple[str, str, str], list[tuple[float, float, float]]] = {}
-    for (c, k, m, _v), r in zip(jobs, results, strict=True):
-        if isinstance(r, Exception):
-            row = (float("nan"),) * 3
-        else:
-            row = (r.peak_force, r.lost_contact_duration, position_at(r, r.peak_time))
-        new.setdefault((c, k, m), []).append(row)
-    for key, rows in new.items():
-        a = np.asarray(rows, dtype=float).reshape(-1, 3)
-        peaks[key], lost[key], s_peak[key] = a[:, 0], a[:, 1], a[:, 2]
-
-
 def kalker_available() -> bool:
     """Whether this build's :func:`wheelflat_rs.simulate` offers ``contact="kalker"`` (the
     in-loop Kalker solve, configured by its ``kalker_*`` keywords)."""
@@ -418,145 +260,6 @@ def kalker_available() -> bool:
 
     params = inspect.signature(dynamics.simulate).parameters
     return any(name.startswith("kalker") for name in params)
-
-
-def position_at(result: Any, t: float) -> float:
-    """Flat position ``s`` (m) at time ``t`` of a run."""
-    return float(np.interp(t, np.asarray(result.time), np.asarray(result.flat_position)))
-
-
-# ---------------------------------------------------------------------------------------------
-# Analysis of the results (the paper's qualitative findings, as numbers)
-
-
-def relative_error(f_hertz: np.ndarray, f_ref: np.ndarray) -> np.ndarray:
-    """Eq. 11: ``(F_H - F_NH) / F_NH * 100`` (percent)."""
-    f_hertz = np.asarray(f_hertz, dtype=float)
-    f_ref = np.asarray(f_ref, dtype=float)
-    return (f_hertz - f_ref) / f_ref * 100.0
-
-
-def history_agreement(
-    t: np.ndarray,
-    s: np.ndarray,
-    f_h: np.ndarray,
-    f_nh: np.ndarray,
-    support: float,
-    static: float,
-    settle: float = 0.01,
-    margin: float = 0.01,
-) -> dict[str, float]:
-    """How closely two force histories of the same run agree away from the impact.
-
-    The impact window is from when the flat's support, grown by ``margin`` (m) for the size of
-    the contact patch (``|s| <= support/2 + margin``), reaches the contact until ``settle`` s
-    after it has left; outside it the largest difference is compared
-    with the largest difference inside it, both relative to the static load."""
-    t = np.asarray(t)
-    s = np.asarray(s)
-    # the flat changes the contact from about one contact half-length before its support
-    on = np.abs(s) <= 0.5 * support + margin
-    if not np.any(on):
-        return {"impact_diff": 0.0, "outside_diff": 0.0, "outside_rms_diff": 0.0}
-    t_in, t_out = float(t[on][0]), float(t[on][-1])
-    impact = (t >= t_in) & (t <= t_out + settle)
-    d = np.abs(np.asarray(f_h) - np.asarray(f_nh)) / static
-    outside = ~impact
-    return {
-        "impact_diff": float(np.max(d[impact])),
-        "outside_diff": float(np.max(d[outside])) if np.any(outside) else 0.0,
-        "outside_rms_diff": float(np.sqrt(np.mean(d[outside] ** 2))) if np.any(outside) else 0.0,
-    }
-
-
-def table_findings(tables: dict[str, Any], hertz_approach_100kn: float) -> dict[str, Any]:
-    """Fitted exponents and softness of the tables: the paper's Section 5 statements."""
-    from .contact import hertz as hertz_solution
-    from .plotting import approach_at_force
-
-    out: dict[str, Any] = {}
-    for kind, t in tables.items():
-        ft = t.fit()
-        support = float(t.flat_params.get("length") or 0.0)
-        # far from the flat: its support stays out of the largest Hertz contact of the table
-        # (semi-axis along x at the largest force, with a 20 % margin)
-        fp = t.flat_params
-        a_max = hertz_solution(float(t.forces[-1]), fp["wheel_radius"], fp["rail_radius"]).a
-        far = np.abs(t.positions) >= 0.5 * support + 1.2 * a_max
-        i0 = int(np.argmin(np.abs(t.positions)))
-        d100 = approach_at_force(t, 100e3)
-        ratio = d100 / hertz_approach_100kn
-        imax = int(np.argmax(ratio))
-        out[kind] = {
-            "a_far_min": float(np.min(ft.a[far])) if np.any(far) else float("nan"),
-            "a_far_max": float(np.max(ft.a[far])) if np.any(far) else float("nan"),
-            "a_centre": float(ft.a[i0]),
-            "a_min": float(np.min(ft.a)),
-            "position_a_min": float(t.positions[int(np.argmin(ft.a))]),
-            "fit_rms_max": float(np.max(ft.rms)),
-            "approach_ratio_max": float(ratio[imax]),
-            "position_approach_ratio_max": float(t.positions[imax]),
-            "approach_ratio_centre": float(ratio[i0]),
-            "approach_ratio_far": float(np.median(ratio[far])) if np.any(far) else float("nan"),
-        }
-    return out
-
-
-def sweep_findings(
-    peaks: dict[tuple[str, str, str], np.ndarray],
-    speeds: np.ndarray,
-    s_peak: dict[tuple[str, str, str], np.ndarray] | None = None,
-    tables: dict[str, Any] | None = None,
-) -> dict[str, Any]:
-    """Largest errors per flat and case and where Hertz under- or overestimates (eq. 11)."""
-    out: dict[str, Any] = {}
-    n_over = n_all = 0
-    for case in CASES:
-        for kind in ("fresh", "rounded"):
-            h = peaks.get((case, kind, "hertz"))
-            nh = peaks.get((case, kind, "table"))
-            if h is None or nh is None:
-                continue
-            eps = relative_error(h, nh)
-            i = int(np.argmax(np.abs(eps)))
-            under = speeds[eps < 0]
-            n_over += int(np.sum(eps > 0))
-            n_all += eps.size
-            out[f"{kind}/{case}"] = {
-                "max_abs_error_pct": float(eps[i]),
-                "speed_max_abs_error_kmh": float(speeds[i]),
-                "max_error_pct": float(np.max(eps)),
-                "speed_max_error_kmh": float(speeds[int(np.argmax(eps))]),
-                "min_error_pct": float(np.min(eps)),
-                "speed_min_error_kmh": float(speeds[int(np.argmin(eps))]),
-                "fraction_hertz_higher": float(np.mean(eps > 0)),
-                "speeds_hertz_lower_kmh": [float(v) for v in under],
-                "peak_table_max_kn": float(np.max(nh) / 1e3),
-                "peak_hertz_max_kn": float(np.max(h) / 1e3),
-            }
-            if s_peak is not None and (case, kind, "table") in s_peak:
-                sp = s_peak[(case, kind, "table")]
-                entry = out[f"{kind}/{case}"]
-                entry["flat_position_at_peak_mm"] = [float(x * 1e3) for x in sp]
-                if under.size:
-                    sel = sp[eps < 0]
-                    entry["hertz_lower_position_mm"] = [
-                        float(np.min(sel) * 1e3),
-                        float(np.max(sel) * 1e3),
-                    ]
-                    if tables is not None and kind in tables:
-                        from .plotting import approach_at_force
-
-                        t = tables[kind]
-                        d = approach_at_force(t, 100e3)
-                        far = d[np.argmax(np.abs(t.positions))]
-                        ratio = np.interp(sel, t.positions, d) / far
-                        entry["hertz_lower_approach_ratio"] = [
-                            float(np.min(ratio)),
-                            float(np.max(ratio)),
-                        ]
-    out["overall_fraction_hertz_higher"] = n_over / n_all if n_all else float("nan")
-    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -645,27 +348,6 @@ def reproduce(config: ReproduceConfig | None = None) -> dict[str, Any]:
             os.close(lock)
     st.log(f"done in {total:.1f} s: {out / 'report.md'}")
     return st.summary
-
-
-def _finite(o: Any) -> Any:
-    """``o`` with NaN and infinities as None (strict JSON has no NaN; a failed run is null)."""
-    if isinstance(o, dict):
-        return {k: _finite(v) for k, v in o.items()}
-    if isinstance(o, list | tuple):
-        return [_finite(v) for v in o]
-    if isinstance(o, float | np.floating) and not math.isfinite(float(o)):
-        return None
-    return o
-
-
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.floating | np.integer | np.bool_):
-        return o.item()
-    if isinstance(o, Path):
-        return str(o)
-    raise TypeError(f"not JSON serialisable: {type(o)}")
 
 
 def _run_pipeline(st: _State, out: Path, use_kalker: bool, have_kalker: bool) -> None:
@@ -954,21 +636,6 @@ def _step_histories(st: _State, runner: _Runner) -> None:
         h["detail"] = f"{len(jobs)} runs"
 
 
-@dataclass
-class _Sweep:
-    """Peak force, loss of contact and flat position at the peak per (case, flat, contact)
-    curve, over ``speeds`` (``kalker_speeds`` for the Kalker curves)."""
-
-    speeds: np.ndarray
-    kalker_speeds: np.ndarray
-    peaks: dict[tuple[str, str, str], Any] = field(default_factory=dict)
-    lost: dict[tuple[str, str, str], Any] = field(default_factory=dict)
-    s_peak: dict[tuple[str, str, str], Any] = field(default_factory=dict)
-
-    def collect(self, jobs, results) -> None:
-        _collect(jobs, results, self.peaks, self.lost, self.s_peak)
-
-
 def _step_speed_sweep(st: _State, runner: _Runner) -> _Sweep:
     """The Hertz and table runs of Figs. 9 and 10 at every speed."""
     sweep = _Sweep(np.asarray(st.res["speeds_kmh"]), np.asarray(st.res["kalker_speeds_kmh"]))
@@ -1033,155 +700,7 @@ def _step_sweep_figures(
         h["detail"] = "2 figures"
 
 
-def _write_fig09_csv(path: Path, sweep: _Sweep) -> None:
-    rows = []
-    for (c, k, m), v in sweep.peaks.items():
-        sp = sweep.kalker_speeds if m == "kalker" else sweep.speeds
-        ls = sweep.lost[(c, k, m)]
-        sk = sweep.s_peak[(c, k, m)]
-        for i, (sv, pv) in enumerate(zip(sp, v, strict=True)):
-            rows.append((c, k, m, sv, pv / 1e3, ls[i] * 1e3, sk[i] * 1e3))
-    write_csv(
-        path,
-        [
-            "case",
-            "flat",
-            "contact",
-            "speed_kmh",
-            "peak_force_kN",
-            "lost_contact_ms",
-            "flat_position_at_peak_mm",
-        ],
-        rows,
-    )
-
-
-def _write_fig10_csv(path: Path, sweep: _Sweep, use_kalker: bool) -> None:
-    speeds, kalker_speeds, peaks = sweep.speeds, sweep.kalker_speeds, sweep.peaks
-    rows = []
-    for c in CASES:
-        for k in ("fresh", "rounded"):
-            eps = relative_error(peaks[(c, k, "hertz")], peaks[(c, k, "table")])
-            kal = peaks.get((c, k, "kalker"))
-            for i, v in enumerate(speeds):
-                row = [
-                    c,
-                    k,
-                    v,
-                    peaks[(c, k, "hertz")][i] / 1e3,
-                    peaks[(c, k, "table")][i] / 1e3,
-                    eps[i],
-                ]
-                if kal is not None:
-                    j = np.nonzero(np.isclose(kalker_speeds, v))[0]
-                    if j.size:
-                        fk = kal[j[0]]
-                        row += [
-                            fk / 1e3,
-                            float(relative_error(peaks[(c, k, "hertz")][i], fk)),
-                            float(relative_error(peaks[(c, k, "table")][i], fk)),
-                        ]
-                    else:
-                        row += ["", "", ""]
-                rows.append(row)
-    header = ["case", "flat", "speed_kmh", "peak_hertz_kN", "peak_table_kN", "error_pct"]
-    if use_kalker:
-        header += ["peak_kalker_kN", "error_hertz_vs_kalker_pct", "error_table_vs_kalker_pct"]
-    write_csv(path, header, rows)
-
-
-def _kalker_findings(sweep: _Sweep) -> dict[str, Any]:
-    """Largest differences of the table and Hertz peaks from the in-loop Kalker ones."""
-    speeds, kalker_speeds, peaks = sweep.speeds, sweep.kalker_speeds, sweep.peaks
-    kd = {}
-    for c in CASES:
-        for k in ("fresh", "rounded"):
-            kal = peaks.get((c, k, "kalker"))
-            if kal is None:
-                continue
-            idx = [int(np.argmin(np.abs(speeds - v))) for v in kalker_speeds]
-            e = relative_error(peaks[(c, k, "table")][idx], kal)
-            eh = relative_error(peaks[(c, k, "hertz")][idx], kal)
-            ok = np.isfinite(e)
-            if not np.any(ok):
-                continue
-            i = int(np.nanargmax(np.abs(e)))
-            j = int(np.nanargmax(np.abs(eh)))
-            kd[f"{k}/{c}"] = {
-                "max_abs_table_vs_kalker_pct": float(e[i]),
-                "speed_kmh": float(kalker_speeds[i]),
-                "max_abs_hertz_vs_kalker_pct": float(eh[j]),
-                "speed_hertz_kmh": float(kalker_speeds[j]),
-                "runs": int(np.sum(ok)),
-            }
-    return kd
-
-
 def _max_speed_kmh() -> float:
     from .dynamics import MAX_SPEED
 
     return MAX_SPEED * 3.6
-
-
-def _one_line(e: BaseException) -> str:
-    return " ".join((str(e) or e.__class__.__name__).split())
-
-
-def _mat() -> dict[str, float]:
-    """The built-in material (steel on steel), as the tables record it."""
-    from .tables import _material
-
-    return _material(210e9, 0.3, None, None)
-
-
-def checks(summary: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    """The paper's qualitative findings, each as (holds, what was measured)."""
-    tf = summary["table_findings"]
-    sf = summary["sweep_findings"]
-    ha = summary["history_agreement"]
-    out: dict[str, dict[str, Any]] = {}
-    far = [(k, v["a_far_min"], v["a_far_max"]) for k, v in tf.items()]
-    out["a_far_is_1.5"] = {
-        "holds": all(abs(lo - 1.5) <= 0.01 and abs(hi - 1.5) <= 0.01 for _, lo, hi in far),
-        "measured": "; ".join(f"{k}: a in [{lo:.4f}, {hi:.4f}]" for k, lo, hi in far),
-        "paper": "a = 1.5 where the flat is out of contact (Hertz)",
-    }
-    ac = tf["fresh"]["a_centre"]
-    out["a_centre_fresh_near_1"] = {
-        "holds": bool(ac < 1.2),
-        "measured": f"fresh flat centred: a = {ac:.3f}",
-        "paper": "a tends to 1 with the flat on the rail, especially for fresh flats",
-    }
-    soft = {k: v["approach_ratio_max"] for k, v in tf.items()}
-    out["edge_softer_than_hertz"] = {
-        "holds": all(r > 1.0 for r in soft.values()),
-        "measured": "; ".join(
-            f"{k}: approach at 100 kN up to {100 * (r - 1):+.1f} % vs Hertz at s = "
-            f"{1e3 * tf[k]['position_approach_ratio_max']:+.1f} mm"
-            for k, r in soft.items()
-        ),
-        "paper": "reduced stiffness of the real contact at the flat vertex",
-    }
-    frac = sf["overall_fraction_hertz_higher"]
-    out["hertz_overestimates_most_speeds"] = {
-        "holds": bool(frac > 0.5),
-        "measured": f"Hertz peak higher at {100 * frac:.0f} % of (speed, flat, case) points; "
-        + "; ".join(
-            f"{key}: {100 * v['fraction_hertz_higher']:.0f} %"
-            for key, v in sf.items()
-            if isinstance(v, dict)
-        ),
-        "paper": "the peak force is overestimated in most of the calculations by Hertz",
-    }
-    worst = max(v["outside_diff"] for v in ha.values())
-    worst_in = min(v["impact_diff"] for v in ha.values())
-    out["agree_away_from_impact"] = {
-        "holds": bool(worst < 0.05 and worst < worst_in),
-        "measured": "; ".join(
-            f"{k}: away {100 * v['outside_diff']:.2f} %, at the impact "
-            f"{100 * v['impact_diff']:.1f} % of the static load"
-            for k, v in ha.items()
-        ),
-        "paper": "outside the impact the response hardly depends on the contact model",
-    }
-    return out
