@@ -15,7 +15,7 @@ cd "$(dirname "$0")/.."
 ROOT=$PWD
 WORK=${1:-/tmp/wheelflat-mutation}
 shift || true
-MODULES=${MUTATE_MODULES:-"dynamics sweeps contact tables geometry"}
+MODULES=${MUTATE_MODULES:-"dynamics _dynamics_params sweeps contact tables geometry"}
 TESTS=${MUTATE_TESTS:-"test_contact.py test_contact_errors.py test_contact_properties.py
     test_geometry.py test_tables.py test_table_validation.py test_dynamics.py
     test_dynamics_static.py test_api_closed_forms.py"}

@@ -6,6 +6,9 @@ writes the built-in track case files. Values on the command line are in the unit
 option's help (mm, kN, km/h, ms) and may also carry an explicit unit (``--speed "13.9 m/s"``,
 ``--flat-length "0.05 m"``); inside the code everything is SI. Bad input gives one line on stderr
 and exit status 2 (1 for a failed computation), never a traceback.
+
+The commands are here; the parser and its options are in ``_cli_parser``, the reading of values
+with units and the wording of errors in the options' terms in ``_cli_units``.
 """
 
 from __future__ import annotations

@@ -24,6 +24,9 @@ positions ``s``) and either
   interpolation (``table_method="interpolate"``).
 
 A table given only for ``s >= 0`` is taken as symmetric and mirrored to ``s < 0``.
+
+The runs are here; the parameter classes (:class:`Rail`, :class:`Sleeper`, :class:`Support`,
+:class:`Track`, :class:`Vehicle`) are defined in ``_dynamics_params`` and imported from there.
 """
 
 from __future__ import annotations
