@@ -238,3 +238,23 @@ def test_same_bits_with_one_thread(small_table):
         [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
     ).stdout
     assert out == small_table.approach.tobytes().hex()
+
+
+@pytest.mark.parametrize("s", [0.005, 0.01, -0.005])
+def test_small_forces_on_the_fresh_flats_edge_are_resolved(s):
+    """At a few newtons the contact on the fresh flat's edge is micrometres wide. It stays on
+    the edge (x = |s| - Lo/2 from the contact point, the first contact point) and its approach
+    grows with the force all the way down (it used to jump to a coarse PCA over the whole flat,
+    with approaches of micrometres at 2-10 N, larger than at 20 N)."""
+    flat = wf.FreshFlat(length=0.05)
+    _, x_edge, _ = flat.first_contact(s)
+    forces = [2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 1000.0]
+    approaches = []
+    for f in forces:
+        c = wf.flat_contact(flat, s, f)
+        rows = np.nonzero((c.pressure > 0).any(axis=1))[0]
+        xs = c.x0 + (rows - 0.5 * (c.pressure.shape[0] - 1)) * c.dx  # element centres
+        assert np.all(np.abs(xs - x_edge) < 1e-3), (f, x_edge, xs)
+        assert rows.size >= 10, f"F = {f} N resolved by {rows.size} rows only"
+        approaches.append(c.approach)
+    assert np.all(np.diff(approaches) > 0), approaches

@@ -463,8 +463,22 @@ impl WheelFlat {
     /// In contact the deformed gap closes, `h = approach - u` with the surface deflection `u > 0`,
     /// so the contact area at that approach lies inside this window: a PCA covering it cannot clip
     /// the contact.
+    ///
+    /// A set narrower than the sublevel samples (at small approaches on the edge of a fresh
+    /// flat it is micrometres wide) is found about the first contact point, which lies in it.
     pub fn contact_window(&self, s: f64, approach: f64) -> Result<Window> {
-        let (iv, y_max) = self.sublevel(s, approach, true)?;
+        self.window_of(s, approach, true)
+    }
+
+    /// [`Self::contact_window`] from the sublevel samples alone: a set that no sample falls in
+    /// gives the whole range `|x| < xl` (which holds the contact, but a PCA over it does not
+    /// resolve the contact). The in-loop contact of the dynamics sizes its first PCA with it.
+    pub fn contact_window_sampled(&self, s: f64, approach: f64) -> Result<Window> {
+        self.window_of(s, approach, false)
+    }
+
+    fn window_of(&self, s: f64, approach: f64, from_first_contact: bool) -> Result<Window> {
+        let (iv, y_max) = self.sublevel(s, approach, true, from_first_contact)?;
         let x_min = iv.iter().map(|v| v.0).fold(f64::INFINITY, f64::min);
         let x_max = iv.iter().map(|v| v.1).fold(f64::NEG_INFINITY, f64::max);
         Ok(Window {
@@ -477,7 +491,7 @@ impl WheelFlat {
 
     /// The x-intervals of `{x : min_y h(x, y) < approach}` (one per basin of the gap).
     pub fn sublevel_intervals(&self, s: f64, approach: f64) -> Result<Vec<(f64, f64)>> {
-        Ok(self.sublevel(s, approach, false)?.0)
+        Ok(self.sublevel(s, approach, false, false)?.0)
     }
 
     /// Whether the set `{x : min_y h(x, y) < approach}` at flat position `s` has a basin
@@ -544,20 +558,31 @@ impl WheelFlat {
         }
     }
 
-    fn sublevel(&self, s: f64, approach: f64, with_y: bool) -> Result<(Vec<(f64, f64)>, f64)> {
+    fn sublevel(
+        &self,
+        s: f64,
+        approach: f64,
+        with_y: bool,
+        from_first_contact: bool,
+    ) -> Result<(Vec<(f64, f64)>, f64)> {
         if !s.is_finite() {
             return Err(Error::invalid("s", s, "a finite flat position"));
         }
-        let r = self.irregularity(s);
+        // `from_first_contact`: the first contact point, which lies in the set (its gap is
+        // zero), finds a set too narrow for the samples. Without it such a set is the whole
+        // range: the answer the basin intervals keep, the one `basin_outside_at` (which samples
+        // only outside a window) agrees with.
+        let (r, x0, _) = self.first_contact(s);
         let (xl, yl) = self.sublevel_range(s, r, approach)?;
         let gx = self.lowest_gap(s, r, yl);
-        let iv = sublevel_intervals(&gx, -xl, xl, approach, SUBLEVEL_SAMPLES);
+        let hint = from_first_contact.then_some(x0);
+        let iv = sublevel_intervals(&gx, -xl, xl, approach, SUBLEVEL_SAMPLES, hint);
         let y_max = if with_y {
             let gy = |y: f64| -> f64 {
                 self.section_irregularity(s, y).0 + circle(self.rail_radius, y) - r
             };
             // The lowest gap of a section rises with |y| for the shapes of this module.
-            sublevel_intervals(&gy, 0.0, yl, approach, 16)
+            sublevel_intervals(&gy, 0.0, yl, approach, 16, None)
                 .last()
                 .map_or(yl, |v| v.1)
         } else {

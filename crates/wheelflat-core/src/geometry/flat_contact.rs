@@ -402,8 +402,12 @@ impl FlatContactSolver {
         if !s.is_finite() {
             return Err(Error::invalid("s", s, "a finite flat position"));
         }
+        // The sampled window, with which `wheelflat reproduce`'s in-loop Kalker runs were
+        // computed: at an approach too small for the samples (the first instants of a landing)
+        // its first PCA spans the whole range. Three of those 80 runs meet one; the window about
+        // the first contact point moves their peaks by 1.7e-7 at most.
         let window = flat
-            .contact_window(s, approach)?
+            .contact_window_sampled(s, approach)?
             .scaled(1.0 + self.opts.margin);
         let previous = previous.filter(|p| p.position == s && p.approach > 0.0);
         self.fit_loop(flat, s, Load::Approach(approach), window, previous.cloned())

@@ -205,13 +205,16 @@ fn basin_beside<F: Fn(f64) -> f64>(
 }
 
 /// Intervals of `{g < level}` on `[a, b]` from `n` samples, edges refined by bisection. A set
-/// below the sampling resolution is returned as the whole range (conservative).
+/// that no sample falls in (narrower than the sampling) is found from `inside`, a point known to
+/// lie in it (the minimiser of `g`), as the interval about it between its two neighbouring
+/// samples; without such a point it is returned as the whole range (conservative).
 pub(super) fn sublevel_intervals<F: Fn(f64) -> f64>(
     g: &F,
     a: f64,
     b: f64,
     level: f64,
     n: usize,
+    inside: Option<f64>,
 ) -> Vec<(f64, f64)> {
     let h = (b - a) / n as f64;
     let xs = |k: usize| if k == n { b } else { a + k as f64 * h };
@@ -243,7 +246,15 @@ pub(super) fn sublevel_intervals<F: Fn(f64) -> f64>(
         out.push((lo, b));
     }
     if out.is_empty() {
-        out.push((a, b));
+        match inside.filter(|&x| x > a && x < b && g(x) < level) {
+            Some(x) => {
+                // No sample is below the level, so both neighbours of `x` are outside the set.
+                let k = (((x - a) / h).floor() as usize).min(n - 1);
+                let (left, right) = (xs(k).min(x), xs(k + 1).max(x));
+                out.push((bisect(x, left), bisect(x, right)));
+            }
+            None => out.push((a, b)),
+        }
     }
     out
 }

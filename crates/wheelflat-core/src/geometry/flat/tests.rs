@@ -258,3 +258,44 @@ fn basin_check_agrees_with_the_sublevel_intervals() {
     }
     assert!(yes > 50 && no > 50, "{yes} {no}");
 }
+
+/// At a small approach on the edge of the fresh flat the set `{h < approach}` is a few
+/// micrometres wide, narrower than the sublevel samples: the contact window still holds it,
+/// about the first contact point, instead of spanning the whole range (where a 50 x 50 PCA
+/// cannot resolve the contact). Checked against the set found by dense sampling.
+#[test]
+fn contact_window_resolves_a_set_narrower_than_the_samples() {
+    let f = fresh();
+    for (s, approach) in [
+        (0.005, 7.5e-8),
+        (0.005, 3e-7),
+        (0.01, 5e-8),
+        (-0.005, 7.5e-8),
+    ] {
+        let (r, x0, _) = f.first_contact(s);
+        let w = f.contact_window(s, approach).unwrap();
+        // The set, sampled every 10 nm over +-1 mm about the first contact point.
+        let below: Vec<f64> = (-100_000..=100_000)
+            .map(|k| x0 + k as f64 * 1e-8)
+            .filter(|&x| f.gap_at(s, x, 0.0) < approach)
+            .collect();
+        assert!(
+            !below.is_empty(),
+            "s {s}: the first contact point is in the set"
+        );
+        let (lo, hi) = (below[0], below[below.len() - 1]);
+        assert!(
+            lo > x0 - 1e-3 + 1e-8 && hi < x0 + 1e-3 - 1e-8,
+            "s {s}: set within the scan"
+        );
+        assert!(
+            w.x_min <= lo && w.x_max >= hi,
+            "s {s}: {w:?} holds {lo}..{hi}"
+        );
+        // Tight: wider than the set by at most a bisection tolerance at each end.
+        assert!(
+            lo - w.x_min < 2e-8 && w.x_max - hi < 2e-8,
+            "s {s} r {r}: {w:?} vs {lo}..{hi}"
+        );
+    }
+}
