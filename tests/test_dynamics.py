@@ -432,7 +432,11 @@ def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt():
     import time
 
     code = (
-        "import wheelflat_rs as wf, sys\n"
+        "import signal, sys\n"
+        # A process started in the background of a non-interactive shell inherits SIGINT
+        # ignored; Ctrl-C at a terminal reaches Python's own handler, which this restores.
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
+        "import wheelflat_rs as wf\n"
         "from wheelflat_rs import geometry as g\n"
         "print('start', flush=True)\n"
         "try:\n"
@@ -450,6 +454,7 @@ def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt():
         out, _ = p.communicate(timeout=20)
     except subprocess.TimeoutExpired:
         p.kill()
+        p.communicate()
         raise AssertionError("the run ignored SIGINT") from None
     assert p.returncode == 3 and "interrupted" in out
 

@@ -16,6 +16,9 @@ import pytest
 
 CHILD = """
 import os, signal, sys, threading, time
+# A process started in the background of a non-interactive shell inherits SIGINT ignored;
+# Ctrl-C at a terminal reaches Python's own handler, which this restores.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import numpy as np
 import wheelflat_rs as wf
 
