@@ -149,6 +149,21 @@ def numpy_model(track, vehicle, flat):
     return rhs, contact, np.asarray(y0), np.asarray(times), np.asarray(atol)
 
 
+def scipy_run(rhs, y0, times, atol):
+    """The baseline: the numpy model integrated by scipy's RK45 at the run's tolerances."""
+    return solve_ivp(
+        rhs,
+        (times[0], times[-1]),
+        y0,
+        method="RK45",
+        t_eval=times,
+        rtol=RUN["rtol"],
+        atol=atol,
+        max_step=RUN["max_step"],
+        first_step=1e-6,
+    )
+
+
 def paired_ratios(fast, slow, rounds, fast_repeat=3):
     """Per-round ratios slow/fast, the two measured one after the other in each round (fast as
     the median of ``fast_repeat`` runs): drifts of a shared machine's load hit both sides of a
@@ -188,17 +203,7 @@ def main() -> None:
     rhs, contact, y0, times, atol = numpy_model(track, vehicle, flat)
 
     def baseline():
-        return solve_ivp(
-            rhs,
-            (times[0], times[-1]),
-            y0,
-            method="RK45",
-            t_eval=times,
-            rtol=RUN["rtol"],
-            atol=atol,
-            max_step=RUN["max_step"],
-            first_step=1e-6,
-        )
+        return scipy_run(rhs, y0, times, atol)
 
     t_np, sol = median_time(baseline, args.baseline_repeat)
     f_np = np.array([contact(t, sol.y[:, i])[0][0] for i, t in enumerate(sol.t)])

@@ -45,16 +45,8 @@ import bench_contact  # noqa: E402
 import bench_dynamics  # noqa: E402
 import bench_tables  # noqa: E402
 
-
-def timed(fn, repeat: int) -> tuple[float, object]:
-    """Median wall time of ``repeat`` calls after one warm-up call, and the last result."""
-    out = fn()
-    ts = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts), out
+# Median wall time of `repeat` calls after one warm-up call, and the last result.
+timed = bench_contact.median_time
 
 
 def machine() -> str:
@@ -142,8 +134,6 @@ def row_table() -> tuple[str, float, str, float]:
 
 
 def rows_dynamics(rounds: int) -> list[tuple[str, float, str, float]]:
-    from scipy.integrate import solve_ivp
-
     track, vehicle = wf.Track.case_a(), wf.Vehicle.default()
     flat = bench_dynamics.FreshFlat()
     run = bench_dynamics.RUN
@@ -153,17 +143,7 @@ def rows_dynamics(rounds: int) -> list[tuple[str, float, str, float]]:
         return wf.simulate(track, vehicle, flat, **run)
 
     def baseline():
-        return solve_ivp(
-            rhs,
-            (times[0], times[-1]),
-            y0,
-            method="RK45",
-            t_eval=times,
-            rtol=run["rtol"],
-            atol=atol,
-            max_step=run["max_step"],
-            first_step=1e-6,
-        )
+        return bench_dynamics.scipy_run(rhs, y0, times, atol)
 
     geo = wf.FreshFlat(length=0.05)
     kal = {**run, "contact": "kalker"}
@@ -179,12 +159,12 @@ def rows_dynamics(rounds: int) -> list[tuple[str, float, str, float]]:
     kalker()
     for _ in range(rounds):
         a = timed(ours, 3)[0]
-        b = _once(baseline)
+        b = bench_dynamics.median_time(baseline, 1)[0]  # one call, no warm-up
         t_o.append(a)
         t_b.append(b)
         r_b.append(b / a)
         h = timed(hertz_geo, 3)[0]
-        k = _once(kalker)
+        k = bench_dynamics.median_time(kalker, 1)[0]
         t_h.append(h)
         t_k.append(k)
         r_k.append(h / k)
@@ -204,12 +184,6 @@ def rows_dynamics(rounds: int) -> list[tuple[str, float, str, float]]:
             statistics.median(r_k),
         ),
     ]
-
-
-def _once(fn) -> float:
-    t0 = time.perf_counter()
-    fn()
-    return time.perf_counter() - t0
 
 
 def row_reproduce(quick: bool) -> tuple[str, float, str, float]:
