@@ -140,12 +140,7 @@ mod tests {
         let sub = |l: f64, r: f64| if mag { l + r } else { l - r };
         let (ns, nm) = (s.ns, s.nm);
         let rail = s.rail_side(mag);
-        let mut out = Out {
-            dq: vec![0.0; ns * nm],
-            dp: vec![0.0; ns * nm],
-            pad: [vec![0.0; ns], vec![0.0; ns]],
-            fg: [vec![], vec![]],
-        };
+        let mut out = Out::zeros(ns, nm);
         for j in 0..ns {
             let (a, b) = (|c: usize| x(s.q[c * ns + j]), |c: usize| x(s.p[c * ns + j]));
             let z = |c: usize| x(pc.ha[c]) * a(c) + x(pc.hb[c]) * b(c);

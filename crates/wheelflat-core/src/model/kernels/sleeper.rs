@@ -326,6 +326,16 @@ pub(crate) mod testing {
     }
 
     impl Out {
+        /// Zero derivatives and pad forces of `ns` sleepers with `nm` modes, no ballast forces.
+        pub(crate) fn zeros(ns: usize, nm: usize) -> Out {
+            Out {
+                dq: vec![0.0; ns * nm],
+                dp: vec![0.0; ns * nm],
+                pad: [vec![0.0; ns], vec![0.0; ns]],
+                fg: [vec![], vec![]],
+            }
+        }
+
         fn all(&self) -> Vec<f64> {
             let mut v = self.dq.clone();
             v.extend(&self.dp);
@@ -473,12 +483,7 @@ pub(crate) mod testing {
             let [kp, cp, kb, cb] = self.laws.map(a);
             let c = |b: usize, k: usize| a(self.ballast[b * nm + k]);
             let rail = self.rail_side(mag);
-            let mut out = Out {
-                dq: vec![0.0; ns * nm],
-                dp: vec![0.0; ns * nm],
-                pad: [vec![0.0; ns], vec![0.0; ns]],
-                fg: [vec![], vec![]],
-            };
+            let mut out = Out::zeros(ns, nm);
             for j in 0..ns {
                 let (mut z, mut zb) = (vec![0.0; nm], vec![0.0; nm]);
                 for k in 0..nm {
