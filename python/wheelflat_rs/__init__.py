@@ -19,6 +19,8 @@ from .dynamics import *  # noqa: F403
 from .dynamics import __all__ as _dynamics_all
 from .geometry import *  # noqa: F403
 from .geometry import __all__ as _geometry_all
+from .out_of_round import *  # noqa: F403
+from .out_of_round import __all__ as _out_of_round_all
 from .rail import RailIrregularity
 from .sweeps import SweepTable, sweep
 from .tables import *  # noqa: F403
@@ -36,6 +38,7 @@ __all__ = [
     "IntegrationError",
     *_contact_all,
     *_geometry_all,
+    *_out_of_round_all,
     *_tables_all,
     *_dynamics_all,
     "RailIrregularity",
