@@ -9,7 +9,10 @@ ceiling 1e-4 s), from static equilibrium through the impact and 25 ms of its dec
    integrated by scipy.integrate.solve_ivp(method="RK45") with a vectorised numpy right-hand
    side written here;
 3. the same run with the in-loop Kalker contact (wheelflat_rs.geometry.FreshFlat, default
-   24 x 24 fitted PCA, warm-started), against the Hertz run (target: under 10x).
+   24 x 24 fitted PCA, warm-started), against the Hertz run (target: under 10x);
+4. the same run under a two-axle bogie (wheelflat_rs.vehicles.Bogie: four wheels on the same
+   modal track, the flat on the leading left wheel), against the single-wheelset run (target:
+   at most 2.5x).
 
 Prints the medians, the ratios and the peak forces (1 and 2 must agree), and the ratios again
 from interleaved rounds (each pair measured back to back, so that the shared machine's load
@@ -196,12 +199,36 @@ def median_time(fn, repeat):
     return statistics.median(ts), out
 
 
+def bench_bogie(track, vehicle, flat, args) -> None:
+    """Part 4: the bogie run against the single-wheelset run, in this process."""
+    from wheelflat_rs.vehicles import Bogie
+
+    bogie = Bogie().to_vehicle()
+    t_1, r1 = median_time(lambda: wf.simulate(track, vehicle, flat, **RUN), args.repeat)
+    t_b, rb = median_time(lambda: wf.simulate(track, bogie, flat, **RUN), args.repeat)
+    print(
+        f"bogie, 4 wheels       : median {t_b * 1e3:8.1f} ms, peak {rb.peak_force / 1e3:.2f} kN "
+        f"({rb.stats['rhs_evaluations']} RHS evaluations); one wheelset {t_1 * 1e3:.1f} ms, "
+        f"peak {r1.peak_force / 1e3:.2f} kN: {t_b / t_1:.2f}x"
+    )
+    br = paired_ratios(
+        lambda: wf.simulate(track, vehicle, flat, **RUN),
+        lambda: wf.simulate(track, bogie, flat, **RUN),
+        args.rounds,
+    )
+    print(
+        f"bogie / wheelset, {args.rounds} interleaved rounds: median "
+        f"{statistics.median(br):.2f}x (range {min(br):.2f}-{max(br):.2f}x)"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--baseline-repeat", type=int, default=1)
     ap.add_argument("--kalker-repeat", type=int, default=3)
     ap.add_argument("--no-kalker", action="store_true", help="skip the Kalker run")
+    ap.add_argument("--no-bogie", action="store_true", help="skip the bogie run")
     ap.add_argument(
         "--rounds", type=int, default=3, help="interleaved rounds for the paired ratios"
     )
@@ -243,6 +270,8 @@ def main() -> None:
         f"{f_np.max() / 1e3:.2f} kN (scipy, at output samples), "
         f"{res.force.max() / 1e3:.2f} kN (wheelflat_rs, at output samples)"
     )
+    if not args.no_bogie:
+        bench_bogie(track, vehicle, flat, args)
     if not args.no_kalker:
         geo = wf.FreshFlat(length=0.05)
         t_h, rh = median_time(lambda: wf.simulate(track, vehicle, geo, **RUN), args.repeat)

@@ -207,6 +207,20 @@ def _add_sim(p: argparse.ArgumentParser) -> None:
         help="static wheel load in kN (default: the case file's [vehicle] static_load, else 100)",
     )
     p.add_argument(
+        "--vehicle",
+        default="wheelset",
+        choices=["wheelset", "bogie", "full-car"],
+        help="one wheelset under its sprung masses (the paper's), a two-axle bogie under its "
+        "share of the car body, or a car on two bogies (wheelflat_rs.vehicles; a full car "
+        "needs a track of about 60 bays); --static-load sets every wheel's load",
+    )
+    p.add_argument(
+        "--flat-wheelset",
+        default="0",
+        metavar="N",
+        help="the wheelset with the flat, 0 the leading one (default 0)",
+    )
+    p.add_argument(
         "--flat-wheel",
         default="left",
         choices=["left", "right", "both"],

@@ -449,11 +449,18 @@ class Vehicle:
         return tomli_w.dumps({"vehicle": {k: float(getattr(self, k)) for k in _VEHICLE_KEYS}})
 
     @classmethod
-    def from_matrices(cls, mass, damping, stiffness, force, wheel_map) -> Vehicle:
+    def from_matrices(
+        cls, mass, damping, stiffness, force, wheel_map, axle_offsets=None
+    ) -> Vehicle:
         """A user vehicle from the matrices of eq. 4 (validated by the core): ``mass`` (kg, or
         kg m^2 for rotations), ``damping`` (N s/m), ``stiffness`` (N/m), both n x n in the same
         DOF units, ``force`` (N, n, constant, gravity included, down positive) and ``wheel_map``
-        (2 x n: wheel displacement per unit DOF; m/rad for a rotation)."""
+        (2 x n: wheel displacement per unit DOF; m/rad for a rotation).
+
+        A vehicle on several wheelsets gives ``axle_offsets``, each wheelset's distance behind
+        the first along the track (m: the first 0, non-decreasing; at most 8 wheelsets), and
+        two rows of ``wheel_map`` per wheelset (row ``2 a`` its left wheel, on rail 0, row
+        ``2 a + 1`` its right); see :mod:`wheelflat_rs.vehicles` for built-in ones."""
         m = {
             "mass": np.asarray(mass, dtype=float).tolist(),
             "damping": np.asarray(damping, dtype=float).tolist(),
@@ -461,6 +468,8 @@ class Vehicle:
             "force": np.asarray(force, dtype=float).ravel().tolist(),
             "wheel_map": np.asarray(wheel_map, dtype=float).tolist(),
         }
+        if axle_offsets is not None:
+            m["axle_offsets"] = np.asarray(axle_offsets, dtype=float).ravel().tolist()
         v = cls(matrices=m)
         v.system_matrices()  # validate now
         return v
@@ -479,7 +488,20 @@ class Vehicle:
             "stiffness": np.array(k),
             "force": np.array(f),
             "wheel_map": np.array(b),
+            "axle_offsets": np.array(self.axle_offsets),
         }
+
+    @property
+    def axle_offsets(self) -> list[float]:
+        """Each wheelset's distance behind the first (m; ``[0.0]`` for one wheelset)."""
+        if self.matrices is not None and self.matrices.get("axle_offsets") is not None:
+            return [float(x) for x in self.matrices["axle_offsets"]]
+        return [0.0]
+
+    @property
+    def n_wheels(self) -> int:
+        """Wheels of the vehicle (two per wheelset)."""
+        return 2 * len(self.axle_offsets)
 
 
 def _parse_toml(text: str, source: str) -> dict[str, Any]:

@@ -17,6 +17,15 @@ TIME_FROM_FLAT = "time from the flat centre at the contact point (flat_position 
 
 WHEELS = ("left", "right")
 
+
+def wheel_names(n_wheels: int) -> list[str]:
+    """Names of a vehicle's wheels: "left", "right" for one wheelset, else "w0_left",
+    "w0_right", "w1_left", ... (wheelset-major)."""
+    if n_wheels <= 2:
+        return list(WHEELS)[:n_wheels]
+    return [f"w{w // 2}_{WHEELS[w % 2]}" for w in range(n_wheels)]
+
+
 # name: (dimensions, units, long name) of every array of a result
 _ARRAYS: dict[str, tuple[tuple[str, ...], str, str]] = {
     "contact_force": (("wheel", "time"), "N", "wheel-rail contact force"),
@@ -62,6 +71,12 @@ def _attr(value: Any) -> Any:
     return str(value)
 
 
+def _flat_name(settings: dict[str, Any], names: list[str], fw: int) -> str:
+    if not settings.get("flat_both"):
+        return names[fw]
+    return "both" if len(names) <= 2 else f"w{fw // 2}_both"
+
+
 def result_dataset(result: Any):
     """The ``xarray.Dataset`` of a :class:`wheelflat_rs.SimulationResult` (see its
     ``to_xarray``); the setting ``speed`` (m/s) is the attribute ``speed_ms``."""
@@ -79,6 +94,8 @@ def result_dataset(result: Any):
             {"units": units, "long_name": long_name},
         )
     fw = result.settings["flat_wheel"]
+    n_wheels = int(np.shape(result.contact_force)[0])
+    names = wheel_names(n_wheels)
     scalars = {
         "peak_force": (result.peak_force, "N", "peak contact force of the flat wheel(s)"),
         "peak_time": (result.peak_time, "s", f"peak time, {TIME_FROM_START}"),
@@ -128,8 +145,17 @@ def result_dataset(result: Any):
     coords = {
         "time": ("time", time, {"units": "s", "long_name": TIME_FROM_START}),
         "time_from_flat": ("time", time - t0, {"units": "s", "long_name": TIME_FROM_FLAT}),
-        "wheel": ("wheel", list(WHEELS), {"long_name": "wheel (left on rail 0, right on rail 1)"}),
+        "wheel": ("wheel", names, {"long_name": "wheel (left on rail 0, right on rail 1)"}),
     }
+    if n_wheels > 2:
+        coords["wheelset"] = ("wheel", np.arange(n_wheels) // 2, {"long_name": "wheelset"})
+        offsets = result.settings.get("axle_offsets")
+        if offsets is not None:
+            coords["axle_offset"] = (
+                "wheel",
+                np.repeat(np.asarray(offsets, dtype=float), 2),
+                {"units": "m", "long_name": "distance of the wheel's wheelset behind the first"},
+            )
     sleepers = getattr(result, "sleeper_position", None)
     if sleepers is not None:
         coords["sleeper_position"] = (
@@ -143,7 +169,7 @@ def result_dataset(result: Any):
         "title": "wheelflat_rs simulation",
         "source": f"wheelflat_rs {__version__}",
         "time_reference": f"coordinate time: {TIME_FROM_START}; time_from_flat: {TIME_FROM_FLAT}",
-        "flat_wheel_name": "both" if result.settings.get("flat_both") else WHEELS[fw],
+        "flat_wheel_name": _flat_name(result.settings, names, fw),
     }
     for key, value in result.settings.items():
         v = _attr(value)

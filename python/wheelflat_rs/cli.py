@@ -129,6 +129,15 @@ def make_vehicle(args) -> Any:
             vehicle = dataclasses.replace(vehicle, static_load=q)
         except ValueError as e:
             raise CliError(f"invalid --static-load: {e}") from None
+    kind = getattr(args, "vehicle", "wheelset")
+    if kind != "wheelset":
+        from .vehicles import Bogie, FullCar
+
+        cls = Bogie if kind == "bogie" else FullCar
+        try:
+            return cls(static_load=vehicle.static_load).to_vehicle()
+        except ValueError as e:
+            raise CliError(f"invalid --vehicle {kind}: {e}") from None
     return vehicle
 
 
@@ -272,8 +281,20 @@ def _writable_file(path: str, option: str) -> Path:
 
 def _sim_kwargs(args) -> dict[str, Any]:
     kw: dict[str, Any] = {"integrator": args.integrator}
-    if getattr(args, "flat_wheel", "left") != "left":
-        kw["flat_wheel"] = args.flat_wheel
+    side = getattr(args, "flat_wheel", "left")
+    axle = getattr(args, "flat_wheelset", "0")
+    try:
+        n = int(axle)
+    except ValueError:
+        raise CliError(
+            f"invalid --flat-wheelset: got {axle!r}, expected a wheelset number (0 the leading)"
+        ) from None
+    if n < 0:
+        raise CliError(f"invalid --flat-wheelset: got {n}, expected a number >= 0")
+    if n != 0:
+        kw["flat_wheel"] = (n, side)
+    elif side != "left":
+        kw["flat_wheel"] = side
     for name, opt in (
         ("time_before", "--time-before"),
         ("time_after", "--time-after"),
@@ -452,7 +473,7 @@ _HISTORY_COLUMNS: list[tuple[str, Callable[[Any, int], Any]]] = [
     ("flat_position_mm", lambda r, fw: r.flat_position * 1e3),
     ("irregularity_mm", lambda r, fw: r.irregularity * 1e3),
     ("force_flat_wheel_kN", lambda r, fw: r.contact_force[fw] / 1e3),
-    ("force_other_wheel_kN", lambda r, fw: r.contact_force[1 - fw] / 1e3),
+    ("force_other_wheel_kN", lambda r, fw: r.contact_force[fw ^ 1] / 1e3),
     ("approach_flat_wheel_um", lambda r, fw: r.approach[fw] * 1e6),
     ("wheel_displacement_mm", lambda r, fw: r.wheel_displacement[fw] * 1e3),
     ("rail_displacement_mm", lambda r, fw: r.rail_displacement[fw] * 1e3),
@@ -507,6 +528,13 @@ def _write_history(r, out: str) -> None:
                 for n in names
             ]
         cols = [f(r, fw) for _, f in _HISTORY_COLUMNS]
+        if r.contact_force.shape[0] > 2:
+            # A vehicle on several wheelsets: every wheel's force, named by wheelset and side.
+            from ._results import wheel_names
+
+            for w, name in enumerate(wheel_names(r.contact_force.shape[0])):
+                names.append(f"force_{name}_kN")
+                cols.append(r.contact_force[w] / 1e3)
         write_csv(Path(out), names, zip(*cols, strict=True))
 
 

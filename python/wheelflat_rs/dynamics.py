@@ -94,7 +94,9 @@ def hertz_constant(
 
 @dataclass
 class SimulationResult:
-    """One run. Per-wheel arrays have shape ``(2, n)`` (row 0 the left wheel, on rail 0).
+    """One run. Per-wheel arrays have shape ``(n_wheels, n)``: ``(2, n)`` for one wheelset (row 0
+    the left wheel, on rail 0), wheelset-major for a vehicle on several (row ``2 a`` the left,
+    ``2 a + 1`` the right wheel of wheelset ``a``, leading first).
 
     ``time`` (s, shape ``(n,)``) counts from the start of the run (the static equilibrium,
     ``time_before`` before the flat reaches the contact); :attr:`time_from_flat` is the same
@@ -153,7 +155,9 @@ class SimulationResult:
         meeting point on the rail, over the speed (``settings``); for a perfect wheel, the
         moment its meeting point passes."""
         st = self.settings
-        return float((st["flat_rail_position"] - st["start_position"]) / st["speed"])
+        # The flat's wheelset runs flat_axle_offset behind the first (vehicles on several).
+        behind = st.get("flat_axle_offset", 0.0)
+        return float((st["flat_rail_position"] - st["start_position"] + behind) / st["speed"])
 
     @property
     def time_from_flat(self) -> np.ndarray:
@@ -308,6 +312,35 @@ def _sample_flat(flat: Any, n: int, wheel_radius: float) -> tuple[np.ndarray, np
 MAX_SPEED = 200.0
 
 
+def _flat_wheel(flat_wheel: Any, n_wheels: int) -> tuple[int, bool]:
+    """``(wheel index, both wheels of its wheelset)`` of a ``flat_wheel`` argument: "left",
+    "right", "both" (of the first wheelset), a wheel index, or ``(wheelset, side)`` with side
+    "left", "right" or "both"."""
+    sides = {"left": (0, False), "right": (1, False), "both": (0, True)}
+    n_axles = n_wheels // 2
+    expected = (
+        "0/'left', 1/'right' or 'both'"
+        if n_axles == 1
+        else f"'left', 'right', 'both', a wheel index 0 to {n_wheels - 1}, or (wheelset, side) "
+        f"with wheelset 0 to {n_axles - 1} and side 'left', 'right' or 'both'"
+    )
+    axle, side = 0, flat_wheel
+    if isinstance(flat_wheel, tuple | list) and len(flat_wheel) == 2:
+        axle, side = flat_wheel
+        if isinstance(axle, bool) or not isinstance(axle, int | np.integer):
+            raise ValueError(f"invalid flat_wheel: got {flat_wheel!r}, expected {expected}")
+    if isinstance(side, str) and side in sides:
+        r, both = sides[side]
+        w = 2 * int(axle) + r
+    elif isinstance(side, int | np.integer) and not isinstance(side, bool) and axle == 0:
+        w, both = int(side), False
+    else:
+        raise ValueError(f"invalid flat_wheel: got {flat_wheel!r}, expected {expected}")
+    if not 0 <= w < n_wheels:
+        raise ValueError(f"invalid flat_wheel: got {flat_wheel!r}, expected {expected}")
+    return w, both
+
+
 def _speed(speed_ms: float | None, speed_kmh: float | None) -> float:
     """The speed of a run in m/s from exactly one of ``speed_ms`` (m/s) and ``speed_kmh``."""
     if (speed_ms is None) == (speed_kmh is None):
@@ -399,15 +432,14 @@ def _prepare(
     v = _speed(speed_ms, speed_kmh)
     if vehicle is None:
         vehicle = Vehicle.default()
-    both = isinstance(flat_wheel, str) and flat_wheel == "both"
-    if flat_wheel in ("left", 0) or both:
-        fw = 0
-    elif flat_wheel in ("right", 1):
-        fw = 1
-    else:
+    if not isinstance(vehicle, Vehicle) and hasattr(vehicle, "to_vehicle"):
+        vehicle = vehicle.to_vehicle()
+    if not isinstance(vehicle, Vehicle):
         raise ValueError(
-            f"invalid flat_wheel: got {flat_wheel!r}, expected 0/'left', 1/'right' or 'both'"
+            f"invalid vehicle: got {type(vehicle).__name__}, expected a Vehicle, a "
+            "wheelflat_rs.vehicles.Bogie / FullCar, or None for the default wheelset"
         )
+    fw, both = _flat_wheel(flat_wheel, vehicle.n_wheels)
     if wheel_radius is None:
         wr = _get(flat, "wheel_radius") if flat is not None else None
         wheel_radius = float(wr) if wr is not None else 0.5
@@ -450,6 +482,10 @@ def _prepare(
         "max_step": float(max_step),
         "step": float(step) if step is not None else 0.0,
     }
+    if vehicle.n_wheels > 2:
+        offsets = vehicle.axle_offsets
+        settings["axle_offsets"] = offsets
+        settings["flat_axle_offset"] = offsets[fw // 2]
     for side, z in zip(("rail_left", "rail_right"), _rails(rail), strict=True):
         settings[side] = None if z is None else (z.x.tolist(), z.z.tolist())
     irr = None if flat is None else _sample_flat(flat, irregularity_samples, wheel_radius)

@@ -9,7 +9,7 @@ use crate::geometry::FlatGeometry;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 use std::sync::Arc;
 use wheelflat_core::geometry::FlatContactOptions;
 use wheelflat_core::integrate::IntegrationStats;
@@ -151,12 +151,17 @@ fn vehicle(d: &Bound<'_, PyDict>) -> PyResult<Vehicle> {
                 Ok(nalgebra::DMatrix::from_fn(nr, nc, |i, j| rows[i][j]))
             };
             let force = nalgebra::DVector::from_vec(v(&m, "force")?);
-            return py_result(Vehicle::from_matrices(
+            let offsets = match m.get_item("axle_offsets")? {
+                Some(o) if !o.is_none() => v(&m, "axle_offsets")?,
+                _ => vec![0.0],
+            };
+            return py_result(Vehicle::with_axles(
                 mat("mass")?,
                 mat("damping")?,
                 mat("stiffness")?,
                 force,
                 mat("wheel_map")?,
+                offsets,
             ));
         }
     }
@@ -531,17 +536,15 @@ fn dyn_simulate<'py>(
     }
     let r = py_result(r)?;
     let d = PyDict::new(py);
-    let pair = |a: &[Vec<f64>; 2]| {
-        (
-            PyArray1::from_vec(py, a[0].clone()),
-            PyArray1::from_vec(py, a[1].clone()),
-        )
+    // One array per wheel (wheelset-major: left, right).
+    let pair = |a: &[Vec<f64>]| -> PyResult<Bound<'_, PyTuple>> {
+        PyTuple::new(py, a.iter().map(|w| PyArray1::from_vec(py, w.clone())))
     };
     d.set_item("time", PyArray1::from_vec(py, r.time))?;
-    d.set_item("contact_force", pair(&r.contact_force))?;
-    d.set_item("approach", pair(&r.approach))?;
-    d.set_item("wheel_displacement", pair(&r.wheel_displacement))?;
-    d.set_item("rail_displacement", pair(&r.rail_displacement))?;
+    d.set_item("contact_force", pair(&r.contact_force)?)?;
+    d.set_item("approach", pair(&r.approach)?)?;
+    d.set_item("wheel_displacement", pair(&r.wheel_displacement)?)?;
+    d.set_item("rail_displacement", pair(&r.rail_displacement)?)?;
     d.set_item("flat_position", PyArray1::from_vec(py, r.flat_position))?;
     d.set_item("irregularity", PyArray1::from_vec(py, r.irregularity))?;
     if !r.pad_force.is_empty() {

@@ -131,10 +131,12 @@ pub const MAX_DURATION: f64 = 100.0;
 pub struct RunSettings {
     /// Speed (m/s).
     pub speed: f64,
-    /// Wheel carrying the flat (0 left, 1 right); with `flat_both` the wheel whose irregularity
-    /// the result reports.
+    /// Wheel carrying the flat (`2 a` the left and `2 a + 1` the right wheel of wheelset `a`: 0
+    /// left, 1 right for one wheelset); with `flat_both` the wheel whose irregularity the
+    /// result reports.
     pub flat_wheel: usize,
-    /// The same flat on both wheels at the same angle (a locked wheelset's flats).
+    /// The same flat on both wheels of the flat wheel's wheelset at the same angle (a locked
+    /// wheelset's flats).
     pub flat_both: bool,
     /// Rail-top irregularity of the left and the right rail (none: a perfect rail).
     pub rail: [Option<Arc<RailIrregularity>>; 2],
@@ -169,19 +171,20 @@ impl Default for RunSettings {
     }
 }
 
-/// Output of one run (per-wheel arrays are indexed `[wheel][sample]`).
+/// Output of one run (per-wheel arrays are indexed `[wheel][sample]`, wheels wheelset-major:
+/// left, right).
 #[derive(Clone, Debug)]
 pub struct SimulationResult {
     /// Sample times (s), `t = 0` at the start of the run.
     pub time: Vec<f64>,
     /// Contact force (N).
-    pub contact_force: [Vec<f64>; 2],
+    pub contact_force: Vec<Vec<f64>>,
     /// Contact compression (m).
-    pub approach: [Vec<f64>; 2],
+    pub approach: Vec<Vec<f64>>,
     /// Wheel displacement (m, down positive).
-    pub wheel_displacement: [Vec<f64>; 2],
+    pub wheel_displacement: Vec<Vec<f64>>,
     /// Rail displacement under the wheel (m, down positive).
-    pub rail_displacement: [Vec<f64>; 2],
+    pub rail_displacement: Vec<Vec<f64>>,
     /// Flat position `s` relative to the contact point (m).
     pub flat_position: Vec<f64>,
     /// Irregularity `r(s)` seen by the flat wheel (m; both wheels see it with `flat_both`).
@@ -192,11 +195,11 @@ pub struct SimulationResult {
     /// Time of `peak_force` (s).
     pub peak_time: f64,
     /// Static contact forces (N).
-    pub static_force: [f64; 2],
+    pub static_force: Vec<f64>,
     /// Static rail displacement under the wheels (m).
-    pub static_rail_displacement: [f64; 2],
+    pub static_rail_displacement: Vec<f64>,
     /// Static wheel displacement (m).
-    pub static_wheel_displacement: [f64; 2],
+    pub static_wheel_displacement: Vec<f64>,
     /// Intervals of lost contact `(wheel, t_start, t_end)`, zero crossings of the compression
     /// interpolated between samples.
     pub lost_contact: Vec<(usize, f64, f64)>,
@@ -206,7 +209,7 @@ pub struct SimulationResult {
     pub contact_solves: (usize, usize),
     /// Rail modes per rail, sleeper modes per sleeper.
     pub n_modes: (usize, usize),
-    /// Contact position at `t = 0` and the flat's meeting point (m).
+    /// Contact position of the first wheelset at `t = 0` and the flat's meeting point (m).
     pub positions: (f64, f64),
     /// Railpad forces (N, compression positive) with `track_outputs`, `[r * n_sleepers + j]`
     /// for rail `r` at sleeper `j`, each over the samples; empty otherwise.
@@ -277,27 +280,44 @@ pub fn setup(
     // The output times are multiples of the step up to the first one at or after the end of the
     // passage: the run is never cut short (it ends less than one step later).
     let intervals = (passage / st.output_step * (1.0 - 4.0 * f64::EPSILON)).ceil();
-    if intervals + 1.0 > MAX_SAMPLES as f64 {
+    // The cap is on the samples of all wheels (MAX_SAMPLES for one wheelset's two).
+    let max_samples = MAX_SAMPLES / vehicle.n_axles().max(1);
+    if intervals + 1.0 > max_samples as f64 {
         return Err(Error::invalid(
             "output_step",
             st.output_step,
-            format!("a step giving at most {MAX_SAMPLES} samples over {passage:.4} s"),
+            format!(
+                "a step giving at most {max_samples} samples over {passage:.4} s ({MAX_SAMPLES} \
+                 per wheelset pair of wheels)"
+            ),
         ));
     }
     let n_out = intervals as usize + 1;
     let duration = intervals * st.output_step;
     check_integrator(&st.integrator, duration)?;
-    let x0 = x_flat - s_start;
+    // The flat is measured at its own wheelset's contact, `flat_offset` behind the first's.
+    let flat_offset = vehicle
+        .axle_offsets
+        .get(st.flat_wheel / 2)
+        .copied()
+        .unwrap_or(0.0);
+    let last_offset = vehicle.axle_offsets.last().copied().unwrap_or(0.0);
+    let x0 = x_flat - s_start + flat_offset;
     let x_end = x0 + st.speed * duration;
+    let x_rear = x0 - last_offset;
     let p = &track.params;
     let (lo, hi) = (
         2.0 * p.sleeper_spacing,
         p.length() - 2.0 * p.sleeper_spacing,
     );
-    if x0 < lo || x_end > hi {
+    if x_rear < lo || x_end > hi {
         return Err(Error::invalid(
             "run window",
-            format!("contact from {x0:.3} m to {x_end:.3} m"),
+            if last_offset > 0.0 {
+                format!("contacts from {x_rear:.3} m (last wheelset) to {x_end:.3} m (first)")
+            } else {
+                format!("contact from {x0:.3} m to {x_end:.3} m")
+            },
             format!(
                 "a window inside [{lo:.3}, {hi:.3}] m of the rail span (shorten time_before / \
                  time_after, lower the speed or lengthen the track)"
@@ -316,12 +336,15 @@ pub fn setup(
         x_flat,
     )?;
     if st.flat_both {
-        model.flat_wheels = [true, true];
+        let a = st.flat_wheel / 2;
+        model.flat_wheels[2 * a] = true;
+        model.flat_wheels[2 * a + 1] = true;
     }
+    model.flat_offset = flat_offset;
     for (w, rail) in st.rail.iter().enumerate() {
         if let Some(z) = rail {
             let (a, b) = z.support();
-            if b < x0 || a > x_end {
+            if b < x_rear || a > x_end {
                 return Err(Error::invalid(
                     if w == 0 {
                         "rail irregularity (left)"
@@ -330,8 +353,8 @@ pub fn setup(
                     },
                     format!("samples from {a:.3} m to {b:.3} m"),
                     format!(
-                        "an irregularity the run's contact path crosses, from {x0:.3} m to \
-                         {x_end:.3} m (move it, or lengthen time_before / time_after)"
+                        "an irregularity the run's contact path crosses, from {x_rear:.3} m \
+                         to {x_end:.3} m (move it, or lengthen time_before / time_after)"
                     ),
                 ));
             }
@@ -393,7 +416,8 @@ pub fn simulate_checked(
                 st.speed,
                 model.x_flat,
             )?;
-            m.flat_wheels = model.flat_wheels;
+            m.flat_wheels = model.flat_wheels.clone();
+            m.flat_offset = model.flat_offset;
             m.rail = model.rail.clone();
             Some(m)
         }
@@ -403,7 +427,8 @@ pub fn simulate_checked(
     let n_out = times.len();
     let (x0, x_flat) = (model.x0, model.x_flat);
     let c0 = model.contact(0.0, &y0);
-    let empty = || [Vec::with_capacity(n_out), Vec::with_capacity(n_out)];
+    let nw = c0.len();
+    let empty = || vec![Vec::with_capacity(n_out); nw];
     let mut res = SimulationResult {
         time: times.clone(),
         contact_force: empty(),
@@ -414,9 +439,9 @@ pub fn simulate_checked(
         irregularity: Vec::with_capacity(n_out),
         peak_force: 0.0,
         peak_time: 0.0,
-        static_force: [c0[0].force, c0[1].force],
-        static_rail_displacement: [c0[0].rail, c0[1].rail],
-        static_wheel_displacement: [c0[0].wheel, c0[1].wheel],
+        static_force: c0.iter().map(|c| c.force).collect(),
+        static_rail_displacement: c0.iter().map(|c| c.rail).collect(),
+        static_wheel_displacement: c0.iter().map(|c| c.wheel).collect(),
         lost_contact: vec![],
         stats: IntegrationStats::default(),
         contact_solves: (0, 0),
@@ -426,8 +451,9 @@ pub fn simulate_checked(
         ballast_force: vec![],
     };
     let fw = st.flat_wheel;
-    // The wheels whose peak the result reports: the flat wheel, or both.
-    let peak_wheels: &[usize] = if st.flat_both { &[0, 1] } else { &[fw] };
+    // The wheels whose peak the result reports: the flat wheel, or both of its wheelset.
+    let both = [fw & !1, fw | 1];
+    let peak_wheels: &[usize] = if st.flat_both { &both } else { &[fw] };
     let mut peak = (f64::NEG_INFINITY, 0.0);
     let peak_ref = &mut peak;
     let rail_depth = st
@@ -441,7 +467,8 @@ pub fn simulate_checked(
     );
     let mut steps = 0usize;
     let mut on_step = |m: &mut CoupledModel, t: f64, y: &[f64]| {
-        let c = m.contact(t, y);
+        m.update_contact(t, y);
+        let c = &m.points;
         for &w in peak_wheels {
             if c[w].force > peak_ref.0 {
                 *peak_ref = (c[w].force, t);
@@ -451,9 +478,9 @@ pub fn simulate_checked(
         if steps % CHECK_EVERY == 0 {
             check()?;
         }
-        bound.check(t, &c)
+        bound.check(t, c)
     };
-    let mut samples: Vec<[ContactPoint; 2]> = Vec::with_capacity(n_out);
+    let mut samples: Vec<Vec<ContactPoint>> = Vec::with_capacity(n_out);
     let mut supports: Vec<SupportForces> = Vec::new();
     let stats = match sample_model {
         Some(sm) if rayon::current_thread_index().is_none() => sample_in_parallel(
@@ -492,7 +519,7 @@ pub fn simulate_checked(
         (r, None) => r?,
     };
     for (c, &t) in samples.iter().zip(&times) {
-        for w in 0..2 {
+        for w in 0..nw {
             res.contact_force[w].push(c[w].force);
             res.approach[w].push(c[w].approach);
             res.wheel_displacement[w].push(c[w].wheel);
@@ -527,7 +554,7 @@ pub fn simulate_checked(
     res.peak_force = peak.0.max(0.0);
     res.peak_time = peak.1;
     // Lost-contact intervals from the sampled compression.
-    for w in 0..2 {
+    for w in 0..nw {
         let d = &res.approach[w];
         let t = &res.time;
         let cross = |i: usize| {
@@ -559,7 +586,7 @@ pub fn simulate_checked(
 /// further; a wheel 20 mm away is an integration that has gone unstable (tolerances too loose
 /// for the contact stiffness), not a result.
 struct WheelBound {
-    static_position: [f64; 2],
+    static_position: Vec<f64>,
     limit: f64,
 }
 
@@ -567,14 +594,14 @@ impl WheelBound {
     /// Fixed part of the bound (m).
     const REACH: f64 = 0.02;
 
-    fn new(static_position: &[f64; 2], depth: f64) -> Self {
+    fn new(static_position: &[f64], depth: f64) -> Self {
         WheelBound {
-            static_position: *static_position,
+            static_position: static_position.to_vec(),
             limit: Self::REACH + 10.0 * depth.abs(),
         }
     }
 
-    fn check(&self, t: f64, c: &[ContactPoint; 2]) -> Result<()> {
+    fn check(&self, t: f64, c: &[ContactPoint]) -> Result<()> {
         for (w, p) in c.iter().enumerate() {
             let moved = p.wheel - self.static_position[w];
             if moved.is_nan() || moved.abs() > self.limit {
@@ -584,7 +611,7 @@ impl WheelBound {
                         "the {} wheel moved {:.3e} m from its static position, beyond the \
                          physical bound of {:.3e} m (20 mm + 10 x the irregularity's depth): \
                          the integration is unstable; tighten rtol / atol",
-                        if w == 0 { "left" } else { "right" },
+                        wheel_name(w, c.len()),
                         moved,
                         self.limit
                     ),
@@ -592,6 +619,16 @@ impl WheelBound {
             }
         }
         Ok(())
+    }
+}
+
+/// A wheel's name in messages: "left" / "right" for one wheelset, else with its wheelset.
+pub fn wheel_name(w: usize, n_wheels: usize) -> String {
+    let side = if w % 2 == 0 { "left" } else { "right" };
+    if n_wheels <= 2 {
+        side.to_string()
+    } else {
+        format!("wheelset {} {side}", w / 2)
     }
 }
 
@@ -675,7 +712,7 @@ fn sample_in_parallel(
     times: &[f64],
     st: &RunSettings,
     on_step: &mut StepCheck<'_>,
-    (samples, supports): (&mut Vec<[ContactPoint; 2]>, &mut Vec<SupportForces>),
+    (samples, supports): (&mut Vec<Vec<ContactPoint>>, &mut Vec<SupportForces>),
 ) -> Result<IntegrationStats> {
     let record = st.track_outputs;
     use std::sync::mpsc;

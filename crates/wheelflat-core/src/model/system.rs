@@ -44,6 +44,7 @@
 //! `system/equilibrium.rs`.
 
 mod equilibrium;
+mod equilibrium_axles;
 mod outputs;
 mod series;
 #[cfg(test)]
@@ -88,8 +89,11 @@ pub struct CoupledModel {
     pub(crate) vehicle: Vehicle,
     pub(crate) law: Arc<dyn ContactLaw>,
     pub(crate) irregularity: Option<SampledIrregularity>,
-    /// The wheels that carry the flat (`[left, right]`).
-    pub(crate) flat_wheels: [bool; 2],
+    /// The wheels that carry the flat (wheelset-major: left, right).
+    pub(crate) flat_wheels: Vec<bool>,
+    /// Distance of the flat wheel's wheelset behind the first (m): the flat position `s` is
+    /// measured at its contact.
+    pub(crate) flat_offset: f64,
     /// Rail-top irregularity of each rail (none: a perfect rail).
     pub(crate) rail: [Option<Arc<RailIrregularity>>; 2],
     /// Whether the recorded samples include the railpad and ballast forces.
@@ -101,6 +105,9 @@ pub struct CoupledModel {
     ns: usize,
     nm: usize,
     nv: usize,
+    /// Wheelsets and wheels (two per wheelset).
+    na: usize,
+    nw: usize,
     rail_w2: Vec<f64>,
     rail_2zw: Vec<f64>,
     sl_2zw: Vec<f64>,
@@ -123,7 +130,10 @@ pub struct CoupledModel {
     sleeper_pairs: bool,
     n_ballast: usize,
     // Work vectors.
+    /// Rail mode values at each wheelset's contact, `[a * nr + m]`.
     phi_c: Vec<f64>,
+    /// Contact quantities of every wheel at the last evaluation.
+    pub(crate) points: Vec<ContactPoint>,
     /// Folded rail-at-sleeper map (see [`SleeperFold`]).
     fold: SleeperFold,
     /// Both support laws linear: the fused right-hand side applies.
@@ -140,10 +150,10 @@ pub struct CoupledModel {
     /// Evaluation context (stepping or sampling, see [`ContactLaw::set_context`]).
     context: usize,
     /// Last series-contact solution per context and wheel (predictor of the next one).
-    memo: [[SeriesMemo; 2]; 2],
+    memo: [Vec<SeriesMemo>; 2],
     /// Last contact evaluation per context and wheel: inputs `(d0, s, g_res)` bitwise, force,
     /// compression.
-    last: [[Option<LastEval>; 2]; 2],
+    last: [Vec<Option<LastEval>>; 2],
     /// Linear contact `k_ref delta` in place of the law (static solve only).
     static_k_ref: Option<f64>,
 }
@@ -161,11 +171,20 @@ impl CoupledModel {
         speed: f64,
         x_flat: f64,
     ) -> Result<Self> {
-        if flat_wheel > 1 {
+        let na = vehicle.n_axles();
+        let nw = vehicle.n_wheels();
+        if flat_wheel >= nw {
             return Err(Error::invalid(
                 "flat_wheel",
                 flat_wheel,
-                "0 (left) or 1 (right)",
+                if nw == 2 {
+                    "0 (left) or 1 (right)".to_string()
+                } else {
+                    format!(
+                        "a wheel index 0 to {} (2 per wheelset: left, right)",
+                        nw - 1
+                    )
+                },
             ));
         }
         let nr = track.rail.len();
@@ -213,7 +232,8 @@ impl CoupledModel {
             vehicle,
             law,
             irregularity,
-            flat_wheels: [flat_wheel == 0, flat_wheel == 1],
+            flat_wheels: (0..nw).map(|w| w == flat_wheel).collect(),
+            flat_offset: 0.0,
             rail: [None, None],
             record_supports: false,
             x0,
@@ -223,6 +243,8 @@ impl CoupledModel {
             ns,
             nm,
             nv,
+            na,
+            nw,
             rail_w2,
             rail_2zw,
             sl_w2_all: sl_w2
@@ -242,7 +264,8 @@ impl CoupledModel {
             pairs,
             sleeper_pairs,
             n_ballast,
-            phi_c: vec![0.0; nr],
+            phi_c: vec![0.0; na * nr],
+            points: vec![ContactPoint::default(); nw],
             fold,
             linear_supports,
             arch: crate::simd::arch(),
@@ -251,8 +274,11 @@ impl CoupledModel {
             lanes: LaneBuffers::new(ns, nm, n_ballast),
             one_sleeper: [vec![0.0; nm], vec![0.0; nm], vec![0.0; nm]],
             context: CONTEXT_STEP,
-            memo: [[SeriesMemo::default(); 2]; 2],
-            last: [[None; 2]; 2],
+            memo: [
+                vec![SeriesMemo::default(); nw],
+                vec![SeriesMemo::default(); nw],
+            ],
+            last: [vec![None; nw], vec![None; nw]],
             static_k_ref: None,
         })
     }
@@ -269,38 +295,57 @@ impl CoupledModel {
         )
     }
 
-    /// Contact position at time `t`.
+    /// Contact position of the first wheelset at time `t`.
     pub fn contact_position(&self, t: f64) -> f64 {
         self.x0 + self.speed * t
     }
 
-    /// Flat position `s` at time `t`.
+    /// Flat position `s` at time `t` (at the flat wheel's contact).
     pub fn flat_position(&self, t: f64) -> f64 {
-        self.x_flat - self.contact_position(t)
+        self.x_flat - (self.contact_position(t) - self.flat_offset)
     }
 
-    /// Contact quantities of both wheels for state `y` at time `t` (updates the shape buffer).
-    pub fn contact(&mut self, t: f64, y: &[f64]) -> [ContactPoint; 2] {
+    /// Number of wheels (two per wheelset).
+    pub fn n_wheels(&self) -> usize {
+        self.nw
+    }
+
+    /// Contact quantities of every wheel for state `y` at time `t` (updates the shape buffer).
+    pub fn contact(&mut self, t: f64, y: &[f64]) -> Vec<ContactPoint> {
+        self.update_contact(t, y);
+        self.points.clone()
+    }
+
+    /// [`Self::contact`] into [`Self::points`] (allocates nothing).
+    pub(crate) fn update_contact(&mut self, t: f64, y: &[f64]) {
+        for a in 0..self.na {
+            self.update_axle(t, y, a);
+        }
+    }
+
+    /// The two contacts of wheelset `a`.
+    fn update_axle(&mut self, t: f64, y: &[f64], a: usize) {
         let (_, _, _, _, vw, _) = self.offsets();
-        let xc = self.contact_position(t);
-        let (q0, q1) = y[..2 * self.nr].split_at(self.nr);
+        let nr = self.nr;
+        let xc = self.contact_position(t) - self.vehicle.axle_offsets[a];
+        let (q0, q1) = y[..2 * nr].split_at(nr);
         let (g_res, w_rail) = contact_terms(
             self.arch,
             &self.track.rail,
             &self.track.params.rail,
             xc,
             [q0, q1],
-            &mut self.phi_c,
+            &mut self.phi_c[a * nr..(a + 1) * nr],
         );
         let s = self.x_flat - xc;
-        let mut out = [ContactPoint::default(); 2];
-        for (r, o) in out.iter_mut().enumerate() {
+        for r in 0..2 {
+            let w = 2 * a + r;
             let wr = w_rail[r];
             let mut ww = 0.0;
             for j in 0..self.nv {
-                ww += self.vehicle.wheel_map[(r, j)] * y[vw + j];
+                ww += self.vehicle.wheel_map[(w, j)] * y[vw + j];
             }
-            let (irr, s_r) = match (&self.irregularity, self.flat_wheels[r]) {
+            let (irr, s_r) = match (&self.irregularity, self.flat_wheels[w]) {
                 (Some(ir), true) => (ir.eval(s), s),
                 _ => (0.0, f64::INFINITY),
             };
@@ -319,7 +364,7 @@ impl CoupledModel {
                     // The same inputs recur (the FSAL stage is the accepted state the run
                     // records): reuse the last result rather than solve again (exact).
                     let key = [d0.to_bits(), s_r.to_bits(), g_res.to_bits()];
-                    match self.last[self.context][r] {
+                    match self.last[self.context][w] {
                         Some((k, f, d)) if k == key => (f, d),
                         _ => {
                             let (f, d) = series_contact(
@@ -327,15 +372,15 @@ impl CoupledModel {
                                 d0,
                                 s_r,
                                 g_res,
-                                &mut self.memo[self.context][r],
+                                &mut self.memo[self.context][w],
                             );
-                            self.last[self.context][r] = Some((key, f, d));
+                            self.last[self.context][w] = Some((key, f, d));
                             (f, d)
                         }
                     }
                 }
             };
-            *o = ContactPoint {
+            self.points[w] = ContactPoint {
                 force,
                 approach: delta,
                 wheel: ww,
@@ -344,12 +389,11 @@ impl CoupledModel {
                 irregularity: irr,
             };
         }
-        out
     }
 
     /// [`Self::contact`] for a recorded output sample: evaluated in the sampling context, so
     /// that the warm starts of the stepping (contact law and series predictor) are untouched.
-    pub fn sample_contact(&mut self, t: f64, y: &[f64]) -> [ContactPoint; 2] {
+    pub fn sample_contact(&mut self, t: f64, y: &[f64]) -> Vec<ContactPoint> {
         self.context = CONTEXT_SAMPLE;
         self.law.set_context(CONTEXT_SAMPLE);
         let c = self.contact(t, y);
@@ -603,19 +647,28 @@ impl OdeSystem for CoupledModel {
             );
             self.supports_pointwise(y, dy);
         }
-        let cp = self.contact(t, y);
-        let forces = [cp[0].force, cp[1].force];
-        for (r, f) in forces.iter().enumerate() {
-            axpy(*f, &self.phi_c, &mut dy[rp + r * nr..rp + (r + 1) * nr]);
+        self.update_contact(t, y);
+        for (w, c) in self.points.iter().enumerate() {
+            let (a, r) = (w / 2, w % 2);
+            axpy(
+                c.force,
+                &self.phi_c[a * nr..(a + 1) * nr],
+                &mut dy[rp + r * nr..rp + (r + 1) * nr],
+            );
         }
-        let nv = self.nv;
+        let (nv, nw) = (self.nv, self.nw);
         let veh = &self.vehicle;
         for i in 0..nv {
             let mut a = veh.minv_f[i];
             for j in 0..nv {
                 a -= veh.minv_d[i * nv + j] * y[vv + j] + veh.minv_k[i * nv + j] * y[vw + j];
             }
-            a -= veh.minv_bt[i * 2] * forces[0] + veh.minv_bt[i * 2 + 1] * forces[1];
+            // Summed from 0 in wheel order (for one wheelset the same bits as `b0 F0 + b1 F1`).
+            let mut fb = 0.0;
+            for (w, c) in self.points.iter().enumerate() {
+                fb += veh.minv_bt[i * nw + w] * c.force;
+            }
+            a -= fb;
             dy[vw + i] = y[vv + i];
             dy[vv + i] = a;
         }

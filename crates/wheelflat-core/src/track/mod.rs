@@ -204,7 +204,6 @@ impl TrackModel {
     pub fn static_response(&self, phi_c: &[f64], forces: [f64; 2]) -> Result<(Vec<f64>, Vec<f64>)> {
         use nalgebra::DVector;
         let nr = self.rail.len();
-        let nm = self.sleeper.len();
         let singular = || Error::Integration {
             time: 0.0,
             detail: "singular static track problem".into(),
@@ -221,6 +220,49 @@ impl TrackModel {
             q[m] = qs[m] + qa[m];
             q[nr + m] = qs[m] - qa[m];
         }
+        self.static_sleepers(q)
+    }
+
+    /// Static modal response of the linear(ised) track to the modal loads `loads[r]` on rail
+    /// `r` (`sum_k phi_m(x_k) F_k` over the forces on that rail): as [`Self::static_response`]
+    /// for forces at several points.
+    pub fn static_response_loads(&self, loads: [&[f64]; 2]) -> Result<(Vec<f64>, Vec<f64>)> {
+        use nalgebra::DVector;
+        let nr = self.rail.len();
+        let singular = || Error::Integration {
+            time: 0.0,
+            detail: "singular static track problem".into(),
+        };
+        let (l0, l1) = (loads[0], loads[1]);
+        let qs = self.statics.lu[0]
+            .solve(&DVector::from_iterator(
+                nr,
+                (0..nr).map(|m| 0.5 * (l0[m] + l1[m])),
+            ))
+            .ok_or_else(singular)?;
+        let qa = self.statics.lu[1]
+            .solve(&DVector::from_iterator(
+                nr,
+                (0..nr).map(|m| 0.5 * (l0[m] - l1[m])),
+            ))
+            .ok_or_else(singular)?;
+        let mut q = vec![0.0; 2 * nr];
+        for m in 0..nr {
+            q[m] = qs[m] + qa[m];
+            q[nr + m] = qs[m] - qa[m];
+        }
+        self.static_sleepers(q)
+    }
+
+    /// The sleepers' static modal coordinates under the rail coordinates `q`.
+    fn static_sleepers(&self, q: Vec<f64>) -> Result<(Vec<f64>, Vec<f64>)> {
+        use nalgebra::DVector;
+        let nr = self.rail.len();
+        let nm = self.sleeper.len();
+        let singular = || Error::Integration {
+            time: 0.0,
+            detail: "singular static track problem".into(),
+        };
         let mut qsl = vec![0.0; self.n_sleepers() * nm];
         let kp = self.params.railpad.stiffness;
         for j in 0..self.n_sleepers() {

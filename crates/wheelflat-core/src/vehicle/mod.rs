@@ -10,7 +10,10 @@
 //! (`F_ext = f - B^T F`, `B` the 2 x n map from `w` to the wheel displacements).
 //!
 //! A user vehicle is any `(M, D, K, f, B)` with `M` symmetric positive definite; the static
-//! contact forces follow from its own equilibrium.
+//! contact forces follow from its own equilibrium. It may have several wheelsets (a bogie, a car):
+//! then `B` has two rows per wheelset, wheelset `a`'s left wheel in row `2 a` and its right wheel
+//! in row `2 a + 1`, and each wheelset runs at its own distance behind the first
+//! ([`Vehicle::axle_offsets`]).
 
 // Index loops mirror the equations (several arrays per index); iterator chains would hide them.
 #![allow(clippy::needless_range_loop)]
@@ -133,21 +136,24 @@ pub struct Vehicle {
     pub stiffness: DMatrix<f64>,
     /// Constant external force (gravity and static load).
     pub force: DVector<f64>,
-    /// Map from `w` to the two wheel displacements (2 x n).
+    /// Map from `w` to the wheel displacements (`2 n_axles x n`, wheelset-major: left, right).
     pub wheel_map: DMatrix<f64>,
+    /// Distance of each wheelset behind the first along the track (m; `[0]` for one wheelset,
+    /// non-decreasing).
+    pub axle_offsets: Vec<f64>,
     /// `M^-1 D`, row-major.
     pub(crate) minv_d: Vec<f64>,
     /// `M^-1 K`, row-major.
     pub(crate) minv_k: Vec<f64>,
     /// `M^-1 f`.
     pub(crate) minv_f: Vec<f64>,
-    /// `M^-1 B^T`, row-major n x 2.
+    /// `M^-1 B^T`, row-major `n x n_wheels`.
     pub(crate) minv_bt: Vec<f64>,
 }
 
 impl Vehicle {
     /// A vehicle from user matrices (validated: shapes, finiteness, `M` symmetric positive
-    /// definite, `D` and `K` symmetric).
+    /// definite, `D` and `K` symmetric) on one wheelset.
     pub fn from_matrices(
         mass: DMatrix<f64>,
         damping: DMatrix<f64>,
@@ -155,6 +161,42 @@ impl Vehicle {
         force: DVector<f64>,
         wheel_map: DMatrix<f64>,
     ) -> Result<Self> {
+        Self::with_axles(mass, damping, stiffness, force, wheel_map, vec![0.0])
+    }
+
+    /// Most wheelsets of one vehicle.
+    pub const MAX_AXLES: usize = 8;
+
+    /// [`Self::from_matrices`] on several wheelsets: `axle_offsets[a]` is wheelset `a`'s
+    /// distance behind the first (m; the first 0, non-decreasing, at most 100 m), and
+    /// `wheel_map` has the two rows of each wheelset.
+    pub fn with_axles(
+        mass: DMatrix<f64>,
+        damping: DMatrix<f64>,
+        stiffness: DMatrix<f64>,
+        force: DVector<f64>,
+        wheel_map: DMatrix<f64>,
+        axle_offsets: Vec<f64>,
+    ) -> Result<Self> {
+        let na = axle_offsets.len();
+        if na == 0 || na > Self::MAX_AXLES {
+            return Err(Error::invalid(
+                "vehicle.axle_offsets",
+                format!("{na} wheelsets"),
+                format!("1 to {} wheelsets", Self::MAX_AXLES),
+            ));
+        }
+        check_finite_slice("vehicle.axle_offsets", &axle_offsets)?;
+        if axle_offsets[0] != 0.0
+            || axle_offsets.windows(2).any(|w| w[1] < w[0])
+            || axle_offsets[na - 1] > 100.0
+        {
+            return Err(Error::invalid(
+                "vehicle.axle_offsets",
+                format!("{axle_offsets:?}"),
+                "distances behind the first wheelset (m): the first 0, non-decreasing, at most 100",
+            ));
+        }
         let n = mass.nrows();
         if n == 0 || n > 200 {
             return Err(Error::invalid(
@@ -193,11 +235,11 @@ impl Vehicle {
             ));
         }
         check_finite_slice("vehicle.force", force.as_slice())?;
-        if wheel_map.nrows() != 2 || wheel_map.ncols() != n {
+        if wheel_map.nrows() != 2 * na || wheel_map.ncols() != n {
             return Err(Error::invalid(
                 "vehicle.wheel_map",
                 format!("shape ({}, {})", wheel_map.nrows(), wheel_map.ncols()),
-                format!("shape (2, {n})"),
+                format!("shape ({}, {n}): two wheels per wheelset", 2 * na),
             ));
         }
         check_finite_slice("vehicle.wheel_map", wheel_map.as_slice())?;
@@ -228,7 +270,18 @@ impl Vehicle {
             stiffness,
             force,
             wheel_map,
+            axle_offsets,
         })
+    }
+
+    /// Number of wheels (two per wheelset).
+    pub fn n_wheels(&self) -> usize {
+        self.wheel_map.nrows()
+    }
+
+    /// Number of wheelsets.
+    pub fn n_axles(&self) -> usize {
+        self.axle_offsets.len()
     }
 
     /// Number of degrees of freedom.
@@ -238,15 +291,16 @@ impl Vehicle {
 
     /// Static equilibrium with the wheels held at zero displacement: `(w, F)` with
     /// `K w + B^T F = f`, `B w = 0` (the reaction forces are the static wheel loads).
-    pub fn static_on_rigid_rails(&self) -> Result<(Vec<f64>, [f64; 2])> {
+    pub fn static_on_rigid_rails(&self) -> Result<(Vec<f64>, Vec<f64>)> {
         let n = self.dof();
-        let mut a = DMatrix::<f64>::zeros(n + 2, n + 2);
-        let mut rhs = DVector::<f64>::zeros(n + 2);
+        let nw = self.n_wheels();
+        let mut a = DMatrix::<f64>::zeros(n + nw, n + nw);
+        let mut rhs = DVector::<f64>::zeros(n + nw);
         for i in 0..n {
             for j in 0..n {
                 a[(i, j)] = self.stiffness[(i, j)];
             }
-            for r in 0..2 {
+            for r in 0..nw {
                 a[(i, n + r)] = self.wheel_map[(r, i)];
                 a[(n + r, i)] = self.wheel_map[(r, i)];
             }
@@ -259,7 +313,7 @@ impl Vehicle {
                 "a stiffness matrix that holds every mass once the wheels are supported",
             )
         })?;
-        Ok((sol.as_slice()[..n].to_vec(), [sol[n], sol[n + 1]]))
+        Ok((sol.as_slice()[..n].to_vec(), sol.as_slice()[n..].to_vec()))
     }
 }
 

@@ -8,7 +8,7 @@ use crate::integrate::OdeSystem;
 use nalgebra::{DMatrix, DVector};
 
 impl CoupledModel {
-    fn static_len(&self) -> usize {
+    pub(super) fn static_len(&self) -> usize {
         2 * self.nr + self.ns * self.nm + self.nv
     }
 
@@ -87,10 +87,10 @@ impl CoupledModel {
     }
 
     fn static_state_modal(&mut self, t: f64) -> Result<Vec<f64>> {
+        if self.na > 1 {
+            return self.static_state_axles(t);
+        }
         let n = self.static_len();
-        let dim = self.dim();
-        let (mut y, mut dy) = (vec![0.0; dim], vec![0.0; dim]);
-        let (nr2, s) = (2 * self.nr, self.ns * self.nm);
         let nv = self.nv;
         let (_, f_rigid) = self.vehicle.static_on_rigid_rails()?;
         let f_guess = 0.5 * (f_rigid[0] + f_rigid[1]).max(1.0);
@@ -113,9 +113,9 @@ impl CoupledModel {
         }
         let d_guess = self.law.approach(f_guess, f64::INFINITY);
         let k_ref = (1.5 * f_guess / d_guess.max(1e-9)).clamp(1e6, 1e12);
-        self.track.rail.shapes_at(xc, &mut self.phi_c);
-        let phi_c = self.phi_c.clone();
         let nr = self.nr;
+        self.track.rail.shapes_at(xc, &mut self.phi_c[..nr]);
+        let phi_c = self.phi_c[..nr].to_vec();
         let rail_at = |q: &[f64], r: usize| -> f64 {
             phi_c
                 .iter()
@@ -241,7 +241,22 @@ impl CoupledModel {
         let (ns, nm) = (self.ns, self.nm);
         x.extend((0..nm * ns).map(|i| qsl[(i % ns) * nm + i / ns]));
         x.extend(sol.iter().take(nv));
-        // Verify against the equations of motion themselves (same code as the time loop).
+        self.finish_static(t, x)
+    }
+
+    /// Checks a static solution `x` against the equations of motion themselves (same code as
+    /// the time loop), and with nonlinear supports refines it by full Newton iterations.
+    pub(super) fn finish_static(&mut self, t: f64, mut x: Vec<f64>) -> Result<Vec<f64>> {
+        let n = self.static_len();
+        let dim = self.dim();
+        let (mut y, mut dy) = (vec![0.0; dim], vec![0.0; dim]);
+        let (nr2, s) = (2 * self.nr, self.ns * self.nm);
+        let singular = || Error::Integration {
+            time: t,
+            detail: "the static problem of the track and vehicle is singular (is the vehicle \
+                     held by its suspension?)"
+                .into(),
+        };
         let mut r = vec![0.0; n];
         self.static_residual(t, &x, &mut y, &mut dy, &mut r);
         let linear = self.track.params.railpad.is_linear() && self.track.params.ballast.is_linear();
