@@ -191,3 +191,44 @@ def test_bogie_result_as_xarray():
     assert list(ds["wheel"].values) == ["w0_left", "w0_right", "w1_left", "w1_right"]
     np.testing.assert_array_equal(ds["axle_offset"].values, [0.0, 0.0, 2.5, 2.5])
     assert ds["contact_force"].shape == (4, r.time.size)
+
+
+def test_case_file_names_the_vehicle_kind(tmp_path, capsys):
+    from wheelflat_rs import vehicles
+    from wheelflat_rs.cli import main
+
+    b = Bogie(axle_spacing=2.6, static_load=95e3)
+    text = vehicles.to_toml(b)
+    assert vehicles.from_toml_string(text) == b
+    assert isinstance(vehicles.from_toml_string("[vehicle]\nstatic_load = 9e4\n"), Vehicle)
+    with pytest.raises(ValueError, match="vehicle.kind"):
+        vehicles.from_toml_string('[vehicle]\nkind = "tram"\n')
+    with pytest.raises(ValueError, match="unknown key vehicle.'sprung_mass' for kind 'bogie'"):
+        vehicles.from_toml_string('[vehicle]\nkind = "bogie"\nsprung_mass = 1.0\n')
+    case = tmp_path / "case.toml"
+    case.write_text(Track().to_toml() + "\n" + text, encoding="utf-8")
+    out = tmp_path / "run.csv"
+    assert main(["simulate", "--case", str(case), "--speed", "40", "--out", str(out)]) == 0
+    header = out.read_text(encoding="utf-8").splitlines()[0]
+    assert "force_w1_right_kN" in header
+    first = out.read_text(encoding="utf-8").splitlines()[1].split(",")
+    assert float(first[header.split(",").index("force_w1_left_kN")]) == pytest.approx(95.0)
+    # --vehicle wheelset over the file's bogie keeps its static load.
+    assert (
+        main(
+            [
+                "simulate",
+                "--case",
+                str(case),
+                "--speed",
+                "40",
+                "--vehicle",
+                "wheelset",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    assert "force_w1_left_kN" not in out.read_text(encoding="utf-8").splitlines()[0]
+    capsys.readouterr()

@@ -68,8 +68,8 @@ def test_pads_under_a_passing_flat_and_the_dataset():
 
 
 def test_track_output_names_are_checked():
-    with pytest.raises(ValueError, match="Output.fields: got 'rail_moment'"):
-        wf.Output(fields=("rail_moment",))
+    with pytest.raises(ValueError, match="Output.fields: got 'rail_bending'"):
+        wf.Output(fields=("rail_bending",))
 
 
 def test_command_line_writes_pad_forces_to_netcdf(tmp_path, capsys):

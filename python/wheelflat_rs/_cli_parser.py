@@ -208,11 +208,12 @@ def _add_sim(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--vehicle",
-        default="wheelset",
+        default=None,
         choices=["wheelset", "bogie", "full-car"],
         help="one wheelset under its sprung masses (the paper's), a two-axle bogie under its "
         "share of the car body, or a car on two bogies (wheelflat_rs.vehicles; a full car "
-        "needs a track of about 60 bays); --static-load sets every wheel's load",
+        "needs a track of about 60 bays); default: the case file's [vehicle] kind, else "
+        "wheelset; --static-load sets every wheel's load",
     )
     p.add_argument(
         "--flat-wheelset",
@@ -356,9 +357,19 @@ def _add_simulate(sub: Any, func: Callable[[Any], int]) -> None:
         "--outputs",
         default=None,
         metavar="NAMES",
-        help="track outputs to record too, a comma list of pad_force (every railpad's force) and "
-        "ballast_force (the ballast force under every sleeper), in N; written to a .nc or .npz "
-        "--out",
+        help="track and vehicle outputs to record too, a comma list of pad_force (every "
+        "railpad's force), ballast_force (under every sleeper), sleeper_deflection, "
+        "sleeper_moment (at each sleeper's seats and centre), rail_deflection, rail_moment, "
+        "rail_shear (at --rail-positions), wheel_acceleration, axle_box_acceleration; SI units, "
+        "written to a .nc or .npz --out",
+    )
+    p.add_argument(
+        "--rail-positions",
+        default=None,
+        metavar="POSITIONS",
+        help="where the rail outputs are read: a comma list of distances along the rail in m "
+        "and/or sleeper, midspan (the sleeper and the bay middle nearest the track's middle; "
+        "the default is both)",
     )
     p.add_argument("--plot", default=None, metavar="FILE.png", help="plot the contact force")
     p.set_defaults(func=func)

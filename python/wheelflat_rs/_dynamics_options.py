@@ -69,14 +69,26 @@ class Integrator:
 class Output:
     """What a run covers and samples: ``time_before`` s before the flat reaches the contact, its
     passage, ``time_after`` s after it; one sample every ``output_step`` s. ``fields``: track
-    outputs to record besides the wheels' (each costs memory: a value per sleeper per sample),
-    of :data:`TRACK_FIELDS`: ``"pad_force"`` (every rail seat's railpad force) and
-    ``"ballast_force"`` (the ballast force under every sleeper)."""
+    and vehicle outputs to record besides the wheels' (each costs memory: values per sleeper or
+    position per sample), of :data:`TRACK_FIELDS`:
+
+    - ``"pad_force"`` (every rail seat's railpad force), ``"ballast_force"`` (the ballast force
+      under every sleeper);
+    - ``"sleeper_deflection"``, ``"sleeper_moment"``: each sleeper at its left seat, centre and
+      right seat (the moment needs the flexible sleeper);
+    - ``"rail_deflection"``, ``"rail_moment"``, ``"rail_shear"``: both rails at
+      ``rail_positions`` (m along the rail, or "sleeper" / "midspan": the sleeper or bay middle
+      nearest the middle of the track; default both of those);
+    - ``"wheel_acceleration"``, ``"axle_box_acceleration"`` (every wheel; the axle box above it
+      at the primary suspension, for the built-in vehicles or a user vehicle with an
+      ``axle_box_map``).
+    """
 
     time_before: float = 0.002
     time_after: float = 0.025
     output_step: float = 1e-5
     fields: tuple[str, ...] = ()
+    rail_positions: tuple[float | str, ...] = ()
 
     def __post_init__(self) -> None:
         fields = (self.fields,) if isinstance(self.fields, str) else tuple(self.fields)
@@ -86,10 +98,26 @@ class Output:
                     f"invalid Output.fields: got {f!r}, expected some of {', '.join(TRACK_FIELDS)}"
                 )
         object.__setattr__(self, "fields", fields)
+        pos = self.rail_positions
+        pos = (pos,) if isinstance(pos, str | float | int) else tuple(pos)
+        object.__setattr__(self, "rail_positions", pos)
 
 
 #: The track outputs a run can record (:class:`Output`'s ``fields``).
-TRACK_FIELDS = ("pad_force", "ballast_force")
+TRACK_FIELDS = (
+    "pad_force",
+    "ballast_force",
+    "sleeper_deflection",
+    "sleeper_moment",
+    "rail_deflection",
+    "rail_moment",
+    "rail_shear",
+    "wheel_acceleration",
+    "axle_box_acceleration",
+)
+
+#: The fields read at the rail positions.
+RAIL_FIELDS = ("rail_deflection", "rail_moment", "rail_shear")
 
 
 @dataclass(frozen=True)

@@ -249,8 +249,11 @@ class Track:
             return dict(sec)
 
         # A case file may also hold the vehicle (Vehicle.from_toml reads it): checked here too,
-        # so that a misspelt vehicle key is an error whichever of the two reads the file.
-        section("vehicle", _VEHICLE_KEYS)
+        # so that a misspelt vehicle key is an error whichever of the two reads the file (a
+        # table with a kind, a bogie or a car, is checked by wheelflat_rs.vehicles).
+        veh = data.get("vehicle", {})
+        if not (isinstance(veh, dict) and veh.get("kind", "wheelset") != "wheelset"):
+            section("vehicle", (*_VEHICLE_KEYS, "kind"))
         rail_keys = [f.name for f in dataclasses.fields(Rail)]
         sleeper_keys = [f.name for f in dataclasses.fields(Sleeper)]
         sup_keys = ["stiffness", "damping", "law", "k3"]
@@ -450,7 +453,7 @@ class Vehicle:
 
     @classmethod
     def from_matrices(
-        cls, mass, damping, stiffness, force, wheel_map, axle_offsets=None
+        cls, mass, damping, stiffness, force, wheel_map, axle_offsets=None, axle_box_map=None
     ) -> Vehicle:
         """A user vehicle from the matrices of eq. 4 (validated by the core): ``mass`` (kg, or
         kg m^2 for rotations), ``damping`` (N s/m), ``stiffness`` (N/m), both n x n in the same
@@ -460,7 +463,9 @@ class Vehicle:
         A vehicle on several wheelsets gives ``axle_offsets``, each wheelset's distance behind
         the first along the track (m: the first 0, non-decreasing; at most 8 wheelsets), and
         two rows of ``wheel_map`` per wheelset (row ``2 a`` its left wheel, on rail 0, row
-        ``2 a + 1`` its right); see :mod:`wheelflat_rs.vehicles` for built-in ones."""
+        ``2 a + 1`` its right); see :mod:`wheelflat_rs.vehicles` for built-in ones.
+        ``axle_box_map`` (n_wheels x n): the displacement of the axle box above each wheel per
+        unit DOF, for the ``"axle_box_acceleration"`` output."""
         m = {
             "mass": np.asarray(mass, dtype=float).tolist(),
             "damping": np.asarray(damping, dtype=float).tolist(),
@@ -470,6 +475,15 @@ class Vehicle:
         }
         if axle_offsets is not None:
             m["axle_offsets"] = np.asarray(axle_offsets, dtype=float).ravel().tolist()
+        if axle_box_map is not None:
+            boxes = np.asarray(axle_box_map, dtype=float)
+            rows = np.asarray(wheel_map).shape[0]
+            if boxes.shape != (rows, np.asarray(mass).shape[0]) or not np.isfinite(boxes).all():
+                raise ValueError(
+                    f"invalid axle_box_map: got shape {boxes.shape}, expected finite values of "
+                    f"shape {(rows, np.asarray(mass).shape[0])} (one row per wheel)"
+                )
+            m["axle_box_map"] = boxes.tolist()
         v = cls(matrices=m)
         v.system_matrices()  # validate now
         return v

@@ -71,6 +71,39 @@ def _attr(value: Any) -> Any:
     return str(value)
 
 
+#: The sleeper points of the sleeper outputs.
+SLEEPER_POINTS = ("left_seat", "centre", "right_seat")
+
+#: The track and vehicle outputs: name -> (dims, units, long name).
+_TRACK_ARRAYS = {
+    "pad_force": (("rail", "sleeper", "time"), "N", "railpad force, compression positive"),
+    "ballast_force": (("sleeper", "time"), "N", "ballast force under the sleeper"),
+    "sleeper_deflection": (
+        ("sleeper", "sleeper_point", "time"),
+        "m",
+        "sleeper deflection, down positive",
+    ),
+    "sleeper_moment": (
+        ("sleeper", "sleeper_point", "time"),
+        "N m",
+        "sleeper bending moment, sagging positive",
+    ),
+    "rail_deflection": (("rail", "rail_position", "time"), "m", "rail deflection, down positive"),
+    "rail_moment": (
+        ("rail", "rail_position", "time"),
+        "N m",
+        "rail bending moment, sagging positive",
+    ),
+    "rail_shear": (("rail", "rail_position", "time"), "N", "rail shear force, dM/dx"),
+    "wheel_acceleration": (("wheel", "time"), "m s-2", "wheel acceleration, down positive"),
+    "axle_box_acceleration": (
+        ("wheel", "time"),
+        "m s-2",
+        "axle-box acceleration above the wheel, down positive",
+    ),
+}
+
+
 def _flat_name(settings: dict[str, Any], names: list[str], fw: int) -> str:
     if not settings.get("flat_both"):
         return names[fw]
@@ -132,15 +165,12 @@ def result_dataset(result: Any):
         data[name] = xr.Variable(
             ("interval",), values, {"units": "s", "long_name": f"{edge} of no contact, {ref}"}
         )
-    # The track outputs the run recorded (Output.fields).
-    for name, dims, long_name in (
-        ("pad_force", ("rail", "sleeper", "time"), "railpad force, compression positive"),
-        ("ballast_force", ("sleeper", "time"), "ballast force under the sleeper"),
-    ):
+    # The track and vehicle outputs the run recorded (Output.fields).
+    for name, (dims, units, long_name) in _TRACK_ARRAYS.items():
         value = getattr(result, name, None)
         if value is not None:
             data[name] = xr.Variable(
-                dims, np.asarray(value, dtype=float), {"units": "N", "long_name": long_name}
+                dims, np.asarray(value, dtype=float), {"units": units, "long_name": long_name}
             )
     coords = {
         "time": ("time", time, {"units": "s", "long_name": TIME_FROM_START}),
@@ -163,8 +193,21 @@ def result_dataset(result: Any):
             np.asarray(sleepers, dtype=float),
             {"units": "m", "long_name": "rail position of the sleeper"},
         )
-        if "pad_force" in data:
+        if any(v.dims[0] == "rail" for v in data.values() if v.dims):
             coords["rail"] = ("rail", list(WHEELS), {"long_name": "rail (left 0, right 1)"})
+        if any("sleeper_point" in v.dims for v in data.values()):
+            coords["sleeper_point"] = (
+                "sleeper_point",
+                list(SLEEPER_POINTS),
+                {"long_name": "point of the sleeper (its rail seats and centre)"},
+            )
+    rail_pos = getattr(result, "rail_position", None)
+    if rail_pos is not None:
+        coords["rail_position"] = (
+            "rail_position",
+            np.asarray(rail_pos, dtype=float),
+            {"units": "m", "long_name": "position along the rail of the rail outputs"},
+        )
     attrs: dict[str, Any] = {
         "title": "wheelflat_rs simulation",
         "source": f"wheelflat_rs {__version__}",

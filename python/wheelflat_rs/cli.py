@@ -113,15 +113,22 @@ def make_vehicle(args) -> Any:
     cases and for files without one), with --static-load over it."""
     import dataclasses
 
+    from . import vehicles
     from .dynamics import Vehicle
 
     case = args.case
-    vehicle = Vehicle.default()
+    vehicle: Any = Vehicle.default()
     if case not in ("case-a", "case_a", "a", "A", "case-b", "case_b", "b", "B"):
         try:
-            vehicle = Vehicle.from_toml(case)
+            vehicle = vehicles.from_toml(case)
         except (OSError, ValueError) as e:
             raise CliError(str(e)) from None
+    kind = getattr(args, "vehicle", None)
+    if kind is not None:
+        # --vehicle over the case file's kind (keeping its static load).
+        target = Vehicle if kind == "wheelset" else vehicles.KINDS[kind]
+        if type(vehicle) is not target:
+            vehicle = target(static_load=vehicle.static_load)
     load = getattr(args, "static_load", None)
     if load is not None:
         q = parse_quantity(load, "force", "kN", "--static-load")
@@ -129,15 +136,11 @@ def make_vehicle(args) -> Any:
             vehicle = dataclasses.replace(vehicle, static_load=q)
         except ValueError as e:
             raise CliError(f"invalid --static-load: {e}") from None
-    kind = getattr(args, "vehicle", "wheelset")
-    if kind != "wheelset":
-        from .vehicles import Bogie, FullCar
-
-        cls = Bogie if kind == "bogie" else FullCar
+    if not isinstance(vehicle, Vehicle):
         try:
-            return cls(static_load=vehicle.static_load).to_vehicle()
+            return vehicle.to_vehicle()
         except ValueError as e:
-            raise CliError(f"invalid --vehicle {kind}: {e}") from None
+            raise CliError(f"invalid vehicle: {e}") from None
     return vehicle
 
 
@@ -419,6 +422,21 @@ def _track_fields(args) -> tuple[str, ...]:
     return names
 
 
+def _rail_positions(args) -> tuple[float | str, ...]:
+    """The --rail-positions of 'simulate': distances along the rail (m, or with a unit) or the
+    names "sleeper" / "midspan"."""
+    text = getattr(args, "rail_positions", None)
+    if not text:
+        return ()
+    out: list[float | str] = []
+    for item in (n.strip() for n in text.split(",") if n.strip()):
+        if item in ("sleeper", "midspan"):
+            out.append(item)
+        else:
+            out.append(parse_quantity(item, "length", "m", "--rail-positions"))
+    return tuple(out)
+
+
 def cmd_simulate(args) -> int:
     from ._dynamics_options import as_options
     from .dynamics import simulate
@@ -443,7 +461,9 @@ def cmd_simulate(args) -> int:
     if fields:
         import dataclasses
 
-        opts["output"] = dataclasses.replace(opts["output"], fields=fields)
+        opts["output"] = dataclasses.replace(
+            opts["output"], fields=fields, rail_positions=_rail_positions(args)
+        )
     r = simulate(track, make_vehicle(args), flat, speed_ms=speed, **opts)
     if args.out:
         _write_history(r, args.out)

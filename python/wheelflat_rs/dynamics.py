@@ -38,8 +38,9 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from . import _core, _wheel_flats
 from . import _dynamics_options as _options
+from . import _track_outputs as _outputs
 from ._dynamics_options import (
     HertzContact,
     Integrator,
@@ -136,6 +137,21 @@ class SimulationResult:
     ballast_force: np.ndarray | None = None
     #: Rail positions of the sleepers (m), with the track outputs; else None.
     sleeper_position: np.ndarray | None = None
+    #: Sleeper deflection (m, down positive) and bending moment (N m, sagging positive) at each
+    #: sleeper's left seat, centre and right seat, shape ``(n_sleepers, 3, n)``, when asked for.
+    sleeper_deflection: np.ndarray | None = None
+    sleeper_moment: np.ndarray | None = None
+    #: Rail deflection (m, down positive), bending moment (N m, sagging positive) and shear
+    #: force (N, ``dM/dx``) of both rails at ``rail_position`` (m), shape
+    #: ``(2, n_positions, n)``, when asked for.
+    rail_deflection: np.ndarray | None = None
+    rail_moment: np.ndarray | None = None
+    rail_shear: np.ndarray | None = None
+    rail_position: np.ndarray | None = None
+    #: Vertical acceleration of every wheel and of the axle box above it (m/s^2, down
+    #: positive), shape ``(n_wheels, n)``, when asked for.
+    wheel_acceleration: np.ndarray | None = None
+    axle_box_acceleration: np.ndarray | None = None
 
     @property
     def force(self) -> np.ndarray:
@@ -526,6 +542,7 @@ def simulate(
     kalker_grid: tuple[int, int] | None = None,
     kalker_margin: float | None = None,
     kalker_tol: float | None = None,
+    flats: dict[Any, Any] | None = None,
 ) -> SimulationResult:
     """One run of the coupled model from static equilibrium through the flat.
 
@@ -550,6 +567,15 @@ def simulate(
     ``{"left": ..., "right": ...}`` (see :mod:`wheelflat_rs.rail`); it adds to the wheel's in the
     contact, and the ``irregularity`` of the result is their sum. With ``flat=None`` the run
     covers ``time_before`` before ``flat_position`` and ``time_after`` after it.
+
+    ``flats``: defects on several wheels, ``{wheel: flat}`` or ``{wheel: (flat, angle)}`` with
+    the wheels named as ``flat_wheel`` ("left", "right", ``(wheelset, side)``) and ``angle``
+    (rad, in [0, 2 pi)) each defect's angular position behind the reference flat, which is
+    ``flat`` on ``flat_wheel`` when given, else the entry with the smallest angle (the result's
+    ``force``, ``peak_force`` and ``irregularity`` are the reference flat's; every wheel's force
+    is in ``contact_force``). A defect at ``angle`` meets the rail ``R angle`` after the
+    reference one. With ``contact="table"`` or ``"kalker"`` all flats must be the reference flat
+    (its contact serves every wheel); with Hertz contact they may differ.
 
     The keywords of earlier versions, ``table``, ``table_method``, ``k_hertz``, ``kalker_grid``,
     ``kalker_margin``, ``kalker_tol`` (the contact law's), ``rtol``, ``atol``, ``max_step``,
@@ -584,6 +610,13 @@ def simulate(
             stacklevel=2,
         )
     law, integ, window, mat = _options.resolve(contact, integrator, output, material, old)
+    others = []
+    if flats is not None:
+        veh = vehicle.to_vehicle() if hasattr(vehicle, "to_vehicle") else vehicle
+        n_wheels = (veh or Vehicle.default()).n_wheels
+        flat, flat_wheel, others = _wheel_flats.split(
+            flats, flat, flat_wheel, n_wheels, lambda k: _flat_wheel(k, n_wheels)[0]
+        )
     model, vehicle, spec, irr_arg, wheel_radius, settings = _prepare(
         track,
         vehicle,
@@ -612,6 +645,17 @@ def simulate(
         E=mat.E,
         nu=mat.nu,
     )
+    settings.update(_outputs.run_settings(window, track))
+    if others:
+        settings["wheel_defects"] = _wheel_flats.core_defects(
+            others,
+            flat,
+            settings["flat_wheel"],
+            law.kind,
+            wheel_radius,
+            vehicle.axle_offsets,
+            lambda f: _sample_flat(f, irregularity_samples, wheel_radius),
+        )
     geom = None
     if spec["kind"] == "kalker":
         spec["nx"], spec["ny"] = law.grid
@@ -628,6 +672,10 @@ def simulate(
     out = _core.dyn_simulate(model, vehicle.to_dict(), spec, irr_arg, wheel_radius, settings, geom)
     # The rail arrays went to the core; the result's settings name what each rail had.
     rails = [settings.pop("rail_left"), settings.pop("rail_right")]
+    if others:
+        from ._results import wheel_names
+
+        settings["wheel_defects"] = _wheel_flats.describe(others, wheel_names(vehicle.n_wheels))
     settings.update(
         rail=", ".join(
             f"{side}: {'none' if z is None else repr(r)}"
@@ -658,19 +706,5 @@ def simulate(
         lost_contact=[(int(w), float(a), float(b)) for (w, a, b) in out["lost_contact"]],
         stats=dict(out["stats"]),
         settings=settings,
-        **_track_outputs(out, window.fields),
+        **_outputs.shape(out, window, vehicle, settings),
     )
-
-
-def _track_outputs(out: dict[str, Any], fields: tuple[str, ...]) -> dict[str, Any]:
-    """The track outputs a run's :class:`Output` asked for, shaped for the result."""
-    if not fields:
-        return {}
-    ballast = np.asarray(out["ballast_force"])
-    ns = ballast.shape[0]
-    res: dict[str, Any] = {"sleeper_position": np.asarray(out["sleeper_position"])}
-    if "pad_force" in fields:
-        res["pad_force"] = np.asarray(out["pad_force"]).reshape(2, ns, -1)
-    if "ballast_force" in fields:
-        res["ballast_force"] = ballast
-    return res

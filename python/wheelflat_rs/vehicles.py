@@ -122,6 +122,7 @@ class _RailVehicle:
         c = np.zeros((n, n))
         f = np.zeros(n)
         b = np.zeros((2 * na, n))
+        boxes = np.zeros((2 * na, n))
         g = float(self.gravity)
         frame0 = 2 * na
         body0 = frame0 + 3 * nb
@@ -145,6 +146,9 @@ class _RailVehicle:
                 ac = self.contact_half_spacing
                 b[2 * a, 2 * a : 2 * a + 2] = (1.0, ac)
                 b[2 * a + 1, 2 * a : 2 * a + 2] = (1.0, -ac)
+                # The axle boxes above the wheels, at the primary springs.
+                boxes[2 * a, 2 * a : 2 * a + 2] = (1.0, self.primary_half_spacing)
+                boxes[2 * a + 1, 2 * a : 2 * a + 2] = (1.0, -self.primary_half_spacing)
                 for y in (self.primary_half_spacing, -self.primary_half_spacing):
                     e = np.zeros(n)
                     e[2 * a], e[2 * a + 1] = 1.0, y
@@ -169,7 +173,9 @@ class _RailVehicle:
         f[body0] += p
         offsets = np.asarray(offsets, dtype=float)
         offsets -= offsets[0]
-        return Vehicle.from_matrices(np.diag(m), c, k, f, b, axle_offsets=offsets)
+        return Vehicle.from_matrices(
+            np.diag(m), c, k, f, b, axle_offsets=offsets, axle_box_map=boxes
+        )
 
     @property
     def n_wheels(self) -> int:
@@ -222,3 +228,58 @@ class FullCar(_RailVehicle):
     def _body(self) -> tuple[list[float], list[float]]:
         half = 0.5 * float(self.bogie_spacing)
         return [float(self.body_mass), float(self.body_pitch_inertia)], [half, -half]
+
+
+#: The vehicle kinds a case file's ``[vehicle]`` table may name (``kind = "..."``).
+KINDS = {"bogie": Bogie, "full-car": FullCar}
+
+
+def from_toml_string(text: str, source: str = "<string>") -> Vehicle | Bogie | FullCar:
+    """The vehicle of a case file's ``[vehicle]`` table: with ``kind = "bogie"`` or
+    ``"full-car"`` a :class:`Bogie` / :class:`FullCar` of the table's other keys (this class's
+    fields, SI units), else (``kind = "wheelset"`` or no kind) the one-wheelset
+    :class:`~wheelflat_rs.dynamics.Vehicle` (``Vehicle.from_toml``). Unknown keys are an error
+    naming the key."""
+    import tomli_w
+
+    from ._dynamics_params import _parse_toml
+
+    sec = _parse_toml(text, source).get("vehicle", {})
+    if not isinstance(sec, dict):
+        raise ValueError(f"{source}: [vehicle] must be a table")
+    kind = sec.get("kind", "wheelset")
+    rest = {k: v for k, v in sec.items() if k != "kind"}
+    if kind == "wheelset":
+        return Vehicle.from_toml_string(tomli_w.dumps({"vehicle": rest}), source)
+    cls = KINDS.get(kind) if isinstance(kind, str) else None
+    if cls is None:
+        raise ValueError(
+            f"{source}: invalid vehicle.kind: got {kind!r}, expected 'wheelset', 'bogie' or "
+            "'full-car'"
+        )
+    names = {f.name for f in dataclasses.fields(cls)}
+    for k in rest:
+        if k not in names:
+            raise ValueError(
+                f"{source}: unknown key vehicle.{k!r} for kind {kind!r} (expected one of "
+                f"{sorted(names)})"
+            )
+    try:
+        return cls(**rest)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{source}: {e}") from None
+
+
+def from_toml(path: Any) -> Vehicle | Bogie | FullCar:
+    """:func:`from_toml_string` of a case file."""
+    with open(path, encoding="utf-8") as fh:
+        return from_toml_string(fh.read(), source=str(path))
+
+
+def to_toml(vehicle: Bogie | FullCar) -> str:
+    """A :class:`Bogie` or :class:`FullCar` as a case file's ``[vehicle]`` table that
+    :func:`from_toml_string` reads back."""
+    import tomli_w
+
+    kind = {Bogie: "bogie", FullCar: "full-car"}[type(vehicle)]
+    return tomli_w.dumps({"vehicle": {"kind": kind, **dataclasses.asdict(vehicle)}})

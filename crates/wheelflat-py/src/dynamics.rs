@@ -16,7 +16,7 @@ use wheelflat_core::integrate::IntegrationStats;
 use wheelflat_core::model::contact::{combined_modulus, hertz_constant};
 use wheelflat_core::model::{
     simulate_checked, ContactLaw, ForceTable, Hertz, Integrator, KalkerContact, PowerLawTable,
-    RunSettings, SampledIrregularity, IN_LOOP_PCA_MARGIN,
+    RunSettings, SampledIrregularity, WheelDefect, IN_LOOP_PCA_MARGIN,
 };
 use wheelflat_core::track::{
     RailSection, SleeperModel, SleeperParams, Support, SupportLaw, TrackModel, TrackParams,
@@ -247,6 +247,7 @@ fn run_settings(d: &Bound<'_, PyDict>) -> PyResult<RunSettings> {
             Some(v) => v.extract::<bool>()?,
             None => false,
         },
+        wheel_defects: vec![],
         rail: [
             rail_irregularity(d, "rail_left")?,
             rail_irregularity(d, "rail_right")?,
@@ -254,6 +255,12 @@ fn run_settings(d: &Bound<'_, PyDict>) -> PyResult<RunSettings> {
         track_outputs: match d.get_item("track_outputs")? {
             Some(v) => v.extract::<bool>()?,
             None => false,
+        },
+        rail_positions: match d.get_item("rail_positions")? {
+            Some(v) if !v.is_none() => v.extract::<Vec<f64>>().map_err(|_| {
+                PyValueError::new_err("parameter \"rail_positions\" must be a list of floats")
+            })?,
+            _ => vec![],
         },
         flat_position: if fp.is_none() {
             None
@@ -484,7 +491,24 @@ fn run_inputs(
 ) -> PyResult<RunInputs> {
     let veh = vehicle(vehicle_params)?;
     let law = contact_law(contact, flat)?;
-    let st = run_settings(settings)?;
+    let mut st = run_settings(settings)?;
+    // Other wheels' own defects: (wheel, s, r, delay) each, with the flat's wheel radius.
+    if let Some(list) = settings.get_item("wheel_defects")? {
+        if !list.is_none() {
+            let items: Vec<(usize, Vec<f64>, Vec<f64>, f64)> = list.extract().map_err(|_| {
+                PyValueError::new_err(
+                    "parameter \"wheel_defects\" must be a list of (wheel, s, r, delay)",
+                )
+            })?;
+            for (wheel, sv, rv, delay) in items {
+                st.wheel_defects.push(WheelDefect {
+                    wheel,
+                    irregularity: py_result(SampledIrregularity::new(sv, rv, wheel_radius))?,
+                    delay,
+                });
+            }
+        }
+    }
     let irr = match irregularity {
         None => None,
         Some((sv, rv)) => Some(py_result(SampledIrregularity::new(sv, rv, wheel_radius))?),
@@ -540,6 +564,7 @@ fn dyn_simulate<'py>(
     let pair = |a: &[Vec<f64>]| -> PyResult<Bound<'_, PyTuple>> {
         PyTuple::new(py, a.iter().map(|w| PyArray1::from_vec(py, w.clone())))
     };
+    let n_samples = r.time.len();
     d.set_item("time", PyArray1::from_vec(py, r.time))?;
     d.set_item("contact_force", pair(&r.contact_force)?)?;
     d.set_item("approach", pair(&r.approach)?)?;
@@ -555,6 +580,17 @@ fn dyn_simulate<'py>(
         d.set_item("sleeper_position", PyArray1::from_vec(py, sleepers))?;
         d.set_item("pad_force", PyArray2::from_vec2(py, &r.pad_force)?)?;
         d.set_item("ballast_force", PyArray2::from_vec2(py, &r.ballast_force)?)?;
+        let rows = |v: &Vec<Vec<f64>>| -> PyResult<Bound<'_, PyArray2<f64>>> {
+            if v.is_empty() {
+                Ok(PyArray2::zeros(py, [0, n_samples], false))
+            } else {
+                Ok(PyArray2::from_vec2(py, v)?)
+            }
+        };
+        d.set_item("sleeper_deflection", rows(&r.sleeper_deflection)?)?;
+        d.set_item("sleeper_moment", rows(&r.sleeper_moment)?)?;
+        d.set_item("rail_probes", rows(&r.rail_probes)?)?;
+        d.set_item("vehicle_acceleration", rows(&r.vehicle_acceleration)?)?;
     }
     d.set_item("peak_force", r.peak_force)?;
     d.set_item("peak_time", r.peak_time)?;

@@ -17,8 +17,9 @@
 // Index loops mirror the equations (several arrays per index); iterator chains would hide them.
 #![allow(clippy::needless_range_loop)]
 
+mod bounds;
 pub mod contact;
-pub mod irregularity;
+mod irregularity;
 pub mod kalker;
 mod kernels;
 pub mod system;
@@ -28,11 +29,13 @@ use crate::integrate::OdeSystem;
 use crate::integrate::{rk4, rk45, IntegrationStats, Rk45Options};
 use crate::track::TrackModel;
 use crate::vehicle::Vehicle;
+use bounds::{defects_passage, lost_contact_intervals, WheelBound};
+pub use bounds::{wheel_name, WheelDefect};
 pub use contact::{ContactLaw, ForceTable, Hertz, PowerLawTable};
 pub use irregularity::{RailIrregularity, SampledIrregularity, MAX_RAIL_IRREGULARITY};
 pub use kalker::{KalkerContact, IN_LOOP_PCA_MARGIN};
 use std::sync::Arc;
-pub use system::{ContactPoint, CoupledModel, SupportForces};
+pub use system::{ContactPoint, CoupledModel, TrackOutputs};
 
 /// Time integrator of a run.
 #[derive(Clone, Debug, PartialEq)]
@@ -138,10 +141,15 @@ pub struct RunSettings {
     /// The same flat on both wheels of the flat wheel's wheelset at the same angle (a locked
     /// wheelset's flats).
     pub flat_both: bool,
+    /// Defects of their own on other wheels than the flat wheel (the same contact law).
+    pub wheel_defects: Vec<WheelDefect>,
     /// Rail-top irregularity of the left and the right rail (none: a perfect rail).
     pub rail: [Option<Arc<RailIrregularity>>; 2],
-    /// Record the railpad and ballast forces at every output sample.
+    /// Record the track outputs ([`TrackOutputs`]) at every output sample.
     pub track_outputs: bool,
+    /// Rail positions of the rail deflection, moment and shear outputs (m; with
+    /// `track_outputs`).
+    pub rail_positions: Vec<f64>,
     /// Rail position where the flat centre meets the rail (m); `None` for the default.
     pub flat_position: Option<f64>,
     /// Time simulated before the flat reaches the contact (s).
@@ -160,8 +168,10 @@ impl Default for RunSettings {
             speed: 50.0 / 3.6,
             flat_wheel: 0,
             flat_both: false,
+            wheel_defects: vec![],
             rail: [None, None],
             track_outputs: false,
+            rail_positions: vec![],
             flat_position: None,
             time_before: 0.002,
             time_after: 0.025,
@@ -216,6 +226,15 @@ pub struct SimulationResult {
     pub pad_force: Vec<Vec<f64>>,
     /// Ballast forces under each sleeper (N) with `track_outputs`, over the samples.
     pub ballast_force: Vec<Vec<f64>>,
+    /// With `track_outputs`, one series per value of [`TrackOutputs::sleeper_deflection`] (in
+    /// its layout), over the samples; empty otherwise. The same for the three below.
+    pub sleeper_deflection: Vec<Vec<f64>>,
+    /// Series of [`TrackOutputs::sleeper_moment`].
+    pub sleeper_moment: Vec<Vec<f64>>,
+    /// Series of [`TrackOutputs::rail`] (the rail probes).
+    pub rail_probes: Vec<Vec<f64>>,
+    /// Series of [`TrackOutputs::vehicle_acceleration`].
+    pub vehicle_acceleration: Vec<Vec<f64>>,
 }
 
 /// Default meeting point of the flat: the bay containing the middle of the track, at `1/sqrt 2`
@@ -260,6 +279,18 @@ pub fn setup(
     // s = x_f - x_c decreases as the wheel rolls on: the run starts with the flat ahead.
     let s_start = s_hi + st.speed * st.time_before;
     let passage = st.time_before + (s_hi - s_lo) / st.speed + st.time_after;
+    let flat_offset = vehicle
+        .axle_offsets
+        .get(st.flat_wheel / 2)
+        .copied()
+        .unwrap_or(0.0);
+    // The run also covers the other wheels' own defects.
+    let passage = passage.max(defects_passage(
+        st,
+        &vehicle,
+        x_flat - s_start + flat_offset,
+        x_flat,
+    )?);
     if !passage.is_finite() || passage > MAX_DURATION {
         return Err(Error::invalid(
             "speed",
@@ -296,11 +327,6 @@ pub fn setup(
     let duration = intervals * st.output_step;
     check_integrator(&st.integrator, duration)?;
     // The flat is measured at its own wheelset's contact, `flat_offset` behind the first's.
-    let flat_offset = vehicle
-        .axle_offsets
-        .get(st.flat_wheel / 2)
-        .copied()
-        .unwrap_or(0.0);
     let last_offset = vehicle.axle_offsets.last().copied().unwrap_or(0.0);
     let x0 = x_flat - s_start + flat_offset;
     let x_end = x0 + st.speed * duration;
@@ -341,6 +367,9 @@ pub fn setup(
         model.flat_wheels[2 * a + 1] = true;
     }
     model.flat_offset = flat_offset;
+    for d in &st.wheel_defects {
+        model.defects[d.wheel] = Some((d.irregularity.clone(), x_flat + d.delay));
+    }
     for (w, rail) in st.rail.iter().enumerate() {
         if let Some(z) = rail {
             let (a, b) = z.support();
@@ -361,7 +390,21 @@ pub fn setup(
         }
     }
     model.rail = st.rail.clone();
-    model.record_supports = st.track_outputs;
+    model.record_track = st.track_outputs;
+    if st.track_outputs {
+        model.set_rail_probes(&st.rail_positions)?;
+        // Values per sample: pads, ballast, sleeper points, rail probes, vehicle DOFs.
+        let per_sample = 3 * track.n_sleepers()
+            + 6 * track.n_sleepers()
+            + 6 * st.rail_positions.len()
+            + model.dim() / 8;
+        crate::limits::check_memory(
+            "track outputs",
+            &format!("{n_out} samples of {per_sample} values"),
+            crate::limits::doubles(n_out as f64 * per_sample as f64),
+            "lengthen output_step, shorten the run or record fewer outputs",
+        )?;
+    }
     let y0 = model.static_state(0.0)?;
     Ok((model, y0, times))
 }
@@ -418,6 +461,9 @@ pub fn simulate_checked(
             )?;
             m.flat_wheels = model.flat_wheels.clone();
             m.flat_offset = model.flat_offset;
+            m.record_track = model.record_track;
+            m.defects = model.defects.clone();
+            m.probes = model.probes.clone();
             m.rail = model.rail.clone();
             Some(m)
         }
@@ -449,6 +495,10 @@ pub fn simulate_checked(
         positions: (x0, x_flat),
         pad_force: vec![],
         ballast_force: vec![],
+        sleeper_deflection: vec![],
+        sleeper_moment: vec![],
+        rail_probes: vec![],
+        vehicle_acceleration: vec![],
     };
     let fw = st.flat_wheel;
     // The wheels whose peak the result reports: the flat wheel, or both of its wheelset.
@@ -481,7 +531,7 @@ pub fn simulate_checked(
         bound.check(t, c)
     };
     let mut samples: Vec<Vec<ContactPoint>> = Vec::with_capacity(n_out);
-    let mut supports: Vec<SupportForces> = Vec::new();
+    let mut supports: Vec<TrackOutputs> = Vec::new();
     let stats = match sample_model {
         Some(sm) if rayon::current_thread_index().is_none() => sample_in_parallel(
             sm,
@@ -500,12 +550,14 @@ pub fn simulate_checked(
             &times,
             st,
             &mut |m, t, y| {
-                samples.push(match own.as_mut() {
-                    Some(sm) => sm.sample_contact(t, y),
-                    None => m.sample_contact(t, y),
-                });
+                // The outputs on the model that evaluated the sample's contacts.
+                let sm = match own.as_mut() {
+                    Some(sm) => sm,
+                    None => m,
+                };
+                samples.push(sm.sample_contact(t, y));
                 if st.track_outputs {
-                    supports.push(m.support_forces(y));
+                    supports.push(sm.track_outputs(t, y));
                 }
             },
             &mut on_step,
@@ -529,13 +581,20 @@ pub fn simulate_checked(
         res.irregularity.push(c[fw].irregularity);
     }
     if let Some(first) = supports.first() {
-        let series = |pick: &dyn Fn(&SupportForces) -> &Vec<f64>, n: usize| -> Vec<Vec<f64>> {
+        let series = |pick: &dyn Fn(&TrackOutputs) -> &Vec<f64>, n: usize| -> Vec<Vec<f64>> {
             (0..n)
                 .map(|k| supports.iter().map(|s| pick(s)[k]).collect())
                 .collect()
         };
         res.pad_force = series(&|s| &s.pad, first.pad.len());
         res.ballast_force = series(&|s| &s.ballast, first.ballast.len());
+        res.sleeper_deflection = series(&|s| &s.sleeper_deflection, first.sleeper_deflection.len());
+        res.sleeper_moment = series(&|s| &s.sleeper_moment, first.sleeper_moment.len());
+        res.rail_probes = series(&|s| &s.rail, first.rail.len());
+        res.vehicle_acceleration = series(
+            &|s| &s.vehicle_acceleration,
+            first.vehicle_acceleration.len(),
+        );
     }
     res.stats = stats;
     res.contact_solves = law_ref.evaluations();
@@ -555,81 +614,11 @@ pub fn simulate_checked(
     res.peak_time = peak.1;
     // Lost-contact intervals from the sampled compression.
     for w in 0..nw {
-        let d = &res.approach[w];
-        let t = &res.time;
-        let cross = |i: usize| {
-            // Zero of the compression between samples i-1 and i.
-            let (a, b) = (d[i - 1], d[i]);
-            t[i - 1] + (t[i] - t[i - 1]) * a / (a - b)
-        };
-        let mut start: Option<f64> = if d[0] <= 0.0 { Some(t[0]) } else { None };
-        for i in 1..d.len() {
-            match (start, d[i] <= 0.0) {
-                (None, true) => start = Some(cross(i)),
-                (Some(t0), false) => {
-                    res.lost_contact.push((w, t0, cross(i)));
-                    start = None;
-                }
-                _ => {}
-            }
-        }
-        if let Some(t0) = start {
-            res.lost_contact.push((w, t0, t[t.len() - 1]));
+        for (a, b) in lost_contact_intervals(&res.time, &res.approach[w]) {
+            res.lost_contact.push((w, a, b));
         }
     }
     Ok(res)
-}
-
-/// The physical bound of a run: no wheel moves further than [`WheelBound::REACH`] plus ten
-/// times the depth of the irregularity from its static position. A flat of depth `d` lets the
-/// wheel drop by `d` and the impact drive it a few times the static deflection (about 1 mm)
-/// further; a wheel 20 mm away is an integration that has gone unstable (tolerances too loose
-/// for the contact stiffness), not a result.
-struct WheelBound {
-    static_position: Vec<f64>,
-    limit: f64,
-}
-
-impl WheelBound {
-    /// Fixed part of the bound (m).
-    const REACH: f64 = 0.02;
-
-    fn new(static_position: &[f64], depth: f64) -> Self {
-        WheelBound {
-            static_position: static_position.to_vec(),
-            limit: Self::REACH + 10.0 * depth.abs(),
-        }
-    }
-
-    fn check(&self, t: f64, c: &[ContactPoint]) -> Result<()> {
-        for (w, p) in c.iter().enumerate() {
-            let moved = p.wheel - self.static_position[w];
-            if moved.is_nan() || moved.abs() > self.limit {
-                return Err(Error::Integration {
-                    time: t,
-                    detail: format!(
-                        "the {} wheel moved {:.3e} m from its static position, beyond the \
-                         physical bound of {:.3e} m (20 mm + 10 x the irregularity's depth): \
-                         the integration is unstable; tighten rtol / atol",
-                        wheel_name(w, c.len()),
-                        moved,
-                        self.limit
-                    ),
-                });
-            }
-        }
-        Ok(())
-    }
-}
-
-/// A wheel's name in messages: "left" / "right" for one wheelset, else with its wheelset.
-pub fn wheel_name(w: usize, n_wheels: usize) -> String {
-    let side = if w % 2 == 0 { "left" } else { "right" };
-    if n_wheels <= 2 {
-        side.to_string()
-    } else {
-        format!("wheelset {} {side}", w / 2)
-    }
 }
 
 /// What runs after every accepted step: records the peak and checks the physical bounds (an
@@ -712,7 +701,7 @@ fn sample_in_parallel(
     times: &[f64],
     st: &RunSettings,
     on_step: &mut StepCheck<'_>,
-    (samples, supports): (&mut Vec<Vec<ContactPoint>>, &mut Vec<SupportForces>),
+    (samples, supports): (&mut Vec<Vec<ContactPoint>>, &mut Vec<TrackOutputs>),
 ) -> Result<IntegrationStats> {
     let record = st.track_outputs;
     use std::sync::mpsc;
@@ -728,7 +717,7 @@ fn sample_in_parallel(
                 for (t, y) in batch {
                     out.push(sample_model.sample_contact(t, &y));
                     if record {
-                        sup.push(sample_model.support_forces(&y));
+                        sup.push(sample_model.track_outputs(t, &y));
                     }
                     // The stepping thread may have finished: then the buffer is simply dropped.
                     let _ = give_back.send(y);

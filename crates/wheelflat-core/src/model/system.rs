@@ -61,7 +61,8 @@ use crate::error::{Error, Result};
 use crate::integrate::OdeSystem;
 use crate::track::TrackModel;
 use crate::vehicle::Vehicle;
-pub use outputs::SupportForces;
+use outputs::RailProbes;
+pub use outputs::TrackOutputs;
 use series::{series_contact, SeriesMemo};
 use std::sync::Arc;
 
@@ -94,10 +95,15 @@ pub struct CoupledModel {
     /// Distance of the flat wheel's wheelset behind the first (m): the flat position `s` is
     /// measured at its contact.
     pub(crate) flat_offset: f64,
+    /// A defect of its own on a wheel without the flat: its irregularity and the rail position
+    /// where its centre meets the rail (m); the same contact law.
+    pub(crate) defects: Vec<Option<(SampledIrregularity, f64)>>,
     /// Rail-top irregularity of each rail (none: a perfect rail).
     pub(crate) rail: [Option<Arc<RailIrregularity>>; 2],
-    /// Whether the recorded samples include the railpad and ballast forces.
-    pub(crate) record_supports: bool,
+    /// Whether the recorded samples include the track outputs ([`TrackOutputs`]).
+    pub(crate) record_track: bool,
+    /// The rail positions of the track outputs.
+    pub(crate) probes: RailProbes,
     pub(crate) x0: f64,
     pub(crate) speed: f64,
     pub(crate) x_flat: f64,
@@ -234,8 +240,10 @@ impl CoupledModel {
             irregularity,
             flat_wheels: (0..nw).map(|w| w == flat_wheel).collect(),
             flat_offset: 0.0,
+            defects: vec![None; nw],
             rail: [None, None],
-            record_supports: false,
+            record_track: false,
+            probes: RailProbes::default(),
             x0,
             speed,
             x_flat,
@@ -345,8 +353,12 @@ impl CoupledModel {
             for j in 0..self.nv {
                 ww += self.vehicle.wheel_map[(w, j)] * y[vw + j];
             }
-            let (irr, s_r) = match (&self.irregularity, self.flat_wheels[w]) {
-                (Some(ir), true) => (ir.eval(s), s),
+            let (irr, s_r) = match (&self.irregularity, self.flat_wheels[w], &self.defects[w]) {
+                (Some(ir), true, _) => (ir.eval(s), s),
+                (_, false, Some((ir, x_defect))) => {
+                    let s_w = x_defect - xc;
+                    (ir.eval(s_w), s_w)
+                }
                 _ => (0.0, f64::INFINITY),
             };
             // The rail's irregularity adds to the wheel's (only where there is one: a perfect
@@ -446,9 +458,14 @@ impl CoupledModel {
         a
     }
 
-    /// Deepest drop of the wheel centre over the flat (m; 0 for a perfect wheel).
+    /// Deepest drop of the wheel centre over the flat and the wheels' own defects (m; 0 for
+    /// perfect wheels).
     pub fn irregularity_depth(&self) -> f64 {
-        self.irregularity.as_ref().map_or(0.0, |i| i.depth())
+        let own = self.defects.iter().flatten();
+        own.fold(
+            self.irregularity.as_ref().map_or(0.0, |i| i.depth()),
+            |m, (i, _)| m.max(i.depth()),
+        )
     }
 
     /// Whether the state's sleeper slots hold pair coordinates ([`crate::track::SleeperBlocks`])
@@ -607,7 +624,7 @@ impl OdeSystem for CoupledModel {
     /// the vehicle displacements only.
     fn observed_components(&self) -> Vec<std::ops::Range<usize>> {
         let (_, rp, _, _, vw, vv) = self.offsets();
-        if self.record_supports {
+        if self.record_track {
             // The track outputs read the whole state (one range: a Vec of it, as the others).
             let all = 0..self.dim();
             return std::iter::once(all).collect();

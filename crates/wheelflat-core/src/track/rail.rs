@@ -128,6 +128,26 @@ pub fn simply_supported_flexibility(section: &RailSection, length: f64, x: f64, 
     b * lo * (length * length - b * b - lo * lo) / (6.0 * ei * length) + lo * b / (kga * length)
 }
 
+/// Bending moment (sagging positive, N m per N) of the simply supported beam at `x` under a unit
+/// load at `a`: `a' b' / L` with `a' = min(x, a)`, `b' = L - max(x, a)` (statics; the same for
+/// Timoshenko and Euler-Bernoulli beams).
+pub fn simply_supported_moment(length: f64, x: f64, a: f64) -> f64 {
+    let (lo, hi) = (x.min(a), x.max(a));
+    lo * (length - hi) / length
+}
+
+/// Shear force `dM/dx` (N per N) of the simply supported beam at `x` under a unit load at `a`:
+/// `(L - a) / L` for `x < a`, `-a / L` for `x > a` (the mean of the two at `x = a`).
+pub fn simply_supported_shear(length: f64, x: f64, a: f64) -> f64 {
+    if x < a {
+        (length - a) / length
+    } else if x > a {
+        -a / length
+    } else {
+        0.5 * (length - 2.0 * a) / length
+    }
+}
+
 /// The kept modes of one simply supported rail of length `length`.
 #[derive(Clone, Debug)]
 pub struct RailModes {
@@ -139,6 +159,8 @@ pub struct RailModes {
     pub omega: Vec<f64>,
     /// Mass-normalised deflection amplitudes `W_m` (the mode is `W_m sin(k_m x)`).
     pub amplitude: Vec<f64>,
+    /// Section rotation amplitudes `Psi_m` (the mode's rotation is `Psi_m cos(k_m x)`).
+    pub rotation: Vec<f64>,
     /// Modal damping ratio.
     pub damping_ratio: f64,
     /// `1 / w_m^2` (the residual flexibility runs at every contact evaluation: no division
@@ -163,6 +185,7 @@ impl RailModes {
             wavenumber: vec![],
             omega: vec![],
             amplitude: vec![],
+            rotation: vec![],
             damping_ratio: section.damping_ratio,
             inv_omega2: vec![],
         };
@@ -188,6 +211,7 @@ impl RailModes {
             modes.wavenumber.push(k);
             modes.omega.push(w);
             modes.amplitude.push(amp);
+            modes.rotation.push(ratio * amp);
             modes.inv_omega2.push(1.0 / (w * w));
         }
         if modes.omega.is_empty() {
@@ -202,6 +226,31 @@ impl RailModes {
             ));
         }
         Ok(modes)
+    }
+
+    /// Bending moment of each mode at `x` (sagging positive, N m per unit modal coordinate):
+    /// `M = -E I psi' = E I Psi_m k_m sin(k_m x)`.
+    pub fn moment_shapes_at(&self, section: &RailSection, x: f64, out: &mut [f64]) {
+        let ei = section.young * section.inertia;
+        for (m, o) in out.iter_mut().enumerate().take(self.len()) {
+            let k = self.wavenumber[m];
+            *o = ei * self.rotation[m] * k * (k * x).sin();
+        }
+    }
+
+    /// Shear force of each mode at `x` (N per unit modal coordinate): `V = kappa G A (w' -
+    /// psi) = kappa G A (W_m k_m - Psi_m) cos(k_m x)`, which equals `dM/dx` in statics.
+    pub fn shear_shapes_at(&self, section: &RailSection, x: f64, out: &mut [f64]) {
+        let kga = section.shear_coefficient * section.shear_modulus * section.area;
+        for (m, o) in out.iter_mut().enumerate().take(self.len()) {
+            let k = self.wavenumber[m];
+            *o = kga * (self.amplitude[m] * k - self.rotation[m]) * (k * x).cos();
+        }
+    }
+
+    /// `1 / w_m^2` of each mode.
+    pub fn inverse_omega2(&self) -> &[f64] {
+        &self.inv_omega2
     }
 
     /// Residual (static) flexibility of the truncated modes at `x` (m/N): the exact static
@@ -414,6 +463,51 @@ mod tests {
             }
         }
         assert_eq!(residues.len(), 4, "{residues:?}");
+    }
+
+    /// The modal static moment and shear under a point load, `sum_m c_m(x) phi_m(a) / w_m^2`,
+    /// tend to the statics of the simply supported beam (the signs of the mode shapes: sagging
+    /// moment, `V = dM/dx`), with the error falling as modes are added.
+    #[test]
+    fn modal_moment_and_shear_tend_to_statics() {
+        let s = RailSection::uic60();
+        let (len, a) = (24.0, 11.1);
+        let series = |fmax: f64, x: f64| -> (f64, f64) {
+            let m = RailModes::new(&s, len, fmax).unwrap();
+            let n = m.len();
+            let (mut phi, mut cm, mut cv) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            m.shapes_at(a, &mut phi);
+            m.moment_shapes_at(&s, x, &mut cm);
+            m.shear_shapes_at(&s, x, &mut cv);
+            let w2 = m.inverse_omega2();
+            let dot = |c: &[f64]| (0..n).map(|k| c[k] * phi[k] * w2[k]).sum::<f64>();
+            (dot(&cm), dot(&cv))
+        };
+        // Far from the load (metres) the lower branch alone converges; near it the upper
+        // branch's static share is missing (what the outputs' static correction adds), so
+        // there only the signs and the rough size are the beam's.
+        for (x, tol) in [(5.0, 2e-3), (17.0, 2e-3), (10.8, 0.1), (11.5, 0.1)] {
+            let (m_ref, v_ref) = (
+                simply_supported_moment(len, x, a),
+                simply_supported_shear(len, x, a),
+            );
+            let (m2, v2) = series(20000.0, x);
+            assert!((m2 - m_ref).abs() < tol * m_ref.abs(), "{x}: {m2} {m_ref}");
+            assert!(
+                (v2 - v_ref).abs() < 10.0 * tol * v_ref.abs(),
+                "{x}: {v2} {v_ref}"
+            );
+            if tol < 1e-2 {
+                let (m1, _) = series(2000.0, x);
+                assert!((m2 - m_ref).abs() < (m1 - m_ref).abs(), "{x}");
+            }
+        }
+        // Off the load the shear is the slope of the moment.
+        let h = 1e-3;
+        let (ml, _) = series(20000.0, 5.0 - h);
+        let (mr, _) = series(20000.0, 5.0 + h);
+        let (_, v) = series(20000.0, 5.0);
+        assert!(((mr - ml) / (2.0 * h) - v).abs() < 1e-3 * v.abs());
     }
 
     /// The kept modes' static flexibility tends to the closed form as modes are added (so the

@@ -332,6 +332,15 @@ pub struct SleeperModes {
     pub ballast_positions: Vec<f64>,
     /// Positions of the rail seats along the sleeper (m from its left end).
     pub seat_positions: [f64; 2],
+    /// Where the track outputs read the sleeper: left seat, centre, right seat (m from its
+    /// left end).
+    pub output_positions: [f64; 3],
+    /// Deflection of each mode at the output positions: `output_deflection[point][mode]`.
+    pub output_deflection: [Vec<f64>; 3],
+    /// Bending moment of each mode at the output positions (sagging positive, `-E I psi'`, from
+    /// the element rotations: the mean of the two elements that meet at a node), for the
+    /// flexible sleeper; `None` for the rigid one (it does not bend).
+    pub output_moment: Option<[Vec<f64>; 3]>,
     /// The mirror parity of each mode about the sleeper's centre (`1` symmetric, `-1`
     /// antisymmetric), when every mode has one; the seat and ballast values are then mirrored
     /// exactly (see `mirror_parity`).
@@ -383,6 +392,12 @@ fn mirror_parity(seat: &mut [Vec<f64>; 2], ballast: &mut [Vec<f64>]) -> Option<V
         }
     }
     Some(signs)
+}
+
+/// The sleeper's output positions: left seat, centre, right seat (the seats are centred, so the
+/// centre is half the sleeper length `length`).
+fn output_positions(seats: &[f64; 2], length: f64) -> [f64; 3] {
+    [seats[0], 0.5 * length, seats[1]]
 }
 
 impl SleeperModes {
@@ -453,6 +468,7 @@ impl SleeperModes {
                 }
                 let h = fe.h;
                 let nn = fe.n_nodes;
+                let ei = p.young * p.inertia;
                 let locate = move |x: f64| {
                     let pos = (x / h).clamp(0.0, (nn - 1) as f64);
                     let i = (pos.floor() as usize).min(nn - 2);
@@ -480,6 +496,28 @@ impl SleeperModes {
                     keep_w.extend(w);
                     keep_s.extend(s);
                 }
+                let out_pos = output_positions(&seat_positions, p.length);
+                // Element moments -E I (psi_{i+1} - psi_i) / h (exact at the element middles
+                // for loads at the nodes), extrapolated linearly to `x` from the two elements on
+                // each side of the element holding it, and the two extrapolations averaged: the
+                // moment is linear between point loads, so each side is exact up to a kink at
+                // `x` itself (a rail seat carries a point load).
+                let moment_at = |s: &[f64], x: f64| -> f64 {
+                    let elem = |e: usize| -ei * (s[2 * e + 3] - s[2 * e + 1]) / h;
+                    let mid = |e: usize| (e as f64 + 0.5) * h;
+                    let (e, _) = locate(x);
+                    let line = |a: usize, b: usize| {
+                        elem(b) + (elem(b) - elem(a)) * (x - mid(b)) / (mid(b) - mid(a))
+                    };
+                    let left = (e >= 2).then(|| line(e - 2, e - 1));
+                    let right = (e + 3 < nn).then(|| line(e + 2, e + 1));
+                    match (left, right) {
+                        (Some(l), Some(r)) => 0.5 * (l + r),
+                        (Some(v), None) | (None, Some(v)) => v,
+                        (None, None) => elem(e),
+                    }
+                };
+                let moments = out_pos.map(|x| keep_s.iter().map(|s| moment_at(s, x)).collect());
                 // Linear interpolation of the nodal deflections, consistent with the elements.
                 let eval = move |x: f64| {
                     let (i, f) = locate(x);
@@ -492,13 +530,10 @@ impl SleeperModes {
                     .iter()
                     .map(|&w| if w > 0.0 { p.damping_ratio } else { 0.0 })
                     .collect();
-                Ok(Self::assemble(
-                    keep_w,
-                    zeta,
-                    &eval,
-                    seat_positions,
-                    ballast_positions,
-                ))
+                let mut modes =
+                    Self::assemble(keep_w, zeta, &eval, seat_positions, ballast_positions);
+                modes.output_moment = Some(moments);
+                Ok(modes)
             }
         }
     }
@@ -510,6 +545,9 @@ impl SleeperModes {
         seat_positions: [f64; 2],
         ballast_positions: Vec<f64>,
     ) -> Self {
+        let output_positions =
+            output_positions(&seat_positions, seat_positions[0] + seat_positions[1]);
+        let output_deflection = output_positions.map(eval);
         let mut seat = [eval(seat_positions[0]), eval(seat_positions[1])];
         let mut ballast: Vec<Vec<f64>> = ballast_positions.iter().map(|&x| eval(x)).collect();
         let parity = mirror_parity(&mut seat, &mut ballast);
@@ -520,6 +558,9 @@ impl SleeperModes {
             damping_ratio,
             ballast_positions,
             seat_positions,
+            output_positions,
+            output_deflection,
+            output_moment: None,
             parity,
         }
     }

@@ -87,7 +87,7 @@ impl CoupledModel {
     }
 
     fn static_state_modal(&mut self, t: f64) -> Result<Vec<f64>> {
-        if self.na > 1 {
+        if self.na > 1 || self.defects.iter().any(Option::is_some) {
             return self.static_state_axles(t);
         }
         let n = self.static_len();

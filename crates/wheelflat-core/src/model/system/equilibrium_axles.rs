@@ -1,5 +1,5 @@
-//! The static equilibrium of a vehicle on several wheelsets ([`CoupledModel::static_state`] when
-//! the vehicle has more than one): the one-wheelset solve of `equilibrium.rs` with the track
+//! The static equilibrium of a vehicle on several wheelsets, or with defects of their own on
+//! several wheels ([`CoupledModel::static_state`] then): the one-wheelset solve of `equilibrium.rs` with the track
 //! condensed to its `n_w x n_w` static flexibility at all the contacts, where every wheel's
 //! force deflects the rail under every other wheel.
 
@@ -37,6 +37,9 @@ impl CoupledModel {
                 let w = 2 * a + r;
                 if let (Some(ir), true) = (&self.irregularity, self.flat_wheels[w]) {
                     s_r[w] = self.x_flat - xc;
+                    irr[w] = ir.eval(s_r[w]);
+                } else if let Some((ir, x_defect)) = &self.defects[w] {
+                    s_r[w] = x_defect - xc;
                     irr[w] = ir.eval(s_r[w]);
                 }
                 if let Some(z) = &self.rail[r] {
