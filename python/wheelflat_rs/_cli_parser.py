@@ -207,6 +207,25 @@ def _add_sim(p: argparse.ArgumentParser) -> None:
         help="static wheel load in kN (default: the case file's [vehicle] static_load, else 100)",
     )
     p.add_argument(
+        "--wheel-profile",
+        default=None,
+        metavar="PROFILE",
+        help="the wheel's transverse profile for the Hertz contact's local curvatures: s1002, "
+        "cylinder, cone, or a two-column y z file in mm (with --rail-profile; contact hertz)",
+    )
+    p.add_argument(
+        "--rail-profile",
+        default=None,
+        metavar="PROFILE",
+        help="the rail's transverse profile: 60e1, crowned (radius 300 mm), or a y z file in mm",
+    )
+    p.add_argument(
+        "--rail-inclination",
+        default="1:40",
+        metavar="SLOPE",
+        help="rail inclination with --rail-profile: 1:20, 1:40 or none (default 1:40)",
+    )
+    p.add_argument(
         "--vehicle",
         default=None,
         choices=["wheelset", "bogie", "full-car"],

@@ -422,6 +422,37 @@ def _track_fields(args) -> tuple[str, ...]:
     return names
 
 
+def _profile_pair(args, contact: str) -> Any:
+    """The --wheel-profile / --rail-profile pair of 'simulate', or None."""
+    wheel, rail = getattr(args, "wheel_profile", None), getattr(args, "rail_profile", None)
+    if wheel is None and rail is None:
+        return None
+    if wheel is None or rail is None:
+        raise CliError("invalid --wheel-profile / --rail-profile: give both")
+    if contact != "hertz":
+        raise CliError(
+            f"invalid --contact {contact}: the profiles give the Hertz contact's local "
+            "curvatures (--contact hertz); flat tables on real profiles are not built"
+        )
+    from . import profiles as P
+
+    def load(name: str, builtins: dict[str, Any], option: str) -> Any:
+        if name in builtins:
+            return builtins[name]()
+        try:
+            return P.Profile.from_file(name)
+        except (OSError, ValueError) as e:
+            raise CliError(f"invalid {option}: {e}") from None
+
+    w = load(wheel, {"s1002": P.s1002, "cylinder": P.cylinder, "cone": P.cone}, "--wheel-profile")
+    r = load(rail, {"60e1": P.rail_60e1, "crowned": P.crowned_rail}, "--rail-profile")
+    incl = getattr(args, "rail_inclination", "1:40")
+    try:
+        return P.ProfilePair(w, r, inclination=None if incl == "none" else incl)
+    except ValueError as e:
+        raise CliError(f"invalid profiles: {e}") from None
+
+
 def _rail_positions(args) -> tuple[float | str, ...]:
     """The --rail-positions of 'simulate': distances along the rail (m, or with a unit) or the
     names "sleeper" / "midspan"."""
@@ -456,6 +487,16 @@ def cmd_simulate(args) -> int:
     kw = _sim_kwargs(args)
     if contact == "table":
         kw.update(_table_kwargs(flat, args))
+    pair = _profile_pair(args, contact)
+    if pair is not None:
+        kw["k_hertz"] = pair.k_hertz()
+        rep = pair.report()
+        print(
+            f"profiles {pair.wheel.name} on {pair.rail.name}: contact at y = "
+            f"{rep['contact_y'] * 1e3:.2f} mm, rolling radius {rep['rolling_radius'] * 1e3:.1f} mm,"
+            f" R_x {rep['R_x'] * 1e3:.1f} mm, R_y {rep['R_y'] * 1e3:.1f} mm, K_H "
+            f"{kw['k_hertz']:.4g} N/m^1.5"
+        )
     opts = as_options(kw, contact)
     fields = _track_fields(args)
     if fields:

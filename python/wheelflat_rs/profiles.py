@@ -448,6 +448,10 @@ def incline_rail(rail: Profile, inclination: Any, spacing: float = 2e-5) -> Prof
 # -- a wheel on a rail ---------------------------------------------------------------------------
 
 
+#: The rail's material keywords of the contact functions.
+_RAIL = ("E_rail", "nu_rail")
+
+
 class ProfilePair:
     """A wheel profile on a rail profile: the undeformed gap, the first contact point, the
     local curvatures there and the Hertz contact that follows.
@@ -570,6 +574,67 @@ class ProfilePair:
         """Hertz's ``K_H`` (N/m^1.5) of ``F = K_H delta^1.5`` at the contact point (it does not
         depend on the force)."""
         return self.hertz(100e3, E, nu, **material).stiffness_constant
+
+    def surface_gap(self, x: Any, y: Any) -> np.ndarray:
+        """The undeformed 3-D gap (m) of the round wheel on the rail at ``x`` (m, rolling
+        direction, from the contact point) and ``y`` (m, the rail's frame): ``x^2 / (2 R_x) +
+        g(y)``, the real lateral gap :meth:`gap` and the wheel's rolling curvature (``R_x`` of
+        :attr:`equivalent_radii`, the rail straight along ``x``). Measured vertically, as the
+        profiles are: for a tread contact (angle of a few degrees) the normal gap differs by
+        ``1 - cos(angle)``, below 0.3 % up to 4 degrees."""
+        rx = self.rolling_radius / math.cos(self.contact_angle)
+        xa, ya = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        return xa**2 / (2.0 * rx) + np.asarray(self.gap(ya))
+
+    def contact(
+        self,
+        force: float,
+        grid: tuple[int, int] = (64, 64),
+        window: tuple[float, float] | None = None,
+        E: float = 210e9,
+        nu: float = 0.3,
+        **options: Any,
+    ):
+        """Kalker's normal contact (:func:`wheelflat_rs.contact.solve_normal_contact`) of the
+        round wheel on the rail under ``force`` (N), on the real profiles' gap
+        (:meth:`surface_gap`): a ``grid`` of ``(nx, ny)`` elements over ``window = (length,
+        width)`` (m) centred on the first contact point (default: 1.5 times the Hertz ellipse
+        of the local curvatures in each direction, widened by half while the contact reaches
+        the window's edge). ``E`` (Pa), ``nu`` and the solver's ``options`` (``E_rail``,
+        ``method``, ``tol``, ...) as there. Returns ``(solution, (dx, dy), (x, y))`` with the
+        element centres ``x`` (m, from the contact point) and ``y`` (m, the rail's frame)."""
+        from ._core import PcaTooSmallError
+        from .contact import solve_normal_contact
+
+        f = _positive("force", force)
+        nx, ny = (int(grid[0]), int(grid[1]))
+        if window is None:
+            try:
+                h = self.hertz(f, E, nu, **{k: v for k, v in options.items() if k in _RAIL})
+                length, width = 3.0 * h.a, 3.0 * h.b
+            except ValueError:
+                length = width = 0.02
+        else:
+            length, width = _positive("window[0]", window[0]), _positive("window[1]", window[1])
+        for _ in range(8):
+            dx, dy = length / nx, width / ny
+            x = (np.arange(nx) + 0.5) * dx - 0.5 * length
+            y = self.contact_y + (np.arange(ny) + 0.5) * dy - 0.5 * width
+            lo, hi = self.y_range
+            if y[0] < lo or y[-1] > hi:
+                raise ValueError(
+                    f"invalid window: the contact window [{y[0]:.6g}, {y[-1]:.6g}] m leaves the "
+                    f"profiles' shared range [{lo:.6g}, {hi:.6g}] m"
+                )
+            gap = self.surface_gap(x[:, None], y[None, :])
+            try:
+                sol = solve_normal_contact(gap, dx, dy, force=f, E=E, nu=nu, **options)
+                return sol, (dx, dy), (x, y)
+            except PcaTooSmallError:
+                if window is not None:
+                    raise
+                length, width = 1.5 * length, 1.5 * width
+        raise ValueError(f"invalid force: got {force!r}, the contact does not fit any window")
 
     def report(self) -> dict[str, float]:
         """The contact point and its local geometry, for printing or provenance (SI)."""
