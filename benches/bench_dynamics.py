@@ -199,6 +199,15 @@ def median_time(fn, repeat):
     return statistics.median(ts), out
 
 
+def print_paired(label: str, fast, slow, rounds: int, digits: int = 1) -> None:
+    """Prints the median and range of the interleaved ratios slow / fast."""
+    r = paired_ratios(fast, slow, rounds)
+    print(
+        f"{label}, {rounds} interleaved rounds: median {statistics.median(r):.{digits}f}x "
+        f"(range {min(r):.{digits}f}-{max(r):.{digits}f}x)"
+    )
+
+
 def bench_bogie(track, vehicle, flat, args) -> None:
     """Part 4: the bogie run against the single-wheelset run, in this process."""
     from wheelflat_rs.vehicles import Bogie
@@ -211,14 +220,12 @@ def bench_bogie(track, vehicle, flat, args) -> None:
         f"({rb.stats['rhs_evaluations']} RHS evaluations); one wheelset {t_1 * 1e3:.1f} ms, "
         f"peak {r1.peak_force / 1e3:.2f} kN: {t_b / t_1:.2f}x"
     )
-    br = paired_ratios(
+    print_paired(
+        "bogie / wheelset",
         lambda: wf.simulate(track, vehicle, flat, **RUN),
         lambda: wf.simulate(track, bogie, flat, **RUN),
         args.rounds,
-    )
-    print(
-        f"bogie / wheelset, {args.rounds} interleaved rounds: median "
-        f"{statistics.median(br):.2f}x (range {min(br):.2f}-{max(br):.2f}x)"
+        digits=2,
     )
 
 
@@ -286,14 +293,11 @@ def main() -> None:
             f"({rk.stats['contact_solves']} solves, {rk.stats['contact_refits']} PCA refits), "
             f"{t_k / t_h:.1f}x the Hertz run"
         )
-        kr = paired_ratios(
+        print_paired(
+            "Kalker / Hertz",
             lambda: wf.simulate(track, vehicle, geo, **RUN),
             lambda: wf.simulate(track, vehicle, geo, **kal),
             args.rounds,
-        )
-        print(
-            f"Kalker / Hertz, {args.rounds} interleaved rounds: median "
-            f"{statistics.median(kr):.1f}x (range {min(kr):.1f}-{max(kr):.1f}x)"
         )
 
 

@@ -1,4 +1,5 @@
-"""Ctrl-C stops the long parallel calls (contact batches, contact tables) inside the call.
+"""Ctrl-C stops the long parallel calls (contact batches, contact tables, sweeps on threads)
+inside the call.
 
 The child process times the work once uninterrupted, then runs it again and sends itself
 SIGINT at a tenth of that time. The second call must raise KeyboardInterrupt itself, well
@@ -40,7 +41,21 @@ def table():
     # One chunk: the whole table is one call into the core.
     wf.contact_table(flat, positions, forces, progress=False, chunk_size=positions.size)
 
-work = {"batch": batch, "table": table}[sys.argv[1]]
+def sweep():
+    # Runs on Python threads (each releases the GIL in the core): Ctrl-C reaches the main
+    # thread, which waits for them.
+    speeds = np.arange(10.0, 200.0, 1.0)
+    wf.sweep(wf.Track.case_a(), None, wf.FreshFlat(0.05), speeds, workers=2, progress=False)
+
+def scheduled():
+    # The same on the run engine's thread scheduler.
+    speeds = np.arange(10.0, 200.0, 1.0)
+    wf.sweep(
+        wf.Track.case_a(), None, wf.FreshFlat(0.05), speeds, workers=2, progress=False,
+        scheduler="threads",
+    )
+
+work = {"batch": batch, "table": table, "sweep": sweep, "scheduled": scheduled}[sys.argv[1]]
 t0 = time.perf_counter()
 work()
 full = time.perf_counter() - t0
@@ -57,7 +72,7 @@ print("finished", flush=True)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("work", ["batch", "table"])
+@pytest.mark.parametrize("work", ["batch", "table", "sweep", "scheduled"])
 def test_ctrl_c_interrupts_parallel_work_inside_the_call(work):
     p = subprocess.run(
         [sys.executable, "-c", CHILD, work], capture_output=True, text=True, timeout=600

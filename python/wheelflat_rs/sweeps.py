@@ -203,11 +203,19 @@ def sweep(
                 rows[i] = run(j)
                 bar.update()
         else:
-            with ThreadPoolExecutor(max_workers=workers) as ex:
+            ex = ThreadPoolExecutor(max_workers=workers)
+            try:
                 futs = {ex.submit(run, j): i for i, j in enumerate(jobs)}
                 for fut in as_completed(futs):
                     rows[futs[fut]] = fut.result()
                     bar.update()
+            except BaseException:
+                # Ctrl-C (or a failed run): the queued runs are dropped, the running ones (one
+                # per worker) end, and the exception goes on; leaving the pool as a context
+                # manager would run every queued run first.
+                ex.shutdown(wait=True, cancel_futures=True)
+                raise
+            ex.shutdown(wait=True)
     from ._sweep_frame import sweep_frame
 
     return sweep_frame(rows)

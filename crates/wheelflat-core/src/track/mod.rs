@@ -197,6 +197,14 @@ impl StaticTrack {
     }
 }
 
+/// The error of a singular static track problem.
+fn singular_track() -> Error {
+    Error::Integration {
+        time: 0.0,
+        detail: "singular static track problem".into(),
+    }
+}
+
 impl TrackModel {
     /// Static modal response of the linear(ised) track to forces `forces[r]` (N, down) on
     /// rail `r` at the point whose rail mode values are `phi_c`: rail coordinates
@@ -204,23 +212,11 @@ impl TrackModel {
     pub fn static_response(&self, phi_c: &[f64], forces: [f64; 2]) -> Result<(Vec<f64>, Vec<f64>)> {
         use nalgebra::DVector;
         let nr = self.rail.len();
-        let singular = || Error::Integration {
-            time: 0.0,
-            detail: "singular static track problem".into(),
-        };
         let (fs, fa) = (0.5 * (forces[0] + forces[1]), 0.5 * (forces[0] - forces[1]));
-        let qs = self.statics.lu[0]
-            .solve(&DVector::from_iterator(nr, phi_c.iter().map(|p| p * fs)))
-            .ok_or_else(singular)?;
-        let qa = self.statics.lu[1]
-            .solve(&DVector::from_iterator(nr, phi_c.iter().map(|p| p * fa)))
-            .ok_or_else(singular)?;
-        let mut q = vec![0.0; 2 * nr];
-        for m in 0..nr {
-            q[m] = qs[m] + qa[m];
-            q[nr + m] = qs[m] - qa[m];
-        }
-        self.static_sleepers(q)
+        self.static_rails(
+            DVector::from_iterator(nr, phi_c.iter().map(|p| p * fs)),
+            DVector::from_iterator(nr, phi_c.iter().map(|p| p * fa)),
+        )
     }
 
     /// Static modal response of the linear(ised) track to the modal loads `loads[r]` on rail
@@ -229,23 +225,23 @@ impl TrackModel {
     pub fn static_response_loads(&self, loads: [&[f64]; 2]) -> Result<(Vec<f64>, Vec<f64>)> {
         use nalgebra::DVector;
         let nr = self.rail.len();
-        let singular = || Error::Integration {
-            time: 0.0,
-            detail: "singular static track problem".into(),
-        };
         let (l0, l1) = (loads[0], loads[1]);
-        let qs = self.statics.lu[0]
-            .solve(&DVector::from_iterator(
-                nr,
-                (0..nr).map(|m| 0.5 * (l0[m] + l1[m])),
-            ))
-            .ok_or_else(singular)?;
-        let qa = self.statics.lu[1]
-            .solve(&DVector::from_iterator(
-                nr,
-                (0..nr).map(|m| 0.5 * (l0[m] - l1[m])),
-            ))
-            .ok_or_else(singular)?;
+        self.static_rails(
+            DVector::from_iterator(nr, (0..nr).map(|m| 0.5 * (l0[m] + l1[m]))),
+            DVector::from_iterator(nr, (0..nr).map(|m| 0.5 * (l0[m] - l1[m]))),
+        )
+    }
+
+    /// The static response to the in-phase (`sym`) and anti-phase (`anti`) halves of the rails'
+    /// modal loads: the two rails' coordinates and the sleepers'.
+    fn static_rails(
+        &self,
+        sym: nalgebra::DVector<f64>,
+        anti: nalgebra::DVector<f64>,
+    ) -> Result<(Vec<f64>, Vec<f64>)> {
+        let nr = self.rail.len();
+        let qs = self.statics.lu[0].solve(&sym).ok_or_else(singular_track)?;
+        let qa = self.statics.lu[1].solve(&anti).ok_or_else(singular_track)?;
         let mut q = vec![0.0; 2 * nr];
         for m in 0..nr {
             q[m] = qs[m] + qa[m];
@@ -259,10 +255,6 @@ impl TrackModel {
         use nalgebra::DVector;
         let nr = self.rail.len();
         let nm = self.sleeper.len();
-        let singular = || Error::Integration {
-            time: 0.0,
-            detail: "singular static track problem".into(),
-        };
         let mut qsl = vec![0.0; self.n_sleepers() * nm];
         let kp = self.params.railpad.stiffness;
         for j in 0..self.n_sleepers() {
@@ -277,7 +269,11 @@ impl TrackModel {
                     kp * (self.sleeper.seat[0][k] * u[0] + self.sleeper.seat[1][k] * u[1])
                 }),
             );
-            let x = self.statics.sleeper_lu.solve(&rhs).ok_or_else(singular)?;
+            let x = self
+                .statics
+                .sleeper_lu
+                .solve(&rhs)
+                .ok_or_else(singular_track)?;
             qsl[j * nm..(j + 1) * nm].copy_from_slice(x.as_slice());
         }
         Ok((q, qsl))

@@ -7,6 +7,16 @@ use crate::error::{Error, Result};
 use crate::integrate::OdeSystem;
 use nalgebra::{DMatrix, DVector};
 
+/// The error of a singular static problem at time `t`.
+pub(super) fn singular_static(t: f64) -> Error {
+    Error::Integration {
+        time: t,
+        detail: "the static problem of the track and vehicle is singular (is the vehicle held \
+                 by its suspension?)"
+            .into(),
+    }
+}
+
 impl CoupledModel {
     pub(super) fn static_len(&self) -> usize {
         2 * self.nr + self.ns * self.nm + self.nv
@@ -153,12 +163,7 @@ impl CoupledModel {
                 a[(nv + r, nv + c)] = k_ref * gmat[r][c] + if r == c { 1.0 } else { 0.0 };
             }
         }
-        let singular = || Error::Integration {
-            time: t,
-            detail: "the static problem of the track and vehicle is singular (is the vehicle \
-                     held by its suspension?)"
-                .into(),
-        };
+        let singular = || singular_static(t);
         let lu = a.lu();
         let wheel_map = veh.wheel_map.clone();
         let force = veh.force.clone();
@@ -251,12 +256,7 @@ impl CoupledModel {
         let dim = self.dim();
         let (mut y, mut dy) = (vec![0.0; dim], vec![0.0; dim]);
         let (nr2, s) = (2 * self.nr, self.ns * self.nm);
-        let singular = || Error::Integration {
-            time: t,
-            detail: "the static problem of the track and vehicle is singular (is the vehicle \
-                     held by its suspension?)"
-                .into(),
-        };
+        let singular = || singular_static(t);
         let mut r = vec![0.0; n];
         self.static_residual(t, &x, &mut y, &mut dy, &mut r);
         let linear = self.track.params.railpad.is_linear() && self.track.params.ballast.is_linear();

@@ -3,6 +3,7 @@
 //! condensed to its `n_w x n_w` static flexibility at all the contacts, where every wheel's
 //! force deflects the rail under every other wheel.
 
+use super::equilibrium::singular_static;
 use super::CoupledModel;
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector};
@@ -89,12 +90,7 @@ impl CoupledModel {
                 a[(nv + w, nv + c)] = k_ref * gmat[(w, c)] + if w == c { 1.0 } else { 0.0 };
             }
         }
-        let singular = || Error::Integration {
-            time: t,
-            detail: "the static problem of the track and vehicle is singular (is the vehicle \
-                     held by its suspension?)"
-                .into(),
-        };
+        let singular = || singular_static(t);
         let lu = a.lu();
         let wheel_map = veh.wheel_map.clone();
         let force = veh.force.clone();
