@@ -156,6 +156,7 @@ def test_vehicle_matrices_are_what_the_module_says():
     "kwargs, match",
     [
         ({"axles_per_bogie": 0}, "axles_per_bogie"),
+        ({"axles_per_bogie": 1}, "from 2 to 4"),
         ({"axle_spacing": -1.0}, "axle_spacing"),
         ({"static_load": 1e3}, "static_load"),
         ({"primary_damping": float("nan")}, "primary_damping"),

@@ -98,6 +98,8 @@ def test_table_contact_needs_the_same_flat_on_every_wheel():
         ({"left": FLAT, 0: FLAT}, "same wheel"),
         ({"left": FLAT, "middle": FLAT}, "flat_wheel"),
         ({"left": FLAT, "right": (wf.FreshFlat(0.05, wheel_radius=0.45), 0.1)}, "radius"),
+        ({"both": FLAT}, "name each wheel"),
+        ({"left": FLAT, (0, "both"): (FLAT, 0.2)}, "name each wheel"),
     ],
 )
 def test_bad_flats_are_named(flats, match):
@@ -110,3 +112,6 @@ def test_the_reference_flat_and_flats_together():
     assert r.settings["flat_wheel"] == 0 and r.contact_force[1].max() > 2e5
     with pytest.raises(ValueError, match="carries the reference flat"):
         simulate(Track(), None, FLAT, speed_kmh=50, flats={"left": (FLAT, 0.3)})
+    # The partner of a flat on both wheels carries the flat already.
+    with pytest.raises(ValueError, match="carries neither the flat"):
+        simulate(Track(), None, FLAT, speed_kmh=50, flat_wheel="both", flats={"right": (FLAT, 1.0)})

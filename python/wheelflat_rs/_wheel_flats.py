@@ -34,6 +34,11 @@ def split(
             )
         if shape is None:
             raise ValueError(f"invalid flats[{key!r}]: got None, expected a flat")
+        if key == "both" or (isinstance(key, tuple | list) and len(key) == 2 and key[1] == "both"):
+            raise ValueError(
+                f"invalid flats key {key!r}: name each wheel ('left', 'right' or (wheelset, "
+                "side)); flats gives one defect per wheel"
+            )
         entries.append((wheel_of(key), shape, angle))
     wheels = [w for w, _, _ in entries]
     if len(set(wheels)) != len(wheels):

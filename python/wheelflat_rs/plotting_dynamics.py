@@ -280,7 +280,7 @@ def write_histories_csv(
             tm = (t - _interpolated_centre_time(r)) * 1e3
             s = np.asarray(r.flat_position) * 1e3
             f0 = np.asarray(r.contact_force[fw]) / 1e3
-            f1 = np.asarray(r.contact_force[1 - fw]) / 1e3
+            f1 = np.asarray(r.contact_force[fw ^ 1]) / 1e3
             for n in range(t.size):
                 w.writerow(
                     [

@@ -95,8 +95,9 @@ class _RailVehicle:
 
     def _check(self) -> None:
         n = self.axles_per_bogie
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 1 <= n <= 4:
-            raise ValueError(f"invalid axles_per_bogie: got {n!r}, expected an int from 1 to 4")
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 2 <= n <= 4:
+            # One wheelset under a frame would leave the frame's pitch without a spring.
+            raise ValueError(f"invalid axles_per_bogie: got {n!r}, expected an int from 2 to 4")
         for name in self._POSITIVE:
             _positive(name, getattr(self, name))
         for name in self._NON_NEGATIVE:

@@ -29,16 +29,22 @@ pub(super) fn defects_passage(
     x_flat: f64,
 ) -> Result<f64> {
     let mut end = 0.0f64;
-    for d in &st.wheel_defects {
+    for (k, d) in st.wheel_defects.iter().enumerate() {
         let name = format!("wheel_defects (wheel {})", d.wheel);
-        if d.wheel >= vehicle.n_wheels() || d.wheel == st.flat_wheel {
+        // The flat's wheels: the flat wheel, and its partner with `flat_both`.
+        let flat_wheel =
+            d.wheel == st.flat_wheel || (st.flat_both && d.wheel / 2 == st.flat_wheel / 2);
+        let repeated = st.wheel_defects[..k].iter().any(|e| e.wheel == d.wheel);
+        if d.wheel >= vehicle.n_wheels() || flat_wheel || repeated {
             return Err(Error::invalid(
                 name,
                 d.wheel,
                 format!(
-                    "a wheel 0 to {} other than the flat wheel {}",
+                    "a wheel 0 to {} that carries neither the flat (wheel {}{}) nor another \
+                     defect",
                     vehicle.n_wheels() - 1,
-                    st.flat_wheel
+                    st.flat_wheel,
+                    if st.flat_both { " and its partner" } else { "" }
                 ),
             ));
         }

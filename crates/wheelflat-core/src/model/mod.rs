@@ -397,7 +397,7 @@ pub fn setup(
         let per_sample = 3 * track.n_sleepers()
             + 6 * track.n_sleepers()
             + 6 * st.rail_positions.len()
-            + model.dim() / 8;
+            + model.vehicle.dof();
         crate::limits::check_memory(
             "track outputs",
             &format!("{n_out} samples of {per_sample} values"),

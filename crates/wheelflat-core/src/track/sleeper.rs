@@ -338,8 +338,9 @@ pub struct SleeperModes {
     /// Deflection of each mode at the output positions: `output_deflection[point][mode]`.
     pub output_deflection: [Vec<f64>; 3],
     /// Bending moment of each mode at the output positions (sagging positive, `-E I psi'`, from
-    /// the element rotations: the mean of the two elements that meet at a node), for the
-    /// flexible sleeper; `None` for the rigid one (it does not bend).
+    /// the element rotations, extrapolated linearly to the point from the two elements on each
+    /// side and the two averaged), for the flexible sleeper; `None` for the rigid one (it does
+    /// not bend).
     pub output_moment: Option<[Vec<f64>; 3]>,
     /// The mirror parity of each mode about the sleeper's centre (`1` symmetric, `-1`
     /// antisymmetric), when every mode has one; the seat and ballast values are then mirrored

@@ -173,10 +173,12 @@ impl CoupledModel {
                 for j in 0..nv {
                     a -= veh.minv_d[i * nv + j] * y[vv + j] + veh.minv_k[i * nv + j] * y[vw + j];
                 }
+                // The wheels' forces summed first, as in the right-hand side.
+                let mut fb = 0.0;
                 for (w, c) in self.points.iter().enumerate() {
-                    a -= veh.minv_bt[i * nw + w] * c.force;
+                    fb += veh.minv_bt[i * nw + w] * c.force;
                 }
-                a
+                a - fb
             })
             .collect();
         out
