@@ -328,6 +328,21 @@ def _sample_flat(flat: Any, n: int, wheel_radius: float) -> tuple[np.ndarray, np
 MAX_SPEED = 200.0
 
 
+def _as_vehicle(vehicle: Any) -> Vehicle:
+    """The :class:`Vehicle` of a ``vehicle`` argument: None (the default wheelset), a Vehicle,
+    or a :class:`wheelflat_rs.vehicles.Bogie` / ``FullCar`` (their matrices)."""
+    if vehicle is None:
+        return Vehicle.default()
+    if not isinstance(vehicle, Vehicle) and hasattr(vehicle, "to_vehicle"):
+        vehicle = vehicle.to_vehicle()
+    if not isinstance(vehicle, Vehicle):
+        raise ValueError(
+            f"invalid vehicle: got {type(vehicle).__name__}, expected a Vehicle, a "
+            "wheelflat_rs.vehicles.Bogie / FullCar, or None for the default wheelset"
+        )
+    return vehicle
+
+
 def _flat_wheel(flat_wheel: Any, n_wheels: int) -> tuple[int, bool]:
     """``(wheel index, both wheels of its wheelset)`` of a ``flat_wheel`` argument: "left",
     "right", "both" (of the first wheelset), a wheel index, or ``(wheelset, side)`` with side
@@ -446,15 +461,7 @@ def _prepare(
     """Validated inputs of a run: (model, vehicle, contact spec, irregularity, wheel radius,
     settings). Shared by :func:`simulate` and the benchmark's independent baseline."""
     v = _speed(speed_ms, speed_kmh)
-    if vehicle is None:
-        vehicle = Vehicle.default()
-    if not isinstance(vehicle, Vehicle) and hasattr(vehicle, "to_vehicle"):
-        vehicle = vehicle.to_vehicle()
-    if not isinstance(vehicle, Vehicle):
-        raise ValueError(
-            f"invalid vehicle: got {type(vehicle).__name__}, expected a Vehicle, a "
-            "wheelflat_rs.vehicles.Bogie / FullCar, or None for the default wheelset"
-        )
+    vehicle = _as_vehicle(vehicle)
     fw, both = _flat_wheel(flat_wheel, vehicle.n_wheels)
     if wheel_radius is None:
         wr = _get(flat, "wheel_radius") if flat is not None else None
@@ -611,9 +618,9 @@ def simulate(
         )
     law, integ, window, mat = _options.resolve(contact, integrator, output, material, old)
     others = []
+    vehicle = _as_vehicle(vehicle)
     if flats is not None:
-        veh = vehicle.to_vehicle() if hasattr(vehicle, "to_vehicle") else vehicle
-        n_wheels = (veh or Vehicle.default()).n_wheels
+        n_wheels = vehicle.n_wheels
         flat, flat_wheel, others = _wheel_flats.split(
             flats, flat, flat_wheel, n_wheels, lambda k: _flat_wheel(k, n_wheels)[0]
         )

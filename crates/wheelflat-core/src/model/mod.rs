@@ -442,33 +442,10 @@ pub fn simulate_checked(
 ) -> Result<SimulationResult> {
     let st = settings;
     let law_ref = law.clone();
-    let sampler = law
-        .sampler()
-        .map(|l| (l, vehicle.clone(), irregularity.clone()));
+    let sampler = law.sampler();
     let (mut model, y0, times) = setup(track.clone(), vehicle, law, irregularity, settings)?;
     // The recorded samples' own model, when the law offers a sampling law of its own.
-    let sample_model = match sampler {
-        Some((l, v, irr)) => {
-            let mut m = CoupledModel::new(
-                track.clone(),
-                v,
-                l,
-                irr,
-                st.flat_wheel,
-                model.x0,
-                st.speed,
-                model.x_flat,
-            )?;
-            m.flat_wheels = model.flat_wheels.clone();
-            m.flat_offset = model.flat_offset;
-            m.record_track = model.record_track;
-            m.defects = model.defects.clone();
-            m.probes = model.probes.clone();
-            m.rail = model.rail.clone();
-            Some(m)
-        }
-        None => None,
-    };
+    let sample_model = sampler.map(|l| model.with_law(l)).transpose()?;
     let sample_law = sample_model.as_ref().map(|m| m.law.clone());
     let n_out = times.len();
     let (x0, x_flat) = (model.x0, model.x_flat);

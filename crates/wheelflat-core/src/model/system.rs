@@ -303,6 +303,29 @@ impl CoupledModel {
         )
     }
 
+    /// The same run's model with another contact law (a law's sampling law): the same track,
+    /// vehicle, defects, rails and outputs, at the start of the run.
+    pub fn with_law(&self, law: Arc<dyn ContactLaw>) -> Result<Self> {
+        let flat_wheel = self.flat_wheels.iter().position(|&f| f).unwrap_or(0);
+        let mut m = CoupledModel::new(
+            self.track.clone(),
+            self.vehicle.clone(),
+            law,
+            self.irregularity.clone(),
+            flat_wheel,
+            self.x0,
+            self.speed,
+            self.x_flat,
+        )?;
+        m.flat_wheels = self.flat_wheels.clone();
+        m.flat_offset = self.flat_offset;
+        m.defects = self.defects.clone();
+        m.rail = self.rail.clone();
+        m.record_track = self.record_track;
+        m.probes = self.probes.clone();
+        Ok(m)
+    }
+
     /// Contact position of the first wheelset at time `t`.
     pub fn contact_position(&self, t: f64) -> f64 {
         self.x0 + self.speed * t
@@ -412,6 +435,25 @@ impl CoupledModel {
         self.law.set_context(CONTEXT_STEP);
         self.context = CONTEXT_STEP;
         c
+    }
+
+    /// The acceleration of vehicle DOF `i` in state `y` under the contact forces of
+    /// [`Self::points`]: `(M^-1 (f - D w' - K w - B^T F))_i`.
+    #[inline]
+    pub(crate) fn vehicle_acceleration(&self, i: usize, y: &[f64]) -> f64 {
+        let (_, _, _, _, vw, vv) = self.offsets();
+        let (nv, nw) = (self.nv, self.nw);
+        let veh = &self.vehicle;
+        let mut a = veh.minv_f[i];
+        for j in 0..nv {
+            a -= veh.minv_d[i * nv + j] * y[vv + j] + veh.minv_k[i * nv + j] * y[vw + j];
+        }
+        // Summed from 0 in wheel order (for one wheelset the same bits as `b0 F0 + b1 F1`).
+        let mut fb = 0.0;
+        for (w, c) in self.points.iter().enumerate() {
+            fb += veh.minv_bt[i * nw + w] * c.force;
+        }
+        a - fb
     }
 
     /// Highest kept angular frequency (rad/s).
@@ -673,21 +715,9 @@ impl OdeSystem for CoupledModel {
                 &mut dy[rp + r * nr..rp + (r + 1) * nr],
             );
         }
-        let (nv, nw) = (self.nv, self.nw);
-        let veh = &self.vehicle;
-        for i in 0..nv {
-            let mut a = veh.minv_f[i];
-            for j in 0..nv {
-                a -= veh.minv_d[i * nv + j] * y[vv + j] + veh.minv_k[i * nv + j] * y[vw + j];
-            }
-            // Summed from 0 in wheel order (for one wheelset the same bits as `b0 F0 + b1 F1`).
-            let mut fb = 0.0;
-            for (w, c) in self.points.iter().enumerate() {
-                fb += veh.minv_bt[i * nw + w] * c.force;
-            }
-            a -= fb;
+        for i in 0..self.nv {
             dy[vw + i] = y[vv + i];
-            dy[vv + i] = a;
+            dy[vv + i] = self.vehicle_acceleration(i, y);
         }
     }
 }

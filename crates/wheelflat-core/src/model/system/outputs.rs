@@ -109,7 +109,7 @@ impl CoupledModel {
     /// velocities `q' = p - 2 zeta omega q`. The contact quantities of the same state must have
     /// been evaluated on this model just before ([`Self::sample_contact`]).
     pub fn track_outputs(&self, t: f64, y: &[f64]) -> TrackOutputs {
-        let (_, rp, sq, sp, vw, vv) = self.offsets();
+        let (_, rp, sq, sp, _, _) = self.offsets();
         let (nr, nm, ns) = (self.nr, self.nm, self.ns);
         let modal;
         let y = if self.sleeper_pairs() {
@@ -165,21 +165,8 @@ impl CoupledModel {
         }
         out.rail = self.rail_probe_values(t, y, &out.pad);
         // The vehicle's accelerations, as in the right-hand side.
-        let (nv, nw) = (self.nv, self.nw);
-        let veh = &self.vehicle;
-        out.vehicle_acceleration = (0..nv)
-            .map(|i| {
-                let mut a = veh.minv_f[i];
-                for j in 0..nv {
-                    a -= veh.minv_d[i * nv + j] * y[vv + j] + veh.minv_k[i * nv + j] * y[vw + j];
-                }
-                // The wheels' forces summed first, as in the right-hand side.
-                let mut fb = 0.0;
-                for (w, c) in self.points.iter().enumerate() {
-                    fb += veh.minv_bt[i * nw + w] * c.force;
-                }
-                a - fb
-            })
+        out.vehicle_acceleration = (0..self.nv)
+            .map(|i| self.vehicle_acceleration(i, y))
             .collect();
         out
     }
