@@ -52,9 +52,10 @@ def test_flat_wheel_is_checked(track):
         wf.simulate(track, None, wf.FreshFlat(length=0.05), speed_kmh=50, flat_wheel="all")
 
 
-def test_command_line_flat_on_both_wheels(tmp_path, capsys):
+@pytest.mark.parametrize("flag", [["--flat-wheel", "both"], ["--flat-both"]])
+def test_command_line_flat_on_both_wheels(tmp_path, capsys, flag):
     out = tmp_path / "run.csv"
-    rc = main(["simulate", "--flat-wheel", "both", "--speed", "50", "--out", str(out)])
+    rc = main(["simulate", *flag, "--speed", "50", "--out", str(out)])
     assert rc == 0, capsys.readouterr().err
     with open(out, newline="") as f:
         rows = list(csv.DictReader(f))

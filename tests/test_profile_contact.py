@@ -54,7 +54,8 @@ def test_command_line_takes_the_profiles_for_hertz(capsys):
     out = capsys.readouterr().out
     k = P.ProfilePair(P.s1002(), P.rail_60e1(), inclination="1:40").k_hertz()
     assert f"K_H {k:.4g}" in out
-    assert main([*argv, "--contact", "table"]) != 0
-    assert "flat tables on real profiles" in capsys.readouterr().err
+    # the in-loop Kalker contact takes the flat on the profiles (tests/test_flat_on_profiles.py)
+    assert main([*argv, "--contact", "kalker"]) == 0
+    assert "profiles S1002 on 60E1" in capsys.readouterr().out
     assert main(["simulate", "--speed", "50", "--wheel-profile", "s1002"]) != 0
     assert "give both" in capsys.readouterr().err

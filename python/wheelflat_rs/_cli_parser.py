@@ -162,6 +162,30 @@ def _add_table_grid(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_profiles(p: argparse.ArgumentParser) -> None:
+    """The wheel and rail profiles of the contact (simulate, sweep, table)."""
+    p.add_argument(
+        "--wheel-profile",
+        default=None,
+        metavar="PROFILE",
+        help="the wheel's transverse profile: s1002, cylinder, cone, or a two-column y z file in "
+        "mm (with --rail-profile). The flat's gap, irregularity, tables and in-loop contact then "
+        "use the profiles' lateral gap; the Hertz contact their local curvatures",
+    )
+    p.add_argument(
+        "--rail-profile",
+        default=None,
+        metavar="PROFILE",
+        help="the rail's transverse profile: 60e1, crowned (radius 300 mm), or a y z file in mm",
+    )
+    p.add_argument(
+        "--rail-inclination",
+        default="1:40",
+        metavar="SLOPE",
+        help="rail inclination with --rail-profile: 1:20, 1:40 or none (default 1:40)",
+    )
+
+
 def _add_sim(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--contact",
@@ -206,25 +230,7 @@ def _add_sim(p: argparse.ArgumentParser) -> None:
         metavar="KN",
         help="static wheel load in kN (default: the case file's [vehicle] static_load, else 100)",
     )
-    p.add_argument(
-        "--wheel-profile",
-        default=None,
-        metavar="PROFILE",
-        help="the wheel's transverse profile for the Hertz contact's local curvatures: s1002, "
-        "cylinder, cone, or a two-column y z file in mm (with --rail-profile; contact hertz)",
-    )
-    p.add_argument(
-        "--rail-profile",
-        default=None,
-        metavar="PROFILE",
-        help="the rail's transverse profile: 60e1, crowned (radius 300 mm), or a y z file in mm",
-    )
-    p.add_argument(
-        "--rail-inclination",
-        default="1:40",
-        metavar="SLOPE",
-        help="rail inclination with --rail-profile: 1:20, 1:40 or none (default 1:40)",
-    )
+    _add_profiles(p)
     p.add_argument(
         "--vehicle",
         default=None,
@@ -246,6 +252,13 @@ def _add_sim(p: argparse.ArgumentParser) -> None:
         choices=["left", "right", "both"],
         help="the wheel with the flat, or both: the same flat on both wheels at the same angle "
         "(a locked wheelset's flats; the peak is the larger of the two wheels')",
+    )
+    p.add_argument(
+        "--flat-both",
+        dest="flat_wheel",
+        action="store_const",
+        const="both",
+        help="the same flat on both wheels of the wheelset at the same angle (--flat-wheel both)",
     )
     p.add_argument(
         "--time-before",
@@ -329,6 +342,7 @@ def _add_table(sub: Any, func: Callable[[Any], int]) -> None:
     )
     _add_flat(p, allow_none=False)
     _add_table_grid(p)
+    _add_profiles(p)
     p.add_argument(
         "--out",
         required=True,

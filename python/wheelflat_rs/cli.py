@@ -25,6 +25,7 @@ from typing import Any
 
 from . import _cli_parser
 from ._cli_parser import REPRODUCE_TABLES, _Parser
+from ._cli_profiles import on_profiles
 from ._cli_units import (
     CliError,
     _as_typed,
@@ -369,7 +370,7 @@ def cmd_table(args) -> int:
         _writable_file(args.csv, "--csv")
     if args.plot:
         _writable_file(args.plot, "--plot")
-    flat = make_flat(args)
+    flat, _ = on_profiles(args, make_flat(args))
     positions, forces, grid = _positions(args.positions), _forces(args.forces), _grid(args.grid)
     if len(forces) < 2:
         raise CliError(
@@ -422,35 +423,12 @@ def _track_fields(args) -> tuple[str, ...]:
     return names
 
 
-def _profile_pair(args, contact: str) -> Any:
-    """The --wheel-profile / --rail-profile pair of 'simulate', or None."""
-    wheel, rail = getattr(args, "wheel_profile", None), getattr(args, "rail_profile", None)
-    if wheel is None and rail is None:
-        return None
-    if wheel is None or rail is None:
-        raise CliError("invalid --wheel-profile / --rail-profile: give both")
-    if contact != "hertz":
-        raise CliError(
-            f"invalid --contact {contact}: the profiles give the Hertz contact's local "
-            "curvatures (--contact hertz); flat tables on real profiles are not built"
-        )
-    from . import profiles as P
-
-    def load(name: str, builtins: dict[str, Any], option: str) -> Any:
-        if name in builtins:
-            return builtins[name]()
-        try:
-            return P.Profile.from_file(name)
-        except (OSError, ValueError) as e:
-            raise CliError(f"invalid {option}: {e}") from None
-
-    w = load(wheel, {"s1002": P.s1002, "cylinder": P.cylinder, "cone": P.cone}, "--wheel-profile")
-    r = load(rail, {"60e1": P.rail_60e1, "crowned": P.crowned_rail}, "--rail-profile")
-    incl = getattr(args, "rail_inclination", "1:40")
+def _k_hertz(pair) -> float:
+    """Hertz's constant of the profiles' local curvatures at their contact point."""
     try:
-        return P.ProfilePair(w, r, inclination=None if incl == "none" else incl)
+        return pair.k_hertz()
     except ValueError as e:
-        raise CliError(f"invalid profiles: {e}") from None
+        raise CliError(f"invalid --contact hertz on these profiles: {e}") from None
 
 
 def _rail_positions(args) -> tuple[float | str, ...]:
@@ -483,20 +461,12 @@ def cmd_simulate(args) -> int:
         _writable_file(args.plot, "--plot")
     contact = _contacts(args.contact, allow_many=False)[0]
     track = make_track(args.case)
-    flat = make_flat(args)
+    flat, pair = on_profiles(args, make_flat(args))
     kw = _sim_kwargs(args)
     if contact == "table":
         kw.update(_table_kwargs(flat, args))
-    pair = _profile_pair(args, contact)
-    if pair is not None:
-        kw["k_hertz"] = pair.k_hertz()
-        rep = pair.report()
-        print(
-            f"profiles {pair.wheel.name} on {pair.rail.name}: contact at y = "
-            f"{rep['contact_y'] * 1e3:.2f} mm, rolling radius {rep['rolling_radius'] * 1e3:.1f} mm,"
-            f" R_x {rep['R_x'] * 1e3:.1f} mm, R_y {rep['R_y'] * 1e3:.1f} mm, K_H "
-            f"{kw['k_hertz']:.4g} N/m^1.5"
-        )
+    if pair is not None and contact == "hertz":
+        kw["k_hertz"] = _k_hertz(pair)
     opts = as_options(kw, contact)
     fields = _track_fields(args)
     if fields:
@@ -632,10 +602,12 @@ def cmd_sweep(args) -> int:
         _writable_file(args.plot, "--plot")
     contacts = _contacts(args.contact, allow_many=True)
     track = make_track(args.case)
-    flat = make_flat(args)
+    flat, pair = on_profiles(args, make_flat(args))
     kw = _sim_kwargs(args)
     if "table" in contacts:
         kw.update(_table_kwargs(flat, args))
+    if pair is not None and "hertz" in contacts:
+        kw["k_hertz"] = _k_hertz(pair)
     frame = sweep(
         track, make_vehicle(args), flat, speeds, contact=contacts, workers=args.jobs, **kw
     )

@@ -39,8 +39,10 @@ from scipy.optimize import minimize_scalar
 
 from . import _standard_profiles as _std
 from ._files import atomic_open
+from ._flat_on_profiles import FlatOnProfiles
 
 __all__ = [
+    "FlatOnProfiles",
     "Profile",
     "ProfilePair",
     "s1002",
@@ -635,6 +637,11 @@ class ProfilePair:
                     raise
                 length, width = 1.5 * length, 1.5 * width
         raise ValueError(f"invalid force: got {force!r}, the contact does not fit any window")
+
+    def with_flat(self, flat: Any) -> FlatOnProfiles:
+        """``flat`` on these profiles (:class:`FlatOnProfiles`): its gap, irregularity, contact
+        tables and in-loop contact on the profiles' lateral gap instead of the crowned rail's."""
+        return FlatOnProfiles(flat, self)
 
     def report(self) -> dict[str, float]:
         """The contact point and its local geometry, for printing or provenance (SI)."""

@@ -11,7 +11,7 @@ use wheelflat_core::contact::{Load, SolveOptions};
 use wheelflat_core::geometry::flat_contact::{
     contact_table_cancellable, FlatContact, FlatContactOptions, FlatContactSolver,
 };
-use wheelflat_core::geometry::{FlatShape, LateralLaw, SurfaceGrid, WheelFlat, Window};
+use wheelflat_core::geometry::{FlatShape, LateralGap, LateralLaw, SurfaceGrid, WheelFlat, Window};
 use wheelflat_core::Error;
 
 use crate::errors::{interruptible, py_result, without_gil};
@@ -160,6 +160,27 @@ impl FlatGeometry {
         };
         let inner = py_result(WheelFlat::with_law(shape, wheel_radius, rail_radius, law))?;
         Ok(FlatGeometry { inner })
+    }
+
+    /// The flat on real profiles: the rail's term of its gap is the lateral gap `g` (m) sampled
+    /// at `y = y0 + k * step` (m, from the contact point), of transverse radius of curvature
+    /// `lateral_radius` (m) at the contact point.
+    fn on_profiles(
+        &self,
+        y0: f64,
+        step: f64,
+        g: PyReadonlyArray1<'_, f64>,
+        lateral_radius: f64,
+    ) -> PyResult<FlatGeometry> {
+        let gap = py_result(LateralGap::new(y0, step, slice("g", &g)?, lateral_radius))?;
+        let inner = py_result(self.inner.clone().on_profiles(gap))?;
+        Ok(FlatGeometry { inner })
+    }
+
+    /// Whether the gap's rail term is real profiles' (else the crowned rail head's).
+    #[getter]
+    fn on_real_profiles(&self) -> bool {
+        !self.inner.rail_term().is_crown()
     }
 
     #[getter]

@@ -36,13 +36,19 @@
 //! These one-dimensional searches, and those of the sublevel sets that bound the contact window,
 //! are in `flat/search.rs`.
 
+mod profiles;
 mod sampled;
 pub(crate) mod search;
+mod windows;
 
-use super::shape::{circle, circle_inverse, sampled_removed, FlatShape, Section};
+use super::lateral::RailTerm;
+use super::shape::{circle, sampled_removed, FlatShape, Section};
 use crate::error::{check_positive, Error, Result};
 use sampled::sampled_min;
 use search::{basin_outside, golden, minimise_piece, sublevel_intervals, SUBLEVEL_SAMPLES};
+
+/// The x-intervals of a sublevel set and its lateral bounds `(y_min, y_max)`.
+type Sublevel = (Vec<(f64, f64)>, f64, f64);
 
 /// How the removal of an analytic flat (or of a sampled perimeter) varies across the tread.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -91,6 +97,8 @@ pub struct WheelFlat {
     shape: FlatShape,
     wheel_radius: f64,
     rail_radius: f64,
+    /// The rail's term `c_Rr(y)` of the gap: the crown of `rail_radius`, or real profiles'.
+    rail: RailTerm,
     law: LateralLaw,
     centre_governs: bool,
     centre: Section,
@@ -311,6 +319,7 @@ impl WheelFlat {
             shape,
             wheel_radius,
             rail_radius,
+            rail: RailTerm::Crown(rail_radius),
             law,
             centre_governs,
             centre,
@@ -377,10 +386,10 @@ impl WheelFlat {
             return g.depth_at(eta);
         }
         if self.lateral() {
-            if eta.abs() >= self.rail_radius {
+            if self.rail.is_crown() && eta.abs() >= self.rail_radius {
                 return -self.rail_radius;
             }
-            d0 - circle(self.rail_radius, eta)
+            d0 - self.rail.drop(eta)
         } else {
             d0
         }
@@ -394,13 +403,13 @@ impl WheelFlat {
             return a.abs().max(b.abs());
         }
         if self.lateral() {
-            circle_inverse(self.rail_radius, self.depth())
+            self.rail.extent(self.depth())
         } else {
             f64::INFINITY
         }
     }
 
-    fn section(&self, eta: f64) -> Section {
+    pub(super) fn section(&self, eta: f64) -> Section {
         if self.law != LateralLaw::ScaledDepth {
             return self.centre;
         }
@@ -422,7 +431,7 @@ impl WheelFlat {
     #[inline]
     fn ground(&self, v: f64, eta: f64) -> f64 {
         if self.law == LateralLaw::GroundByRail {
-            (v - circle(self.rail_radius, eta)).max(0.0)
+            (v - self.rail.drop(eta)).max(0.0)
         } else {
             v
         }
@@ -495,14 +504,22 @@ impl WheelFlat {
     /// `(x, eta)`.
     pub fn first_contact(&self, s: f64) -> (f64, f64, f64) {
         if let FlatShape::Surface(g) = &self.shape {
-            return g.surface_min(self.wheel_radius, self.rail_radius, s);
+            return g.surface_min(self.wheel_radius, &self.rail, s);
         }
         let (r0, x0) = self.section_irregularity(s, 0.0);
         if self.centre_governs {
             return (r0, x0, 0.0);
         }
-        let g = |eta: f64| self.section_irregularity(s, eta).0 + circle(self.rail_radius, eta);
-        let (v, eta) = minimise_piece(&g, 0.0, self.lateral_half_width());
+        let g = |eta: f64| self.section_irregularity(s, eta).0 + self.rail.drop(eta);
+        let w = self.lateral_half_width();
+        let (mut v, mut eta) = minimise_piece(&g, 0.0, w);
+        if !self.rail.is_crown() {
+            // Real profiles are not symmetric about the contact point.
+            let (vl, el) = minimise_piece(&g, -w, 0.0);
+            if vl < v {
+                (v, eta) = (vl, el);
+            }
+        }
         if v < r0 {
             (v, self.section_irregularity(s, eta).1, eta)
         } else {
@@ -517,9 +534,9 @@ impl WheelFlat {
 
     /// Gap before subtracting `r(s)`.
     #[inline]
-    fn raw_gap(&self, sec: &Section, s: f64, x: f64, y: f64) -> f64 {
+    pub(super) fn raw_gap(&self, sec: &Section, s: f64, x: f64, y: f64) -> f64 {
         let r = self.wheel_radius;
-        let c = circle(self.rail_radius, y);
+        let c = self.rail.drop(y);
         let removed = match &self.shape {
             FlatShape::Sampled { xi, removed } => sampled_removed(xi, removed, x - s),
             FlatShape::Surface(g) => g.eval(x - s, y),
@@ -539,45 +556,6 @@ impl WheelFlat {
     pub fn gap_at(&self, s: f64, x: f64, y: f64) -> f64 {
         let sec = self.section(y);
         (self.raw_gap(&sec, s, x, y) - self.irregularity(s)).max(0.0)
-    }
-
-    /// `w` with every edge beyond the contact plane's limit (`|v| <= R / 4`, the smaller radius)
-    /// pulled in to 95 % of it (room for the widening that matches a cached element aspect
-    /// ratio); a window inside the limit is returned unchanged.
-    pub(crate) fn clamp_window(&self, w: Window) -> Window {
-        let lim = 0.25 * self.wheel_radius.min(self.rail_radius);
-        let pull = |v: f64| {
-            if v.abs() > lim {
-                (0.95 * lim).copysign(v)
-            } else {
-                v
-            }
-        };
-        Window {
-            x_min: pull(w.x_min),
-            x_max: pull(w.x_max),
-            y_min: pull(w.y_min),
-            y_max: pull(w.y_max),
-        }
-    }
-
-    fn check_window(&self, w: &Window) -> Result<()> {
-        let lim = 0.25 * self.wheel_radius.min(self.rail_radius);
-        for (name, v) in [
-            ("window x_min", w.x_min),
-            ("window x_max", w.x_max),
-            ("window y_min", w.y_min),
-            ("window y_max", w.y_max),
-        ] {
-            if !(v.is_finite() && v.abs() <= lim) {
-                return Err(Error::invalid(
-                    name,
-                    v,
-                    format!("a finite offset with |value| <= {lim} m"),
-                ));
-            }
-        }
-        Ok(())
     }
 
     /// Writes the gap of flat position `s` on `pca` into `out` (length `nx * ny`, `k = i * ny +
@@ -650,13 +628,13 @@ impl WheelFlat {
     }
 
     fn window_of(&self, s: f64, approach: f64, from_first_contact: bool) -> Result<Window> {
-        let (iv, y_max) = self.sublevel(s, approach, true, from_first_contact)?;
+        let (iv, y_min, y_max) = self.sublevel(s, approach, true, from_first_contact)?;
         let x_min = iv.iter().map(|v| v.0).fold(f64::INFINITY, f64::min);
         let x_max = iv.iter().map(|v| v.1).fold(f64::NEG_INFINITY, f64::max);
         Ok(Window {
             x_min,
             x_max,
-            y_min: -y_max,
+            y_min,
             y_max,
         })
     }
@@ -697,6 +675,9 @@ impl WheelFlat {
         if !s.is_finite() {
             return Err(Error::invalid("s", s, "a finite flat position"));
         }
+        if !self.rail.is_crown() {
+            return self.sublevel_range_profiles(r, approach);
+        }
         let rw = self.wheel_radius;
         // Delta >= 0 and c_Rr >= 0: h < approach needs c_R(x) < approach + r and
         // c_Rr(y) < approach + r.
@@ -709,7 +690,7 @@ impl WheelFlat {
                 "an approach small against the radii (the contact must stay small)",
             ));
         }
-        Ok((circle_inverse(rw, t), circle_inverse(self.rail_radius, t)))
+        Ok((super::shape::circle_inverse(rw, t), self.rail.extent(t)))
     }
 
     /// The lowest gap over y at each x (up to `|y| <= yl`): the centre section's, or (when it
@@ -719,10 +700,13 @@ impl WheelFlat {
             if self.centre_governs {
                 self.raw_gap(&self.centre, s, x, 0.0) - r
             } else if let FlatShape::Surface(g) = &self.shape {
-                g.lowest_raw_gap(self.wheel_radius, self.rail_radius, s, x, yl) - r
+                g.lowest_raw_gap(self.wheel_radius, &self.rail, s, x, yl) - r
             } else {
                 let mut m = f64::INFINITY;
                 let w = self.lateral_half_width().min(yl);
+                if !self.rail.is_crown() {
+                    return self.lowest_gap_profiles(s, r, x, w);
+                }
                 for k in 0..=32 {
                     let y = w * k as f64 / 32.0;
                     m = m.min(self.raw_gap(&self.section(y), s, x, y) - r);
@@ -738,7 +722,7 @@ impl WheelFlat {
         approach: f64,
         with_y: bool,
         from_first_contact: bool,
-    ) -> Result<(Vec<(f64, f64)>, f64)> {
+    ) -> Result<Sublevel> {
         if !s.is_finite() {
             return Err(Error::invalid("s", s, "a finite flat position"));
         }
@@ -751,21 +735,24 @@ impl WheelFlat {
         let gx = self.lowest_gap(s, r, yl);
         let hint = from_first_contact.then_some(x0);
         let iv = sublevel_intervals(&gx, -xl, xl, approach, SUBLEVEL_SAMPLES, hint);
-        let y_max = if !with_y {
-            0.0
-        } else if let FlatShape::Surface(g) = &self.shape {
-            g.lateral_extent(self.wheel_radius, self.rail_radius, s, (r, y0), approach)
+        if !with_y {
+            return Ok((iv, 0.0, 0.0));
+        }
+        if !self.rail.is_crown() {
+            let (y_min, y_max) = self.lateral_sublevel_profiles(s, (r, y0), approach, yl)?;
+            return Ok((iv, y_min, y_max));
+        }
+        let y_max = if let FlatShape::Surface(g) = &self.shape {
+            g.lateral_extent(self.wheel_radius, &self.rail, s, (r, y0), approach)
                 .min(yl)
         } else {
-            let gy = |y: f64| -> f64 {
-                self.section_irregularity(s, y).0 + circle(self.rail_radius, y) - r
-            };
+            let gy = |y: f64| -> f64 { self.section_irregularity(s, y).0 + self.rail.drop(y) - r };
             // The lowest gap of a section rises with |y| for the shapes of this module.
             sublevel_intervals(&gy, 0.0, yl, approach, 16, None)
                 .last()
                 .map_or(yl, |v| v.1)
         };
-        Ok((iv, y_max))
+        Ok((iv, -y_max, y_max))
     }
 }
 

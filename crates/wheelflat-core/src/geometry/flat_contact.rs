@@ -379,7 +379,7 @@ impl FlatContactSolver {
                 let hz = hertz(
                     force,
                     0.5 / flat.wheel_radius(),
-                    0.5 / flat.rail_radius(),
+                    0.5 / flat.rail_term().lateral_radius(),
                     opts.e_star,
                 )?;
                 flat.contact_window(s, hz.approach)?

@@ -5,6 +5,7 @@
 //!   the crowned rail;
 //! - [`surface`]: a sampled wheel surface (removal on an arc by lateral grid, bicubic), the
 //!   input a measured wheel gives;
+//! - [`lateral`]: the rail's term of the gap, the crowned rail head or real profiles' lateral gap;
 //! - [`flat`]: a flat on a wheel on a rail: the irregularity function `r(s)` of Tunna's improved
 //!   model, the 3-D undeformed gap `h(x, y)` at flat position `s` (min h = 0), and the window of the
 //!   contact plane that a potential contact area must cover;
@@ -18,6 +19,7 @@
 
 pub mod flat;
 pub mod flat_contact;
+pub mod lateral;
 pub mod shape;
 pub mod surface;
 
@@ -25,6 +27,7 @@ pub use flat::{FlatGap, LateralLaw, Pca, WheelFlat, Window};
 pub use flat_contact::{
     contact_table, contact_table_cancellable, FlatContact, FlatContactOptions, FlatContactSolver,
 };
+pub use lateral::{LateralGap, RailTerm};
 pub use shape::{
     circle, default_rounded_length, fresh_depth, fresh_length, FlatShape, MAX_DEPTH_FRACTION,
 };

@@ -21,6 +21,7 @@
 //! its samples), and the round wheel beside the grid.
 
 use super::flat::search::{bisect_edge, golden};
+use super::lateral::RailTerm;
 use super::shape::{circle, circle_inverse};
 use crate::error::{check_finite_slice, Error, Result};
 
@@ -263,6 +264,15 @@ impl SurfaceGrid {
         })
     }
 
+    /// The surface with the rail's term `rail` (real profiles' lateral gap instead of the crown):
+    /// a new identity, so memoised minima of the crowned one are not reused.
+    pub fn with_rail(&self, rail: &RailTerm) -> SurfaceGrid {
+        let mut g = self.clone();
+        g.id = NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        g.crown = self.eta.iter().map(|&y| rail.drop(y)).collect();
+        g
+    }
+
     /// Arc coordinates of the samples (m).
     pub fn xi(&self) -> &[f64] {
         &self.xi
@@ -383,13 +393,13 @@ impl SurfaceGrid {
 
     /// The lowest raw gap `c_R(x) + D(x - s, y) + c_Rr(y)` over `|y| <= yl` at `x`: over the
     /// lateral grid lines (on each the natural spline of its samples) and the round wheel beside
-    /// the grid's lateral support (wheel radius `r`, rail head radius `rr`).
-    pub(crate) fn lowest_raw_gap(&self, r: f64, rr: f64, s: f64, x: f64, yl: f64) -> f64 {
+    /// the grid's lateral support (wheel radius `r`, rail's term `rail`).
+    pub(crate) fn lowest_raw_gap(&self, r: f64, rail: &RailTerm, s: f64, x: f64, yl: f64) -> f64 {
         let (_, _, ea, eb) = self.support;
         let mut m = if ea >= 0.0 || eb <= 0.0 {
             0.0
         } else {
-            circle(rr, ea.abs().min(eb))
+            rail.lowest_outside(ea, eb)
         };
         let u = x - s;
         let n = self.xi.len();
@@ -440,7 +450,7 @@ impl SurfaceGrid {
     /// The lowest raw gap along x at lateral `y`, over the xi grid lines (on each the natural
     /// spline of its samples across the tread) and the round wheel beside the support along x;
     /// `beside` is that round wheel's lowest `c_R`.
-    fn lowest_across(&self, r: f64, rr: f64, s: f64, y: f64, beside: f64) -> f64 {
+    fn lowest_across(&self, r: f64, rail: &RailTerm, s: f64, y: f64, beside: f64) -> f64 {
         let m = self.eta.len();
         let mut low = beside;
         if y >= self.eta[0] && y <= self.eta[m - 1] {
@@ -456,7 +466,7 @@ impl SurfaceGrid {
         } else {
             low = 0.0;
         }
-        low + circle(rr, y)
+        low + rail.drop(y)
     }
 
     /// The largest `|y|` of the set `{h < approach}` at flat position `s` (`rs = r(s)`, first
@@ -467,19 +477,52 @@ impl SurfaceGrid {
     pub(crate) fn lateral_extent(
         &self,
         r: f64,
-        rr: f64,
+        rail: &RailTerm,
+        s: f64,
+        first: (f64, f64),
+        approach: f64,
+    ) -> f64 {
+        let ((round, _), upper, lower) = self.lateral_sides(r, rail, s, first, approach);
+        round.max(upper.abs()).max(lower.abs())
+    }
+
+    /// [`Self::lateral_extent`] side by side, for a rail term that is not symmetric: the
+    /// bounds `(y_min, y_max)` of the set.
+    pub(crate) fn lateral_bounds(
+        &self,
+        r: f64,
+        rail: &RailTerm,
+        s: f64,
+        first: (f64, f64),
+        approach: f64,
+    ) -> (f64, f64) {
+        let ((lo, hi), upper, lower) = self.lateral_sides(r, rail, s, first, approach);
+        (lower.min(upper).min(-lo), upper.max(lower).max(hi))
+    }
+
+    /// The pieces of the lateral extent: the round wheel's beside the support on each side
+    /// (`(below, above)` as distances, zero where it does not reach past the support), and the
+    /// upper and lower edges of the set on the grid.
+    fn lateral_sides(
+        &self,
+        r: f64,
+        rail: &RailTerm,
         s: f64,
         (rs, y0): (f64, f64),
         approach: f64,
-    ) -> f64 {
+    ) -> ((f64, f64), f64, f64) {
         let (xa, xb, ea, eb) = self.support;
         let t = approach + rs;
         let m = self.eta.len();
-        let mut y_max: f64 = 0.0;
-        let round = circle_inverse(rr, t.min(0.999 * rr));
-        if !(ea < 0.0 && eb > 0.0) || round > ea.abs().min(eb) {
-            y_max = round;
-        }
+        let round = match rail {
+            RailTerm::Crown(rr) => {
+                let e = circle_inverse(*rr, t.min(0.999 * rr));
+                (e, e)
+            }
+            RailTerm::Profiles(g) => g.extent_sides(t),
+        };
+        let beyond = !(ea < 0.0 && eb > 0.0) || round.0.max(round.1) > ea.abs().min(eb);
+        let round = if beyond { round } else { (0.0, 0.0) };
         let beside = if s + xa < 0.0 && s + xb > 0.0 {
             circle(r, s + xa).min(circle(r, s + xb))
         } else {
@@ -495,7 +538,7 @@ impl SurfaceGrid {
                 low + c < t
             }
         };
-        let g = |y: f64| self.lowest_across(r, rr, s, y, beside);
+        let g = |y: f64| self.lowest_across(r, rail, s, y, beside);
         let bisect = |inside: f64, outside: f64| bisect_edge(&g, t, inside, outside);
         let y0 = y0.clamp(self.eta[0], self.eta[m - 1]);
         let j_up = (0..m).rev().find(|&j| inside(j));
@@ -518,35 +561,36 @@ impl SurfaceGrid {
             Some(k) => bisect(from, self.eta[k]),
             None => self.eta[0],
         };
-        y_max.max(upper.abs()).max(lower.abs())
+        (round, upper, lower)
     }
 
     /// The irregularity `min over x, y of c_R(x) + D(x - s, y) + c_Rr(y)` and its `(x, y)`,
     /// wheel radius `r`, rail head radius `rr`.
-    pub(crate) fn surface_min(&self, r: f64, rr: f64, s: f64) -> (f64, f64, f64) {
-        let key = [s.to_bits(), r.to_bits(), rr.to_bits()];
+    pub(crate) fn surface_min(&self, r: f64, rail: &RailTerm, s: f64) -> (f64, f64, f64) {
+        let key = [s.to_bits(), r.to_bits(), rail.key()];
         if let Some((id, k, v)) = MEMO.get() {
             if id == self.id && k == key {
                 return v;
             }
         }
-        let v = self.surface_min_uncached(r, rr, s);
+        let v = self.surface_min_uncached(r, rail, s);
         MEMO.set(Some((self.id, key, v)));
         v
     }
 
-    fn surface_min_uncached(&self, r: f64, rr: f64, s: f64) -> (f64, f64, f64) {
+    fn surface_min_uncached(&self, r: f64, rail: &RailTerm, s: f64) -> (f64, f64, f64) {
         let (xa, xb, ea, eb) = self.support;
         if !(ea < 0.0 && eb > 0.0 && s + xa < 0.0 && s + xb > 0.0) {
             return (0.0, 0.0, 0.0);
         }
         // Just outside the support: the nearest edge to the origin in x or in y.
         let mut best = (f64::INFINITY, 0.0, 0.0);
+        let (below, above) = (rail.lowest_below(ea), rail.lowest_above(eb));
         for (v, x, y) in [
             (circle(r, s + xa), s + xa, 0.0),
             (circle(r, s + xb), s + xb, 0.0),
-            (circle(rr, ea), 0.0, ea),
-            (circle(rr, eb), 0.0, eb),
+            (below.0, 0.0, below.1),
+            (above.0, 0.0, above.1),
         ] {
             if v < best.0 {
                 best = (v, x, y);
@@ -554,7 +598,7 @@ impl SurfaceGrid {
         }
         // The nodes that can beat it: c_R(x) and c_Rr(y) each below min(best, largest removal).
         let bound = best.0.min(self.max);
-        let (rx, ry) = (circle_inverse(r, bound), circle_inverse(rr, bound));
+        let (rx, ry) = (circle_inverse(r, bound), rail.extent(bound));
         let m = self.eta.len();
         let i0 = self.xi.partition_point(|&u| u + s < -rx);
         let i1 = self.xi.partition_point(|&u| u + s <= rx);
@@ -564,7 +608,7 @@ impl SurfaceGrid {
             return best;
         }
         let (nw, nh) = (i1 - i0, j1 - j0);
-        let cy: Vec<f64> = self.eta[j0..j1].iter().map(|&y| circle(rr, y)).collect();
+        let cy: Vec<f64> = self.eta[j0..j1].iter().map(|&y| rail.drop(y)).collect();
         let mut f = vec![0.0; nw * nh];
         for a in 0..nw {
             let i = i0 + a;
@@ -590,7 +634,7 @@ impl SurfaceGrid {
             }
         }
         minima.sort_by(|p, q| at(p.0, p.1).total_cmp(&at(q.0, q.1)));
-        let full = |x: f64, y: f64| circle(r, x) + self.eval(x - s, y) + circle(rr, y);
+        let full = |x: f64, y: f64| circle(r, x) + self.eval(x - s, y) + rail.drop(y);
         for &(a, b) in minima.iter().take(REFINED_MINIMA) {
             let (i, j) = (i0 + a, j0 + b);
             let (mut x, mut y) = (self.xi[i] + s, self.eta[j]);
@@ -619,153 +663,4 @@ impl SurfaceGrid {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn grid(n: usize, lo: f64, hi: f64) -> Vec<f64> {
-        (0..n)
-            .map(|k| lo + (hi - lo) * k as f64 / (n - 1) as f64)
-            .collect()
-    }
-
-    fn surface_of(f: impl Fn(f64, f64) -> f64, xi: &[f64], eta: &[f64]) -> SurfaceGrid {
-        let v: Vec<f64> = xi
-            .iter()
-            .flat_map(|&x| eta.iter().map(move |&y| (x, y)))
-            .map(|(x, y)| f(x, y))
-            .collect();
-        SurfaceGrid::new(xi, eta, &v, 0.5, 0.3).expect("valid surface")
-    }
-
-    #[test]
-    fn passes_through_samples_and_reproduces_bilinear() {
-        let xi = [-0.02, -0.011, -0.004, 0.0, 0.007, 0.02];
-        let eta = [-0.01, -0.002, 0.003, 0.01];
-        let f = |x: f64, y: f64| 2e-4 + 2e-3 * x + 1e-3 * y + 0.5 * x * y;
-        let s = surface_of(f, &xi, &eta);
-        for &x in &xi {
-            for &y in &eta {
-                assert!((s.eval(x, y) - f(x, y)).abs() < 1e-17);
-            }
-        }
-        // A natural spline reproduces lines, so the patches reproduce a bilinear function.
-        for k in 0..50 {
-            let x = -0.02 + 0.04 * k as f64 / 49.0;
-            let y = -0.01 + 0.02 * ((k * 7) % 50) as f64 / 49.0;
-            assert!((s.eval(x, y) - f(x, y)).abs() < 1e-15, "{x} {y}");
-        }
-        assert_eq!(s.eval(0.021, 0.0), 0.0);
-        assert_eq!(s.eval(0.0, -0.0101), 0.0);
-    }
-
-    #[test]
-    fn is_c1_across_cell_edges() {
-        let xi = grid(9, -0.02, 0.02);
-        let eta = grid(7, -0.012, 0.012);
-        let f = |x: f64, y: f64| 1e-3 * (1.0 + (150.0 * x).cos()) * (1.0 - (y / 0.013).powi(2));
-        let s = surface_of(f, &xi, &eta);
-        let e = 1e-9;
-        // Slopes from the left and the right of an interior node line agree (C1) while the
-        // second derivative may jump: the one-sided differences sit 3e apart, so they may differ
-        // by 3e |D''| (< 1.4e-7 here); a kink of the patches would show at the 1e-3 level.
-        for &x in &xi[1..8] {
-            for y in [-0.007, 0.0013, 0.0049] {
-                let left = (s.eval(x - e, y) - s.eval(x - 2.0 * e, y)) / e;
-                let right = (s.eval(x + 2.0 * e, y) - s.eval(x + e, y)) / e;
-                assert!((left - right).abs() < 1e-6 + 1e-5 * left.abs(), "{x} {y}");
-            }
-        }
-        for &y in &eta[1..6] {
-            for x in [-0.013, 0.0021] {
-                let lo = (s.eval(x, y - e) - s.eval(x, y - 2.0 * e)) / e;
-                let hi = (s.eval(x, y + 2.0 * e) - s.eval(x, y + e)) / e;
-                assert!((lo - hi).abs() < 1e-6 + 1e-5 * lo.abs(), "{x} {y}");
-            }
-        }
-    }
-
-    #[test]
-    fn converges_at_fourth_order_inside() {
-        // Interior error of a natural-spline interpolant falls as h^4 away from the ends.
-        let f = |x: f64, y: f64| 1e-3 * (80.0 * x).sin().powi(2) * (60.0 * y).cos().powi(2);
-        let err = |n: usize| {
-            let s = surface_of(f, &grid(n, -0.04, 0.04), &grid(n, -0.04, 0.04));
-            let mut e: f64 = 0.0;
-            for a in 0..40 {
-                for b in 0..40 {
-                    let (x, y) = (
-                        -0.01 + 0.02 * a as f64 / 39.0,
-                        -0.01 + 0.02 * b as f64 / 39.0,
-                    );
-                    e = e.max((s.eval(x, y) - f(x, y)).abs());
-                }
-            }
-            e
-        };
-        let (e1, e2) = (err(41), err(81));
-        let order = (e1 / e2).log2();
-        assert!(order > 3.5, "order {order}: {e1:e} -> {e2:e}");
-    }
-
-    #[test]
-    fn minimum_of_a_bowl() {
-        // A paraboloid pit D = d - x^2/(2a) - y^2/(2b) (cut at zero) on the round wheel and
-        // crowned rail: c_R + c_Rr + D is flat-bottomed where the curvatures cancel; with a > R
-        // the sum curves up along x, so the minimum at s = 0 is at x = 0, y = 0 with value d.
-        let (d, a, b) = (4e-4, 2.0, 1.5);
-        let xi = grid(161, -0.04, 0.04);
-        let eta = grid(61, -0.03, 0.03);
-        let pit = |x: f64, y: f64| (d - x * x / (2.0 * a) - y * y / (2.0 * b)).max(0.0);
-        let s = surface_of(pit, &xi, &eta);
-        let (v, x, y) = s.surface_min(0.5, 0.3, 0.0);
-        assert!((v - d).abs() < 1e-7, "{v}");
-        assert!(x.abs() < 1e-3 && y.abs() < 1e-3, "{x} {y}");
-        // Far away the wheel is round: no drop.
-        assert_eq!(s.surface_min(0.5, 0.3, 0.2), (0.0, 0.0, 0.0));
-    }
-
-    #[test]
-    fn mirror_symmetric_data_gives_a_bitwise_symmetric_surface() {
-        let xi = grid(31, -0.03, 0.03);
-        let half: Vec<f64> = (0..=10).map(|k| 0.0017 * k as f64).collect();
-        let eta: Vec<f64> = half
-            .iter()
-            .rev()
-            .map(|v| -v)
-            .chain(half[1..].iter().cloned())
-            .collect();
-        let f = |x: f64, y: f64| 1e-4 * (1.0 + (100.0 * x).cos()) * (1.0 + (90.0 * y).cos());
-        let s = surface_of(f, &xi, &eta);
-        assert!(s.is_mirror_symmetric());
-        for k in 0..200 {
-            let (x, y) = (
-                -0.03 + 0.0003 * k as f64,
-                0.017 * ((k * 37) % 200) as f64 / 200.0,
-            );
-            assert_eq!(s.eval(x, y).to_bits(), s.eval(x, -y).to_bits());
-        }
-        // An asymmetric one is not folded.
-        let g = |x: f64, y: f64| f(x, y) * (1.0 + 10.0 * y);
-        assert!(!surface_of(g, &xi, &eta).is_mirror_symmetric());
-    }
-
-    #[test]
-    fn refuses_bad_input() {
-        let xi = [0.0, 0.01];
-        let eta = [0.0, 0.01];
-        let msg = |r: Result<SurfaceGrid>| r.unwrap_err().to_string();
-        assert!(msg(SurfaceGrid::new(&xi, &eta, &[0.0; 3], 0.5, 0.3)).contains("2 x 2"));
-        assert!(msg(SurfaceGrid::new(&xi, &eta, &[0.0; 4], 0.5, 0.3)).contains("somewhere"));
-        assert!(msg(SurfaceGrid::new(
-            &xi,
-            &eta,
-            &[0.0, -1e-6, 0.0, 1e-6],
-            0.5,
-            0.3
-        ))
-        .contains("removal[0, 1]"));
-        assert!(msg(SurfaceGrid::new(&[0.01, 0.0], &eta, &[1e-6; 4], 0.5, 0.3)).contains("xi[1]"));
-        assert!(msg(SurfaceGrid::new(&xi, &[0.0, 0.2], &[1e-6; 4], 0.5, 0.3)).contains("eta[1]"));
-        assert!(msg(SurfaceGrid::new(&xi, &eta, &[f64::NAN; 4], 0.5, 0.3)).contains("removal"));
-    }
-}
+mod tests;

@@ -44,7 +44,7 @@
 use super::contact::{hertz_constant, ContactLaw, Hertz};
 use crate::contact::Load;
 use crate::error::{check_non_negative, Error, Result};
-use crate::geometry::{FlatContactOptions, FlatContactSolver, Pca, WheelFlat};
+use crate::geometry::{FlatContact, FlatContactOptions, FlatContactSolver, Pca, WheelFlat};
 use std::sync::{Arc, Mutex};
 
 /// Relative margin of the in-loop PCA around the contact ([`FlatContactOptions::margin`] of the
@@ -222,12 +222,106 @@ impl State {
     }
 }
 
+/// Forces (N) of the round wheel's law on real profiles: geometrically spaced from the first to
+/// the last, this many.
+const ROUND_WHEEL_FORCES: (f64, f64, usize) = (100.0, 2e6, 29);
+
+/// The round wheel's law away from the flat on real profiles: Kalker's contact of the round
+/// wheel (real profiles are not Hertzian: on S1002 / 60E1 at 1:40, `F = K delta^1.5` through
+/// the 100 kN solution is 1.4 % off at 50 kN and 4.3 % at 200 kN) at
+/// [`ROUND_WHEEL_FORCES`], `ln delta` linear in `ln F` between them (a local power law), the
+/// end segments' power laws beyond. The force is then continuous where the flat's zone begins,
+/// to the solver's tolerance.
+#[derive(Clone, Debug)]
+struct RoundWheelLaw {
+    ln_f: Vec<f64>,
+    ln_d: Vec<f64>,
+}
+
+impl RoundWheelLaw {
+    fn new(flat: &WheelFlat, opts: &FlatContactOptions, away: f64) -> Result<Self> {
+        let (lo, hi, n) = ROUND_WHEEL_FORCES;
+        let mut solver = FlatContactSolver::new(*opts)?;
+        let mut history: Vec<FlatContact> = Vec::with_capacity(n);
+        let (mut ln_f, mut ln_d) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for k in 0..n {
+            let f = lo * (hi / lo).powf(k as f64 / (n - 1) as f64);
+            let from = history.len().saturating_sub(2);
+            let c = solver.solve_with_history(flat, away, f, &history[from..])?;
+            let d = c.approach.ln();
+            if ln_d.last().is_some_and(|&prev| d <= prev) || !d.is_finite() {
+                return Err(Error::NotConverged {
+                    solver: "the round wheel's law on the profiles (approach not increasing \
+                             with the force)"
+                        .into(),
+                    iterations: k,
+                    residual: c.approach,
+                    tol: opts.solve.tol,
+                });
+            }
+            ln_f.push(f.ln());
+            ln_d.push(d);
+            history.push(c);
+        }
+        Ok(RoundWheelLaw { ln_f, ln_d })
+    }
+
+    fn force(&self, delta: f64) -> f64 {
+        if delta > 0.0 {
+            log_linear(&self.ln_d, &self.ln_f, delta.ln()).exp()
+        } else {
+            0.0
+        }
+    }
+
+    fn approach(&self, f: f64) -> f64 {
+        if f > 0.0 {
+            log_linear(&self.ln_f, &self.ln_d, f.ln()).exp()
+        } else {
+            0.0
+        }
+    }
+}
+
+/// `y(x)` linear between the samples of increasing `xs`, the end segments extended.
+fn log_linear(xs: &[f64], ys: &[f64], x: f64) -> f64 {
+    let n = xs.len();
+    let i = xs.partition_point(|&v| v <= x).clamp(1, n - 1) - 1;
+    let w = (x - xs[i]) / (xs[i + 1] - xs[i]);
+    ys[i] + w * (ys[i + 1] - ys[i])
+}
+
+/// The law away from the flat.
+#[derive(Clone, Debug)]
+enum FarField {
+    /// Hertz's law of the wheel and rail radii (the crowned rail).
+    Hertz(Hertz),
+    /// The round wheel on real profiles.
+    Round(RoundWheelLaw),
+}
+
+impl FarField {
+    fn force(&self, delta: f64, s: f64) -> f64 {
+        match self {
+            FarField::Hertz(h) => h.force(delta, s),
+            FarField::Round(r) => r.force(delta),
+        }
+    }
+
+    fn approach(&self, f: f64, s: f64) -> f64 {
+        match self {
+            FarField::Hertz(h) => h.approach(f, s),
+            FarField::Round(r) => r.approach(f),
+        }
+    }
+}
+
 /// The in-loop Kalker contact of one run (its solver state is per run: do not share it between
 /// concurrent runs).
 pub struct KalkerContact {
     flat: WheelFlat,
     opts: FlatContactOptions,
-    hertz: Hertz,
+    far: FarField,
     near: f64,
     /// The zone margin given to [`KalkerContact::new`].
     zone_margin: f64,
@@ -238,12 +332,19 @@ impl KalkerContact {
     /// `margin` (m) widens the Kalker zone beyond the flat's half length.
     pub fn new(flat: WheelFlat, opts: FlatContactOptions, margin: f64) -> Result<Self> {
         check_non_negative("kalker_margin", margin)?;
-        let k_h = hertz_constant(flat.wheel_radius(), flat.rail_radius(), opts.e_star)?;
         let near = 0.5 * flat.length() + margin;
+        let far = if flat.rail_term().is_crown() {
+            let k_h = hertz_constant(flat.wheel_radius(), flat.rail_radius(), opts.e_star)?;
+            FarField::Hertz(Hertz::new(k_h)?)
+        } else {
+            // Where the flat is well away from the contact point.
+            let away = near + flat.length() + 0.05;
+            FarField::Round(RoundWheelLaw::new(&flat, &opts, away)?)
+        };
         Ok(KalkerContact {
             flat,
             opts,
-            hertz: Hertz::new(k_h)?,
+            far,
             near,
             zone_margin: margin,
             state: Mutex::new(State {
@@ -276,7 +377,7 @@ impl ContactLaw for KalkerContact {
             return 0.0;
         }
         if s.is_nan() || s.abs() > self.near {
-            return self.hertz.force(delta, s);
+            return self.far.force(delta, s);
         }
         let Ok(mut st) = self.state.lock() else {
             return f64::NAN;
@@ -295,7 +396,7 @@ impl ContactLaw for KalkerContact {
     }
 
     fn approach(&self, f: f64, s: f64) -> f64 {
-        self.hertz.approach(f, s)
+        self.far.approach(f, s)
     }
 
     fn accuracy(&self, s: f64) -> f64 {
@@ -456,5 +557,54 @@ mod tests {
         assert!(lift.failure().is_none(), "{:?}", lift.failure());
         // Far from the flat the law leaves the series split to the caller (closed-form Hertz).
         assert!(law().series_force(60e-6, 0.5, g).is_none());
+    }
+
+    /// On real profiles the law away from the flat is Kalker's round wheel: the force is
+    /// continuous where the flat's zone begins (there the flat is the margin away from the
+    /// contact, so the in-zone solve is the round wheel's too), at every force, although the
+    /// profiles are far from Hertzian.
+    #[test]
+    fn round_wheel_law_on_profiles_is_continuous_at_the_zone() {
+        use crate::geometry::LateralGap;
+        // An asymmetric, non-quadratic lateral gap: y^2 / (2 R) on one side, a quartic added on
+        // the other.
+        let (y0, step, n) = (-0.02, 5e-5, 1001);
+        let g: Vec<f64> = (0..n)
+            .map(|k| {
+                let y: f64 = y0 + k as f64 * step;
+                y * y / 0.3 + if y > 0.0 { 3e5 * y.powi(4) } else { 0.0 }
+            })
+            .collect();
+        let gap = LateralGap::new(y0, step, &g, 0.15).expect("gap");
+        let flat = WheelFlat::new(
+            FlatShape::fresh_from_length(0.05, 0.5).expect("shape"),
+            0.5,
+            0.3,
+            false,
+        )
+        .and_then(|f| f.on_profiles(gap))
+        .expect("flat");
+        let opts = FlatContactOptions {
+            nx: 24,
+            ny: 24,
+            ..FlatContactOptions::default()
+        };
+        let law = KalkerContact::new(flat, opts, 0.01).expect("law");
+        let edge = law.near;
+        let mut exponents = vec![];
+        for d in [20e-6, 60e-6, 120e-6] {
+            let (inside, outside) = (law.force(d, edge - 1e-9), law.force(d, edge + 1e-9));
+            assert!(
+                (inside / outside - 1.0).abs() < 2e-3,
+                "{d}: {inside} {outside}"
+            );
+            let back = law.approach(outside, edge + 1e-9);
+            assert!((back / d - 1.0).abs() < 1e-12, "{d}: {back}");
+            exponents.push(outside);
+        }
+        // Not Hertz's 1.5 between 20 and 120 um: the law carries the profiles' own exponent.
+        let a = (exponents[2] / exponents[0]).ln() / 6.0f64.ln();
+        assert!((a - 1.5).abs() > 0.01, "{a}");
+        assert!(law.failure().is_none(), "{:?}", law.failure());
     }
 }

@@ -3,7 +3,7 @@
 
 use super::search::golden;
 use super::*;
-use crate::geometry::shape::{default_rounded_length, fresh_depth};
+use crate::geometry::shape::{circle_inverse, default_rounded_length, fresh_depth};
 
 const R: f64 = 0.5;
 const RR: f64 = 0.3;

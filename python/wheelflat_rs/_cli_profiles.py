@@ -1,0 +1,65 @@
+"""The command line's wheel and rail profiles (``--wheel-profile``, ``--rail-profile``,
+``--rail-inclination``): the flat on them, and the line that reports their contact point."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ._cli_units import CliError
+
+WHEELS = ("s1002", "cylinder", "cone")
+RAILS = ("60e1", "crowned")
+
+
+def _load(name: str, builtins: dict[str, Any], option: str) -> Any:
+    from . import profiles as P
+
+    if name in builtins:
+        return builtins[name]()
+    try:
+        return P.Profile.from_file(name)
+    except (OSError, ValueError) as e:
+        raise CliError(f"invalid {option}: {e}") from None
+
+
+def profile_pair(args, wheel_radius: float) -> Any:
+    """The profiles of the command line on a wheel of ``wheel_radius`` (m), or None."""
+    wheel, rail = getattr(args, "wheel_profile", None), getattr(args, "rail_profile", None)
+    if wheel is None and rail is None:
+        return None
+    if wheel is None or rail is None:
+        raise CliError("invalid --wheel-profile / --rail-profile: give both")
+    from . import profiles as P
+
+    w = _load(wheel, {"s1002": P.s1002, "cylinder": P.cylinder, "cone": P.cone}, "--wheel-profile")
+    r = _load(rail, {"60e1": P.rail_60e1, "crowned": P.crowned_rail}, "--rail-profile")
+    incl = getattr(args, "rail_inclination", "1:40")
+    try:
+        return P.ProfilePair(
+            w, r, inclination=None if incl == "none" else incl, wheel_radius=wheel_radius
+        )
+    except ValueError as e:
+        raise CliError(f"invalid profiles: {e}") from None
+
+
+def on_profiles(args, flat: Any) -> tuple[Any, Any]:
+    """``(flat on the command line's profiles, their pair)``, or ``(flat, None)`` without
+    profiles. Prints the contact point and its local geometry."""
+    pair = profile_pair(args, flat.wheel_radius)
+    if pair is None:
+        return flat, None
+    try:
+        on = pair.with_flat(flat)
+    except ValueError as e:
+        raise CliError(f"invalid profiles: {e}") from None
+    rep = pair.report()
+    try:
+        k = f"{pair.k_hertz():.4g} N/m^1.5"
+    except ValueError:
+        k = "none (a conformal contact point)"
+    print(
+        f"profiles {pair.wheel.name} on {pair.rail.name}: contact at y = "
+        f"{rep['contact_y'] * 1e3:.2f} mm, rolling radius {rep['rolling_radius'] * 1e3:.1f} mm,"
+        f" R_x {rep['R_x'] * 1e3:.1f} mm, R_y {rep['R_y'] * 1e3:.1f} mm, K_H {k}"
+    )
+    return on, pair
