@@ -228,6 +228,71 @@ def batch(count: int, n: int, tol: float, reps: int) -> None:
     assert len(sols) == count
 
 
+def measured_gap(nx: int = 250, ny: int = 60, dx: float = 2e-4, dy: float = 2e-4):
+    """A measured wheel's gap on a fine grid: the round wheel (R_x 0.5 m) on a rail of R_y 0.3 m,
+    a worn dip 20 um deep and 12 mm long and 2 um of waviness (3 mm wavelength), 0.2 mm elements
+    over 50 x 12 mm."""
+    x = (np.arange(nx) - (nx - 1) / 2) * dx
+    y = (np.arange(ny) - (ny - 1) / 2) * dy
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    h = X**2 / (2 * 0.5) + Y**2 / (2 * 0.3)
+    h -= 20e-6 * np.exp(-((X / 6e-3) ** 2)) * np.exp(-((Y / 8e-3) ** 2))
+    h += 2e-6 * np.sin(2 * np.pi * X / 3e-3) * np.cos(2 * np.pi * Y / 5e-3)
+    return h - h.min(), dx, dy
+
+
+def surface(tol: float, reps: int, peers: bool) -> None:
+    """The fine-grid case of a measured surface against tamaas at the same tolerance, in
+    interleaved rounds (one solve of each per round: the machine's drift hits both), with the
+    median of the per-round ratios. Single-threaded: run the script with RAYON_NUM_THREADS=1
+    OMP_NUM_THREADS=1."""
+    gap, dx, dy = measured_gap()
+    nx, ny = gap.shape
+    threads = os.environ.get("RAYON_NUM_THREADS", str(os.cpu_count()))
+    print(
+        f"\n== a measured surface, {nx}x{ny} elements of 0.2 mm, 100 kN (tol {tol:g}, "
+        f"{threads} threads, {reps} interleaved rounds)"
+    )
+
+    def ours():
+        return wf.solve_normal_contact(gap, dx, dy, force=FORCE, tol=tol)
+
+    s = ours()
+    run = None
+    if peers:
+        try:
+            run = tamaas_solver(gap, dx, dy, FORCE, tol)
+            p, _ = run()
+        except Exception as exc:  # a peer that cannot run here is reported, not fatal
+            print(f"  tamaas unavailable: {type(exc).__name__}: {exc}")
+            run = None
+    t_ours, t_peer = [], []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        ours()
+        t_ours.append(time.perf_counter() - t0)
+        if run is not None:
+            t0 = time.perf_counter()
+            run()
+            t_peer.append(time.perf_counter() - t0)
+    med = statistics.median(t_ours)
+    print(f"  wheelflat_rs ({s.method}, {s.iterations} it)   median {med * 1e3:8.3f} ms")
+    if run is None:
+        return
+    kh = love_kernel(nx, ny, dx, dy, E_STAR)
+    d = approach_of(p, gap, kh)
+    ratios = [b / a for a, b in zip(t_ours, t_peer, strict=True)]
+    print(
+        f"  tamaas PKR dcfft               median {statistics.median(t_peer) * 1e3:8.3f} ms   "
+        f"approach {d / s.approach - 1:+.1e}, peak pressure {p.max() / s.pressure.max() - 1:+.1e}"
+        " relative to wheelflat_rs"
+    )
+    print(
+        f"  tamaas / wheelflat_rs: median of rounds {statistics.median(ratios):.2f}x "
+        f"(range {min(ratios):.2f}-{max(ratios):.2f})"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tol", type=float, default=1e-8)
@@ -237,6 +302,7 @@ def main() -> None:
     q = args.quick
     single(64, args.tol, reps=20 if q else 100, peer_reps=3 if q else 7, peers=not args.no_peers)
     single(256, args.tol, reps=3 if q else 9, peer_reps=1 if q else 3, peers=not args.no_peers)
+    surface(args.tol, reps=3 if q else 9, peers=not args.no_peers)
     batch(2000, 50, args.tol, reps=1 if q else 5)
 
 

@@ -12,7 +12,8 @@
 //! Deflection is positive into the body (it closes the gap). The coefficient `A_JI` (deflection at
 //! the centre of element J per unit pressure on element I) depends only on `|i_J - i_I|` and
 //! `|j_J - j_I|`, so `A p` is a 2-D linear convolution with an even kernel. [`Kernel`] evaluates it
-//! with zero-padded real FFTs of size `2nx x 2ny` (no periodic wrap-around). Because the kernel is
+//! with zero-padded real FFTs of a period of at least `2nx x 2ny` (no periodic wrap-around; the
+//! next power of two when that is at most 7 % more, see [`fast_period`]). Because the kernel is
 //! even in both directions, its circulant embedding has a real spectrum, so one real multiply per
 //! frequency suffices.
 
@@ -67,6 +68,21 @@ struct Circulant {
 /// unpadded preconditioner keeps its column transforms (length `nx` only: there the direct
 /// product was slower, 3.6 -> 4.0 us).
 const DIRECT_X_MAX_ROWS: usize = 32;
+
+/// The period of a transform of at least `m` values: the next power of two when it is at most
+/// [`POW2_SLACK`] larger (rustfft's power-of-two transforms are the fastest: 512 values take
+/// 1.41 us against 2.14 us for 500 = 2^2 5^3, 128 take 0.19 against 0.26 us for 120), else `m`.
+fn fast_period(m: usize) -> usize {
+    let p = m.next_power_of_two();
+    if (p as f64) <= POW2_SLACK * m as f64 {
+        p
+    } else {
+        m
+    }
+}
+
+/// Largest relative growth of a transform's period to reach a power of two.
+const POW2_SLACK: f64 = 1.07;
 
 /// Block size of the transpositions (complex values: two cache lines).
 const TILE: usize = 8;
@@ -536,11 +552,12 @@ impl pulp::WithSimd for DirectX<'_> {
 }
 
 /// The influence operator of one grid and modulus: coefficients, the zero-padded FFT convolution
-/// (`2nx x 2ny`, exact linear convolution) and a preconditioner. Immutable once built, so it is
+/// (a period of at least `2nx x 2ny`, exact linear convolution) and a preconditioner. Immutable once built, so it is
 /// shared between threads; the mutable buffers are in [`ConvScratch`].
 ///
 /// The preconditioner is the inverse of Strang's circulant approximation of the block-Toeplitz
-/// matrix (the kernel folded periodically onto `nx x ny`), an FFT-based approximate inverse of
+/// matrix (the kernel folded periodically onto `nx x ny`, or onto the power of two just above
+/// it, the field zero-padded), an FFT-based approximate inverse of
 /// the influence operator in the spirit of Vollebregt's BCCG (J. Comput. Phys. 257, 2014).
 pub(crate) struct Kernel {
     pub(crate) grid: Grid,
@@ -592,27 +609,30 @@ impl Kernel {
         check_positive("e_star", e_star)?;
         let (nx, ny) = (grid.nx, grid.ny);
         let coeff = finite_coefficients(&grid, e_star)?;
-        // Circulant embedding of the even kernel: offset i or i - 2n; the Nyquist row and column
-        // (offset n) never occur in the linear convolution: 0.
-        let fold_pad = |i: usize, n: usize| -> Option<usize> {
-            match i.cmp(&n) {
-                std::cmp::Ordering::Less => Some(i),
-                std::cmp::Ordering::Equal => None,
-                std::cmp::Ordering::Greater => Some(2 * n - i),
+        // Circulant embedding of the even kernel on a period m >= 2n: offset i or m - i; the
+        // offsets n to m - n never occur in the linear convolution: 0.
+        let fold_pad = |i: usize, n: usize, m: usize| -> Option<usize> {
+            if i < n {
+                Some(i)
+            } else if i > m - n {
+                Some(m - i)
+            } else {
+                None
             }
         };
-        let conv = Circulant::new(
-            (nx, ny, 2 * nx, 2 * ny),
-            |i, j| match (fold_pad(i, nx), fold_pad(j, ny)) {
-                (Some(a), Some(b)) => coeff[a * ny + b],
-                _ => 0.0,
-            },
-            false,
-        );
-        let fold_per = |i: usize, n: usize| i.min(n - i);
+        let (mx, my) = (fast_period(2 * nx), fast_period(2 * ny));
+        let padded_entry = |i: usize, j: usize| match (fold_pad(i, nx, mx), fold_pad(j, ny, my)) {
+            (Some(a), Some(b)) => coeff[a * ny + b],
+            _ => 0.0,
+        };
+        let conv = Circulant::new((nx, ny, mx, my), padded_entry, false);
+        // The preconditioner: the inverse of the periodic kernel on a period q >= n (the field
+        // zero-padded to it; any such q gives a symmetric positive definite preconditioner).
+        let (qx, qy) = (fast_period(nx), fast_period(ny));
+        let fold_per = |i: usize, q: usize| i.min(q - i);
         let precond = Circulant::new(
-            (nx, ny, nx, ny),
-            |i, j| coeff[fold_per(i, nx) * ny + fold_per(j, ny)],
+            (nx, ny, qx, qy),
+            |i, j| coeff[fold_per(i, qx) * ny + fold_per(j, qy)],
             true,
         );
         let mirror = conv.mirrored().zip(precond.mirrored());

@@ -36,11 +36,32 @@ fn fft_matches_dense() {
         .conv
         .direct_x
         .is_none());
-    for &(nx, ny) in &[(1, 1), (1, 5), (4, 1), (5, 7), (8, 6), (40, 3)] {
+    // 16 x 31 and 30 x 60 pad to powers of two (64 for 62, 64 and 128 for 60 and 120) past
+    // the 2n of the others, and their preconditioners to 32 and 64.
+    let padded = Kernel::new(Grid::new(30, 60, 1e-3, 0.7e-3).unwrap(), 1e11).unwrap();
+    assert_eq!((padded.conv.mx, padded.conv.my), (64, 128));
+    assert_eq!((padded.precond.mx, padded.precond.my), (32, 64));
+    // 40 x 30: the column transforms on a padded grid.
+    let cases = [
+        (1, 1),
+        (1, 5),
+        (4, 1),
+        (5, 7),
+        (8, 6),
+        (40, 3),
+        (16, 31),
+        (30, 60),
+        (70, 12),
+        (40, 30),
+    ];
+    for &(nx, ny) in &cases {
         let grid = Grid::new(nx, ny, 1e-3, 0.7e-3).unwrap();
         let a = influence_matrix(&grid, 1e11).unwrap();
-        for r in 0..grid.len() {
-            for q in 0..grid.len() {
+        // The entries against Love's closed form on the small grids (far from the element its
+        // four terms nearly cancel, and the two evaluations part by more than 1e-12).
+        let entries = if grid.len() <= 120 { grid.len() } else { 0 };
+        for r in 0..entries {
+            for q in 0..entries {
                 let (di, dj) = ((r / ny).abs_diff(q / ny), (r % ny).abs_diff(q % ny));
                 let direct =
                     love_coefficient(di as f64 * 1e-3, dj as f64 * 0.7e-3, 1e-3, 0.7e-3, 1e11);
@@ -78,12 +99,18 @@ fn fft_matches_dense() {
 
 #[test]
 fn threaded_transforms_match_serial_bits_and_direct_sums() {
-    let grid = Grid::new(100, 90, 1e-4, 1.3e-4).unwrap();
+    threaded_case(100, 90);
+    // Periods padded to powers of two (1024 x 128 for 500 x 60), threaded.
+    threaded_case(500, 60);
+}
+
+fn threaded_case(nx: usize, ny: usize) {
+    let grid = Grid::new(nx, ny, 1e-4, 1.3e-4).unwrap();
     let k = Kernel::new(grid, 1e11).unwrap();
     assert!(k.conv.parallel);
     let p: Vec<f64> = (0..grid.len())
         .map(|i| {
-            if (i / 90) % 7 == 3 {
+            if (i / ny) % 7 == 3 {
                 0.0
             } else {
                 ((i * 31) % 17) as f64
