@@ -14,6 +14,8 @@ import pickle
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from wheelflat_rs import geometry as G
 from wheelflat_rs import profiles as P
 from wheelflat_rs import tables as T
@@ -194,3 +196,40 @@ def test_the_command_line_takes_profiles_for_tables(tmp_path, capsys):
     assert main(one) == 2
     err = capsys.readouterr().err
     assert "give both" in err and "Traceback" not in err
+
+
+@given(
+    shift=st.floats(-0.004, 0.004),
+    inclination=st.sampled_from([None, "1:40", "1:20"]),
+    depth=st.floats(0.1e-3, 1.5e-3),
+    lateral=st.sampled_from([False, True, "ground"]),
+    kind=st.sampled_from(["fresh", "cosine"]),
+    s=st.floats(-0.04, 0.04),
+)
+def test_any_flat_on_s1002_60e1_has_a_gap_with_zero_minimum(
+    shift, inclination, depth, lateral, kind, s
+):
+    # Whatever the wheel's position and the flat: h >= 0, min h = 0 at the first contact point,
+    # 0 <= r(s) <= the flat's depth (the round wheel beside it), and an increasing approach with
+    # the force; an error, if any, is a ValueError naming the profiles' range.
+    pair = P.ProfilePair(P.s1002(), P.rail_60e1(), inclination, lateral_shift=shift, wheel_radius=R)
+    flat = (
+        G.FreshFlat(depth=depth, wheel_radius=R, lateral=lateral)
+        if kind == "fresh"
+        else G.CosineFlat(depth=depth, length=0.06, wheel_radius=R, lateral=lateral)
+    )
+    on = pair.with_flat(flat)
+    r, x0, y0 = on.first_contact(s)
+    assert 0.0 <= r <= flat.depth * (1 + 1e-12)
+    assert float(on.irregularity(s)) == r
+    window = (x0 - 0.004, x0 + 0.004, y0 - 0.004, y0 + 0.004)
+    h = on.gap(s, 33, 33, window=window)[0]
+    # the window's centre element sits on the first contact point: its gap is 0 up to round-off
+    assert h.min() >= 0.0 and h[16, 16] <= 1e-12
+    try:
+        a = T.flat_contact(on, s, 50e3, grid=(24, 24))
+        b = T.flat_contact(on, s, 150e3, grid=(24, 24))
+    except ValueError as e:
+        assert "profiles' range" in str(e)
+        return
+    assert 0.0 < a.approach < b.approach
