@@ -8,7 +8,11 @@ two surfaces sampled from it at 0.3 mm along the arc by 0.5 mm across the tread:
 - ``surface``: the grid and the samples are mirror images about the centre of the tread, so its
   contact problems are solved on half the grid, as the analytic flat's are;
 - ``asymmetric``: the same samples tilted by 0.1 % across the tread, so that they are not
-  mirror images (a measured wheel's case): every problem is solved on the whole grid.
+  mirror images (a measured wheel's case): every problem is solved on the whole grid;
+- ``whole grid``: the analytic flat itself on a cylinder and a 300 mm crowned rail given as
+  profiles (``ProfilePair.with_flat``): the same gap to 1e-11 m, but its windows are searched on
+  both sides of the contact point and are not mirror images to the bit, so every problem is
+  solved on the whole grid. Against it the asymmetric surface's ratio is the surface's own cost.
 
 The three tables run in interleaved rounds in one process; the script prints each one's median
 wall time and CPU time (the process's, both threads: steadier than the wall time when the machine
@@ -38,7 +42,15 @@ def cases():
     surface = wf.SampledSurface.from_flat(flat, xi, eta)
     tilt = 1.0 + 1e-3 * surface.eta / surface.eta.max()
     asymmetric = wf.SampledSurface(surface.xi, surface.eta, surface.removal * tilt[None, :])
-    return {"analytic": flat, "surface": surface, "asymmetric": asymmetric}
+    from wheelflat_rs import profiles as pr
+
+    pair = pr.ProfilePair(pr.cylinder(0.035), pr.crowned_rail(0.3), inclination=None)
+    return {
+        "analytic": flat,
+        "surface": surface,
+        "asymmetric": asymmetric,
+        "whole grid": pair.with_flat(flat),
+    }
 
 
 def main() -> None:

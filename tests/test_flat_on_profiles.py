@@ -20,7 +20,7 @@ from wheelflat_rs import geometry as G
 from wheelflat_rs import profiles as P
 from wheelflat_rs import tables as T
 from wheelflat_rs.cli import main
-from wheelflat_rs.dynamics import KalkerContact, TableContact, Track, simulate
+from wheelflat_rs.dynamics import HertzContact, KalkerContact, TableContact, Track, simulate
 
 R = 0.46
 
@@ -213,10 +213,13 @@ def test_any_flat_on_s1002_60e1_has_a_gap_with_zero_minimum(
     # 0 <= r(s) <= the flat's depth (the round wheel beside it), and an increasing approach with
     # the force; an error, if any, is a ValueError naming the profiles' range.
     pair = P.ProfilePair(P.s1002(), P.rail_60e1(), inclination, lateral_shift=shift, wheel_radius=R)
+    # the flat on the wheel's radius where it rolls (the shift can move the contact 14 mm up
+    # the flange root)
+    r0 = pair.rolling_radius
     flat = (
-        G.FreshFlat(depth=depth, wheel_radius=R, lateral=lateral)
+        G.FreshFlat(depth=depth, wheel_radius=r0, lateral=lateral)
         if kind == "fresh"
-        else G.CosineFlat(depth=depth, length=0.06, wheel_radius=R, lateral=lateral)
+        else G.CosineFlat(depth=depth, length=0.06, wheel_radius=r0, lateral=lateral)
     )
     on = pair.with_flat(flat)
     r, x0, y0 = on.first_contact(s)
@@ -233,3 +236,47 @@ def test_any_flat_on_s1002_60e1_has_a_gap_with_zero_minimum(
         assert "profiles' range" in str(e)
         return
     assert 0.0 < a.approach < b.approach
+
+
+def test_profiles_narrower_than_the_flat_are_searched_to_their_ends():
+    # A rail head only 30 mm wide: its gap at the ends (0.375 mm) stays below the flat's depth,
+    # so the flat's lateral reach is unbounded on these profiles; the sections are searched
+    # across their whole range (the centre section alone would give 1.094 mm at s = 0).
+    flat = FLATS["long rounded, scaled"]
+    pair = P.ProfilePair(
+        P.cylinder(0.035), P.crowned_rail(0.3, half_width=0.015), inclination=None, wheel_radius=R
+    )
+    on = pair.with_flat(flat)
+    assert math.isinf(on.lateral_half_width)
+    lo, hi = pair.y_range
+    x = np.linspace(-0.06, 0.06, 2401)
+    y = np.linspace(0.98 * lo, 0.98 * hi, 2001)
+    g = pair.gap(pair.contact_y + y)
+    c_r = R - np.sqrt(R * R - x * x)
+    for s in (0.0, 0.015, 0.03):
+        rem = np.stack([np.asarray(on.removed(x - s, yj)) for yj in y], axis=1)
+        brute = (c_r[:, None] + rem + g[None, :]).min()
+        assert float(on.irregularity(s)) == pytest.approx(brute, abs=1e-9), s
+
+
+def test_hertz_on_profiles_takes_their_local_constant():
+    pair = _s1002_pair()
+    on = pair.with_flat(FLATS["fresh, uniform"])
+    kw = dict(speed_kmh=50.0)
+    run = simulate(Track.case_a(), None, on, **kw)
+    given = simulate(Track.case_a(), None, on, contact=HertzContact(k_hertz=pair.k_hertz()), **kw)
+    crowned = simulate(Track.case_a(), None, FLATS["fresh, uniform"], **kw)
+    assert run.peak_force == given.peak_force
+    assert run.peak_force != crowned.peak_force
+
+
+def test_the_command_line_round_wheel_and_both_wheels(tmp_path, capsys):
+    base = ["simulate", "--speed", "50", "--flat", "none"]
+    assert main(base) == 0
+    capsys.readouterr()
+    assert main([*base, "--wheel-profile", "s1002", "--rail-profile", "60e1"]) == 0
+    assert "profiles S1002 on 60E1" in capsys.readouterr().out
+    # the two ways of naming the flat wheel exclude each other
+    with pytest.raises(SystemExit) as stop:
+        main(["simulate", "--speed", "50", "--flat-both", "--flat-wheel", "left"])
+    assert stop.value.code == 2 and "not allowed with" in capsys.readouterr().err

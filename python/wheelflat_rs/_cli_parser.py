@@ -246,14 +246,15 @@ def _add_sim(p: argparse.ArgumentParser) -> None:
         metavar="N",
         help="the wheelset with the flat, 0 the leading one (default 0)",
     )
-    p.add_argument(
+    sides = p.add_mutually_exclusive_group()
+    sides.add_argument(
         "--flat-wheel",
-        default="left",
+        default=None,
         choices=["left", "right", "both"],
-        help="the wheel with the flat, or both: the same flat on both wheels at the same angle "
-        "(a locked wheelset's flats; the peak is the larger of the two wheels')",
+        help="the wheel with the flat (default left), or both: the same flat on both wheels at "
+        "the same angle (a locked wheelset's flats; the peak is the larger of the two wheels')",
     )
-    p.add_argument(
+    sides.add_argument(
         "--flat-both",
         dest="flat_wheel",
         action="store_const",

@@ -42,16 +42,21 @@ def profile_pair(args, wheel_radius: float) -> Any:
         raise CliError(f"invalid profiles: {e}") from None
 
 
-def on_profiles(args, flat: Any) -> tuple[Any, Any]:
+def on_profiles(args, flat: Any, wheel_radius: float | None) -> tuple[Any, Any]:
     """``(flat on the command line's profiles, their pair)``, or ``(flat, None)`` without
-    profiles. Prints the contact point and its local geometry."""
-    pair = profile_pair(args, flat.wheel_radius)
-    if pair is None:
+    profiles; a round wheel (``flat`` None) of ``wheel_radius`` (m, None: 0.5) gets the pair
+    alone. Prints the contact point and its local geometry."""
+    if getattr(args, "wheel_profile", None) is None and getattr(args, "rail_profile", None) is None:
         return flat, None
-    try:
-        on = pair.with_flat(flat)
-    except ValueError as e:
-        raise CliError(f"invalid profiles: {e}") from None
+    if flat is None:
+        pair = profile_pair(args, 0.5 if wheel_radius is None else wheel_radius)
+        on = None
+    else:
+        pair = profile_pair(args, flat.wheel_radius)
+        try:
+            on = pair.with_flat(flat)
+        except ValueError as e:
+            raise CliError(f"invalid profiles: {e}") from None
     rep = pair.report()
     try:
         k = f"{pair.k_hertz():.4g} N/m^1.5"

@@ -285,7 +285,7 @@ def _writable_file(path: str, option: str) -> Path:
 
 def _sim_kwargs(args) -> dict[str, Any]:
     kw: dict[str, Any] = {"integrator": args.integrator}
-    side = getattr(args, "flat_wheel", "left")
+    side = getattr(args, "flat_wheel", None) or "left"
     axle = getattr(args, "flat_wheelset", "0")
     try:
         n = int(axle)
@@ -370,7 +370,7 @@ def cmd_table(args) -> int:
         _writable_file(args.csv, "--csv")
     if args.plot:
         _writable_file(args.plot, "--plot")
-    flat, _ = on_profiles(args, make_flat(args))
+    flat, _ = on_profiles(args, make_flat(args), _mm(args, "wheel_radius", "--wheel-radius"))
     positions, forces, grid = _positions(args.positions), _forces(args.forces), _grid(args.grid)
     if len(forces) < 2:
         raise CliError(
@@ -461,7 +461,7 @@ def cmd_simulate(args) -> int:
         _writable_file(args.plot, "--plot")
     contact = _contacts(args.contact, allow_many=False)[0]
     track = make_track(args.case)
-    flat, pair = on_profiles(args, make_flat(args))
+    flat, pair = on_profiles(args, make_flat(args), _mm(args, "wheel_radius", "--wheel-radius"))
     kw = _sim_kwargs(args)
     if contact == "table":
         kw.update(_table_kwargs(flat, args))
@@ -602,7 +602,7 @@ def cmd_sweep(args) -> int:
         _writable_file(args.plot, "--plot")
     contacts = _contacts(args.contact, allow_many=True)
     track = make_track(args.case)
-    flat, pair = on_profiles(args, make_flat(args))
+    flat, pair = on_profiles(args, make_flat(args), _mm(args, "wheel_radius", "--wheel-radius"))
     kw = _sim_kwargs(args)
     if "table" in contacts:
         kw.update(_table_kwargs(flat, args))

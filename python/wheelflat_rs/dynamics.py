@@ -467,6 +467,10 @@ def _prepare(
         wr = _get(flat, "wheel_radius") if flat is not None else None
         wheel_radius = float(wr) if wr is not None else 0.5
     _check("wheel_radius", wheel_radius, positive=True)
+    pair = getattr(flat, "profiles", None)
+    if contact == "hertz" and k_hertz is None and pair is not None:
+        # a flat on real profiles: Hertz of their local curvatures at the contact point
+        k_hertz = pair.k_hertz(E, nu)
     spec = _contact_spec(contact, table, table_method, k_hertz, wheel_radius, rail_radius, E, nu)
     model = track.model()
     if integrator == "rk4" and step is None:

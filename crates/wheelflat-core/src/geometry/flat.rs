@@ -510,16 +510,11 @@ impl WheelFlat {
         if self.centre_governs {
             return (r0, x0, 0.0);
         }
-        let g = |eta: f64| self.section_irregularity(s, eta).0 + self.rail.drop(eta);
-        let w = self.lateral_half_width();
-        let (mut v, mut eta) = minimise_piece(&g, 0.0, w);
         if !self.rail.is_crown() {
-            // Real profiles are not symmetric about the contact point.
-            let (vl, el) = minimise_piece(&g, -w, 0.0);
-            if vl < v {
-                (v, eta) = (vl, el);
-            }
+            return self.first_contact_profiles(s, (r0, x0));
         }
+        let g = |eta: f64| self.section_irregularity(s, eta).0 + self.rail.drop(eta);
+        let (v, eta) = minimise_piece(&g, 0.0, self.lateral_half_width());
         if v < r0 {
             (v, self.section_irregularity(s, eta).1, eta)
         } else {

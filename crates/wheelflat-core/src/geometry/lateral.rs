@@ -27,8 +27,8 @@ pub struct LateralGap {
     step: f64,
     g: Vec<f64>,
     slope: Vec<f64>,
-    /// `min g` over the samples from `k` outwards: below `k` on the side `y < 0`, above on the
-    /// side `y > 0` (the index of the sample nearest 0 belongs to both).
+    /// `min g` over the samples from `k` outwards: down to index 0 for `k < zero` (the side
+    /// `y < 0`), up to the last for `k >= zero`.
     outer: Vec<f64>,
     /// Index of the first sample at `y >= 0`.
     zero: usize,
@@ -74,6 +74,17 @@ impl LateralGap {
             ));
         }
         let y: Vec<f64> = (0..n).map(|k| y0 + k as f64 * step).collect();
+        // The contact point is a sample, and the gap is lowest (zero) there.
+        let at = (-y0 / step).round() as usize;
+        let lowest = g.iter().cloned().fold(f64::INFINITY, f64::min);
+        if (y[at] / step).abs() > 1e-6 || g[at] > 1e-12 || g[at] > lowest {
+            return Err(Error::invalid(
+                "g",
+                format!("{} m at y = {} m (lowest sample {lowest} m)", g[at], y[at]),
+                "a sample at the contact point y = 0 (y0 a whole number of steps below it), where \
+                 the gap is zero and lowest",
+            ));
+        }
         let mut slope = vec![0.0; n];
         super::surface::spline_slopes(&y, g, &mut slope);
         let zero = y.partition_point(|&v| v < 0.0);
@@ -326,6 +337,13 @@ mod tests {
         assert!(LateralGap::new(-0.001, 1e-4, &[0.0, -1e-9, 0.0, 0.0], 0.3).is_err());
         assert!(LateralGap::new(-0.001, 0.0, &[0.0; 8], 0.3).is_err());
         assert!(LateralGap::new(-0.001, 1e-4, &[0.0, f64::NAN, 0.0, 0.0], 0.3).is_err());
+        // The contact point must be a sample, with the lowest gap, zero.
+        let flat = [0.0; 30];
+        assert!(LateralGap::new(-0.001, 1e-4, &flat, 0.3).is_ok());
+        assert!(LateralGap::new(-0.00105, 1e-4, &flat, 0.3).is_err());
+        let mut raised = [1e-6; 30];
+        raised[3] = 0.0;
+        assert!(LateralGap::new(-0.001, 1e-4, &raised, 0.3).is_err());
     }
 
     #[test]

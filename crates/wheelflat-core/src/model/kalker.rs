@@ -226,6 +226,10 @@ impl State {
 /// the last, this many.
 const ROUND_WHEEL_FORCES: (f64, f64, usize) = (100.0, 2e6, 29);
 
+/// Above this force (N) a failed solve of the round wheel's law ends its table instead of the
+/// run.
+const ROUND_WHEEL_TRUNCATE: f64 = 500e3;
+
 /// The round wheel's law away from the flat on real profiles: Kalker's contact of the round
 /// wheel (real profiles are not Hertzian: on S1002 / 60E1 at 1:40, `F = K delta^1.5` through
 /// the 100 kN solution is 1.4 % off at 50 kN and 4.3 % at 200 kN) at
@@ -247,7 +251,13 @@ impl RoundWheelLaw {
         for k in 0..n {
             let f = lo * (hi / lo).powf(k as f64 / (n - 1) as f64);
             let from = history.len().saturating_sub(2);
-            let c = solver.solve_with_history(flat, away, f, &history[from..])?;
+            let c = match solver.solve_with_history(flat, away, f, &history[from..]) {
+                Ok(c) => c,
+                // A force far above any wheel load that the profiles cannot carry (the contact
+                // reaching their ends): the table stops there and its last segment extends.
+                Err(_) if f > ROUND_WHEEL_TRUNCATE && ln_f.len() >= 2 => break,
+                Err(e) => return Err(e),
+            };
             let d = c.approach.ln();
             if ln_d.last().is_some_and(|&prev| d <= prev) || !d.is_finite() {
                 return Err(Error::NotConverged {
@@ -341,6 +351,17 @@ impl KalkerContact {
             let away = near + flat.length() + 0.05;
             FarField::Round(RoundWheelLaw::new(&flat, &opts, away)?)
         };
+        Self::with_far(flat, opts, margin, far)
+    }
+
+    /// As [`KalkerContact::new`] with the law away from the flat given.
+    fn with_far(
+        flat: WheelFlat,
+        opts: FlatContactOptions,
+        margin: f64,
+        far: FarField,
+    ) -> Result<Self> {
+        let near = 0.5 * flat.length() + margin;
         Ok(KalkerContact {
             flat,
             opts,
@@ -460,7 +481,14 @@ impl ContactLaw for KalkerContact {
     /// A law of its own for the recorded samples (its own fitted PCAs and warm starts), so that
     /// they can be solved on another thread while the stepping goes on.
     fn sampler(&self) -> Option<Arc<dyn ContactLaw>> {
-        let law = KalkerContact::new(self.flat.clone(), self.opts, self.zone_margin).ok()?;
+        // The same law away from the flat (on profiles its table is not solved again).
+        let law = KalkerContact::with_far(
+            self.flat.clone(),
+            self.opts,
+            self.zone_margin,
+            self.far.clone(),
+        )
+        .ok()?;
         Some(Arc::new(law))
     }
 

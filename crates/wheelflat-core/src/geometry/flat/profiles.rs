@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use super::super::lateral::{LateralGap, RailTerm};
 use super::super::shape::{circle, circle_inverse, FlatShape};
-use super::search::sublevel_intervals;
+use super::search::{minimise_piece, sublevel_intervals};
 use super::{WheelFlat, Window};
 use crate::error::{check_positive, Error, Result};
 
@@ -42,7 +42,11 @@ impl WheelFlat {
     }
 
     pub(super) fn clamp_window_profiles(&self, w: Window) -> Window {
+        // Within the limits of `check_window_profiles` (a quarter of the range past its ends),
+        // so that a contact near the ends of the profiles keeps a window around it.
         let (lx, lo, hi) = self.profile_limits();
+        let reach = 0.2 * (hi - lo);
+        let (lo, hi) = (lo - reach / 0.95, hi + reach / 0.95);
         let pull = |v: f64, lo: f64, hi: f64| {
             if v < lo {
                 0.95 * lo
@@ -105,6 +109,29 @@ impl WheelFlat {
             ));
         }
         Ok((y_min.max(a), y_max.min(b)))
+    }
+
+    /// [`WheelFlat::first_contact`] when the centre section does not govern, on real
+    /// profiles: the sections searched on both sides of the contact point, within the
+    /// profiles' range (`(r0, x0)`: the centre section's irregularity and its `x`).
+    pub(super) fn first_contact_profiles(&self, s: f64, (r0, x0): (f64, f64)) -> (f64, f64, f64) {
+        let g = |eta: f64| self.section_irregularity(s, eta).0 + self.rail.drop(eta);
+        let (lo, hi) = self.lateral_bounds();
+        let w = self.lateral_half_width();
+        let mut best = (r0, 0.0);
+        for (a, b) in [(0.0, w.min(hi)), ((-w).max(lo), 0.0)] {
+            if b > a {
+                let (v, eta) = minimise_piece(&g, a, b);
+                if v < best.0 {
+                    best = (v, eta);
+                }
+            }
+        }
+        if best.0 < r0 {
+            (best.0, self.section_irregularity(s, best.1).1, best.1)
+        } else {
+            (r0, x0, 0.0)
+        }
     }
 
     /// The lateral search range on real profiles: their range less 2 %.
