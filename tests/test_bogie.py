@@ -8,6 +8,7 @@ under wheel 2 per unit force at wheel 1) and decays with distance as on an elast
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 
@@ -233,3 +234,76 @@ def test_case_file_names_the_vehicle_kind(tmp_path, capsys):
     )
     assert "force_w1_left_kN" not in out.read_text(encoding="utf-8").splitlines()[0]
     capsys.readouterr()
+
+
+def _suspension_energy(v, w, wheelsets, bogies, body_pitch):
+    """Elastic energy of the suspension at displacements ``w`` (the module's DOF order), written
+    from its description: a primary spring over each axle box between the wheelset point and
+    the frame point above it, a secondary one per side between the frame and the body."""
+    e = 0.0
+    na_b = v.axles_per_bogie
+    for bi, xc in enumerate(bogies):
+        fz, fb, fr = (w[2 * wheelsets + 3 * bi + k] for k in range(3))
+        for i in range(na_b):
+            a = bi * na_b + i
+            xi = v.axle_spacing * ((na_b - 1) / 2 - i)  # forward of the frame centre
+            for y in (v.primary_half_spacing, -v.primary_half_spacing):
+                stretch = (w[2 * a] + y * w[2 * a + 1]) - (fz + xi * fb + y * fr)
+                e += 0.5 * v.primary_stiffness * stretch**2
+        zc = w[2 * wheelsets + 3 * len(bogies)]
+        bc = w[2 * wheelsets + 3 * len(bogies) + 1] if body_pitch else 0.0
+        for y in (v.secondary_half_spacing, -v.secondary_half_spacing):
+            stretch = (fz + y * fr) - (zc + xc * bc)
+            e += 0.5 * v.secondary_stiffness * stretch**2
+    return e
+
+
+@pytest.mark.parametrize(
+    "vehicle, bogies, pitch",
+    [
+        (Bogie(axles_per_bogie=3, axle_spacing=2.1, primary_half_spacing=1.05,
+               secondary_half_spacing=0.9, primary_stiffness=1.3e6, secondary_stiffness=0.35e6,
+               primary_damping=11e3, secondary_damping=23e3), [0.0], False),
+        (FullCar(primary_half_spacing=1.05, secondary_half_spacing=0.9), [8.75, -8.75], True),
+    ],
+)  # fmt: skip
+def test_suspension_matrices_are_the_energy_hessian(vehicle, bogies, pitch):
+    # K is the Hessian of the suspension's energy (central differences are exact on a
+    # quadratic); the dampers share the springs' geometry, so C = K * (c / k) spring by spring:
+    # checked through the same energy with the damping constants.
+    mats = vehicle.to_vehicle().system_matrices()
+    n = mats["stiffness"].shape[0]
+    wheelsets = mats["wheel_map"].shape[0] // 2
+    energy = lambda w: _suspension_energy(vehicle, w, wheelsets, bogies, pitch)  # noqa: E731
+    damped = dataclasses.replace(
+        vehicle,
+        primary_stiffness=vehicle.primary_damping,
+        secondary_stiffness=vehicle.secondary_damping,
+    )
+    dissipation = lambda w: _suspension_energy(damped, w, wheelsets, bogies, pitch)  # noqa: E731
+    eye = np.eye(n)
+    for fn, got in ((energy, mats["stiffness"]), (dissipation, mats["damping"])):
+        hess = np.array(
+            [
+                [
+                    (fn(eye[i] + eye[j]) - fn(eye[i] - eye[j]) - fn(-eye[i] + eye[j])
+                     + fn(-eye[i] - eye[j])) / 4.0
+                    for j in range(n)
+                ]
+                for i in range(n)
+            ]
+        )  # fmt: skip
+        np.testing.assert_allclose(got, hess, rtol=1e-12, atol=1e-9 * np.abs(hess).max())
+    # The axle boxes sit over the primary springs: bounce plus a_p times roll.
+    boxes = np.asarray(vehicle.to_vehicle().matrices["axle_box_map"])
+    for a in range(wheelsets):
+        np.testing.assert_array_equal(boxes[2 * a, 2 * a : 2 * a + 2], [1.0, 1.05])
+        np.testing.assert_array_equal(boxes[2 * a + 1, 2 * a : 2 * a + 2], [1.0, -1.05])
+    assert np.count_nonzero(boxes) == 4 * wheelsets
+
+
+def test_a_static_load_below_the_weight_names_the_weight_per_wheel():
+    v = Bogie(static_load=1e3)
+    weight = v.gravity * (2 * v.wheelset_mass + v.frame_mass + v.body_mass) / 4
+    with pytest.raises(ValueError, match=f"each wheel carries, {weight:.6g} N"):
+        v.to_vehicle()

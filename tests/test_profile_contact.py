@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from wheelflat_rs import profiles as P
@@ -59,3 +61,21 @@ def test_command_line_takes_the_profiles_for_hertz(capsys):
     assert "profiles S1002 on 60E1" in capsys.readouterr().out
     assert main(["simulate", "--speed", "50", "--wheel-profile", "s1002"]) != 0
     assert "give both" in capsys.readouterr().err
+
+
+def test_the_pairs_hertz_takes_the_local_radii_and_every_material_constant():
+    # R_x and R_y from the profiles' own functions at the contact point, and a material that
+    # differs from steel's defaults in all four constants.
+    import wheelflat_rs as wf
+
+    pair = P.ProfilePair(P.s1002(), P.rail_60e1(), inclination="1:40", wheel_radius=0.46)
+    yw = pair.contact_y - pair.lateral_shift
+    angle = math.atan(float(pair.wheel.slope(yw)))
+    rx = (0.46 - float(pair.wheel(yw))) / math.cos(angle)
+    ky = float(pair.wheel.curvature(yw)) + float(pair.mounted_rail.curvature(pair.contact_y))
+    mat = {"E_rail": 205e9, "nu_rail": 0.31}
+    want = wf.hertz(120e3, rx, 1.0 / ky, 190e9, 0.27, **mat)
+    got = pair.hertz(120e3, 190e9, 0.27, **mat)
+    for name in ("approach", "a", "b", "p0", "stiffness_constant"):
+        assert getattr(got, name) == pytest.approx(getattr(want, name), rel=1e-12), name
+    assert pair.k_hertz(190e9, 0.27, **mat) == pytest.approx(want.stiffness_constant, rel=1e-12)
