@@ -280,3 +280,14 @@ def test_the_command_line_round_wheel_and_both_wheels(tmp_path, capsys):
     with pytest.raises(SystemExit) as stop:
         main(["simulate", "--speed", "50", "--flat-both", "--flat-wheel", "left"])
     assert stop.value.code == 2 and "not allowed with" in capsys.readouterr().err
+
+
+def test_a_sweep_on_the_command_line_takes_the_profiles(tmp_path, capsys):
+    out = tmp_path / "peaks.csv"
+    argv = ["sweep", "--speeds", "40,60", "--contact", "hertz", "--out", str(out)]
+    assert main(argv) == 0
+    crowned = out.read_text()
+    assert main([*argv, "--wheel-profile", "s1002", "--rail-profile", "60e1"]) == 0
+    assert "profiles S1002 on 60E1" in capsys.readouterr().out
+    on = out.read_text()
+    assert on.count("\n") == crowned.count("\n") == 3 and on != crowned
