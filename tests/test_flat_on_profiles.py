@@ -100,6 +100,14 @@ def test_the_gap_on_s1002_60e1_is_the_sum_of_the_physics_reference(lateral):
     assert r == pytest.approx(line.min(), abs=1e-8)
 
 
+def _brute_irregularity(on, pair, x, y, s):
+    """min over the grid ``x`` by ``y`` of ``c_R(x) + Delta(x - s, y) + g(y)``."""
+    g = pair.gap(pair.contact_y + y)
+    c_r = R - np.sqrt(R * R - x * x)
+    rem = np.stack([np.asarray(on.removed(x - s, yj)) for yj in y], axis=1)
+    return (c_r[:, None] + rem + g[None, :]).min()
+
+
 def test_the_irregularity_across_the_tread_is_the_gaps_minimum():
     # the depth-scaled law on the profiles: each section's depth is d0 - g(eta); the minimum
     # over x and y of c_R + Delta + g, brute force on a fine grid
@@ -108,11 +116,8 @@ def test_the_irregularity_across_the_tread_is_the_gaps_minimum():
     on = pair.with_flat(flat)
     x = np.linspace(-0.06, 0.06, 2401)
     y = np.linspace(-0.02, 0.035, 5501)
-    g = pair.gap(pair.contact_y + y)
-    c_r = R - np.sqrt(R * R - x * x)
     for s in (0.0, 0.015, 0.03):
-        rem = np.stack([np.asarray(on.removed(x - s, yj)) for yj in y], axis=1)
-        brute = (c_r[:, None] + rem + g[None, :]).min()
+        brute = _brute_irregularity(on, pair, x, y, s)
         r = float(on.irregularity(s))
         assert r <= brute + 1e-12, s
         # 50 um x 10 um steps; next to the flat's lateral edge the total rises like its depth
@@ -251,11 +256,8 @@ def test_profiles_narrower_than_the_flat_are_searched_to_their_ends():
     lo, hi = pair.y_range
     x = np.linspace(-0.06, 0.06, 2401)
     y = np.linspace(0.98 * lo, 0.98 * hi, 2001)
-    g = pair.gap(pair.contact_y + y)
-    c_r = R - np.sqrt(R * R - x * x)
     for s in (0.0, 0.015, 0.03):
-        rem = np.stack([np.asarray(on.removed(x - s, yj)) for yj in y], axis=1)
-        brute = (c_r[:, None] + rem + g[None, :]).min()
+        brute = _brute_irregularity(on, pair, x, y, s)
         assert float(on.irregularity(s)) == pytest.approx(brute, abs=1e-9), s
 
 

@@ -7,9 +7,6 @@ from typing import Any
 
 from ._cli_units import CliError
 
-WHEELS = ("s1002", "cylinder", "cone")
-RAILS = ("60e1", "crowned")
-
 
 def _load(name: str, builtins: dict[str, Any], option: str) -> Any:
     from . import profiles as P

@@ -465,7 +465,8 @@ def cmd_simulate(args) -> int:
     kw = _sim_kwargs(args)
     if contact == "table":
         kw.update(_table_kwargs(flat, args))
-    if pair is not None and contact == "hertz":
+    if pair is not None and flat is None and contact == "hertz":
+        # a round wheel on the profiles (a flat on them brings their K_H to simulate itself)
         kw["k_hertz"] = _k_hertz(pair)
     opts = as_options(kw, contact)
     fields = _track_fields(args)
@@ -606,7 +607,7 @@ def cmd_sweep(args) -> int:
     kw = _sim_kwargs(args)
     if "table" in contacts:
         kw.update(_table_kwargs(flat, args))
-    if pair is not None and "hertz" in contacts:
+    if pair is not None and flat is None and "hertz" in contacts:
         kw["k_hertz"] = _k_hertz(pair)
     frame = sweep(
         track, make_vehicle(args), flat, speeds, contact=contacts, workers=args.jobs, **kw

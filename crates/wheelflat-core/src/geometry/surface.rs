@@ -482,35 +482,23 @@ impl SurfaceGrid {
         first: (f64, f64),
         approach: f64,
     ) -> f64 {
-        let ((round, _), upper, lower) = self.lateral_sides(r, rail, s, first, approach);
-        round.max(upper.abs()).max(lower.abs())
+        // Only minima, maxima and negations: the same bits as the largest of the round
+        // wheel's reach and the two edges' distances.
+        let (lo, hi) = self.lateral_bounds(r, rail, s, first, approach);
+        (-lo).max(hi)
     }
 
     /// [`Self::lateral_extent`] side by side, for a rail term that is not symmetric: the
-    /// bounds `(y_min, y_max)` of the set.
+    /// bounds `(y_min, y_max)` of the set, from the upper and lower edges of the set on the grid
+    /// and the round wheel's reach beside the support on each side.
     pub(crate) fn lateral_bounds(
-        &self,
-        r: f64,
-        rail: &RailTerm,
-        s: f64,
-        first: (f64, f64),
-        approach: f64,
-    ) -> (f64, f64) {
-        let ((lo, hi), upper, lower) = self.lateral_sides(r, rail, s, first, approach);
-        (lower.min(upper).min(-lo), upper.max(lower).max(hi))
-    }
-
-    /// The pieces of the lateral extent: the round wheel's beside the support on each side
-    /// (`(below, above)` as distances, zero where it does not reach past the support), and the
-    /// upper and lower edges of the set on the grid.
-    fn lateral_sides(
         &self,
         r: f64,
         rail: &RailTerm,
         s: f64,
         (rs, y0): (f64, f64),
         approach: f64,
-    ) -> ((f64, f64), f64, f64) {
+    ) -> (f64, f64) {
         let (xa, xb, ea, eb) = self.support;
         let t = approach + rs;
         let m = self.eta.len();
@@ -561,7 +549,8 @@ impl SurfaceGrid {
             Some(k) => bisect(from, self.eta[k]),
             None => self.eta[0],
         };
-        (round, upper, lower)
+        let (below, above) = round;
+        (lower.min(upper).min(-below), upper.max(lower).max(above))
     }
 
     /// The irregularity `min over x, y of c_R(x) + D(x - s, y) + c_Rr(y)` and its `(x, y)`,

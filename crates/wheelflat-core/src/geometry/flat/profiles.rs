@@ -177,7 +177,7 @@ impl WheelFlat {
         check_positive("approach", approach)?;
         let rw = self.wheel_radius;
         let t = approach + r;
-        let lx = 0.25 * rw;
+        let (lx, _, _) = self.profile_limits();
         if t >= circle(rw, lx) {
             return Err(Error::invalid(
                 "approach",
