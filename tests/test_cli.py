@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from wheelflat_rs import Track
+from wheelflat_rs import FreshFlat, Track
 from wheelflat_rs.cli import CliError, build_parser, main, parse_quantity, parse_values
 
 UNIT_WORDS = ("mm", "kN", "km/h", "ms", "m/s", "SI", "Hz", "N)", "(N", "um")
@@ -212,6 +212,19 @@ def test_simulate_hertz_writes_history(capsys, tmp_path):
     # before the flat arrives the wheel carries the static load
     assert data["force_flat_wheel_kN"][0] == pytest.approx(100.0, rel=1e-3)
     assert png.stat().st_size > 1000
+
+
+def test_simulate_rail_radius_reaches_the_hertz_constant(capsys):
+    # A 150 mm rail crown: the Hertz constant of that radius, as the API gives it.
+    from wheelflat_rs.dynamics import Track, simulate
+
+    rc, stdout, err = run(capsys, "simulate", "--speed", "50", "--rail-radius", "150mm")
+    assert rc == 0, err
+    peak = float(stdout.split("peak contact force ")[1].split(" kN")[0])
+    api = simulate(Track.case_a(), None, FreshFlat(0.05, rail_radius=0.15), speed_kmh=50)
+    crown = simulate(Track.case_a(), None, FreshFlat(0.05), speed_kmh=50)
+    assert peak == pytest.approx(api.peak_force / 1e3, abs=0.05)
+    assert abs(peak - crown.peak_force / 1e3) > 1.0
 
 
 def test_sweep_hertz_csv(capsys, tmp_path):

@@ -107,3 +107,42 @@ def test_memory_budget_is_read_from_the_environment():
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, env=env
     )
     assert out.returncode != 0 and "WHEELFLAT_MAX_MEMORY" in out.stderr
+
+
+def test_run_time_budget_refuses_a_run_projected_past_it():
+    # A run of some 30,000 steps takes well over the 50 ms after which its rate is projected;
+    # with a budget of 10 ms it is refused at once, with the budget named; without, it runs.
+    code = PRELUDE + textwrap.dedent("""
+        import time
+        t = wf.Track.case_a()
+        f = g.FreshFlat(length=0.05)
+        slow = wf.Integrator(max_step=1e-6)
+        start = time.perf_counter()
+        expect(ValueError, ["run time", "projected", "WHEELFLAT_MAX_RUN_TIME", "max_step"],
+               wf.simulate, t, None, f, speed_kmh=50, integrator=slow)
+        assert time.perf_counter() - start < 5.0
+        r = wf.simulate(t, None, f, speed_kmh=200, output=wf.Output(time_after=0.0))
+        assert r.peak_force > 0
+    """)
+    import os
+
+    env = dict(os.environ, WHEELFLAT_MAX_RUN_TIME="0.01s")
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    env.pop("WHEELFLAT_MAX_RUN_TIME")
+    plain = PRELUDE + textwrap.dedent("""
+        r = wf.simulate(wf.Track.case_a(), None, g.FreshFlat(length=0.05), speed_kmh=50,
+                        integrator=wf.Integrator(max_step=1e-6))
+        assert r.stats["accepted_steps"] > 20000
+    """)
+    out = subprocess.run(
+        [sys.executable, "-c", plain], capture_output=True, text=True, timeout=300, env=env
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    env["WHEELFLAT_MAX_RUN_TIME"] = "soon"
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env
+    )
+    assert out.returncode != 0 and "WHEELFLAT_MAX_RUN_TIME" in out.stderr

@@ -82,6 +82,10 @@ class Output:
     - ``"wheel_acceleration"``, ``"axle_box_acceleration"`` (every wheel; the axle box above it
       at the primary suspension, for the built-in vehicles or a user vehicle with an
       ``axle_box_map``).
+
+    ``revolutions``: the whole turns a run of a whole wheel (a
+    :class:`~wheelflat_rs.out_of_round.WheelSurface` as the flat) covers between its margins,
+    1 to 20; other runs take 1.
     """
 
     time_before: float = 0.002
@@ -89,6 +93,7 @@ class Output:
     output_step: float = 1e-5
     fields: tuple[str, ...] = ()
     rail_positions: tuple[float | str, ...] = ()
+    revolutions: int = 1
 
     def __post_init__(self) -> None:
         fields = (self.fields,) if isinstance(self.fields, str) else tuple(self.fields)

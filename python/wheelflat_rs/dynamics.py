@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, _wheel_flats
+from . import _core, _wheel_flats, _whole_wheel
 from . import _dynamics_options as _options
 from . import _track_outputs as _outputs
 from ._dynamics_options import (
@@ -454,9 +454,10 @@ def _prepare(
     irregularity_samples: int = 2001,
     k_hertz: float | None = None,
     wheel_radius: float | None = None,
-    rail_radius: float = 0.3,
+    rail_radius: float | None = None,
     E: float = 210e9,
     nu: float = 0.3,
+    revolutions: int = 1,
 ) -> tuple:
     """Validated inputs of a run: (model, vehicle, contact spec, irregularity, wheel radius,
     settings). Shared by :func:`simulate` and the benchmark's independent baseline."""
@@ -467,6 +468,9 @@ def _prepare(
         wr = _get(flat, "wheel_radius") if flat is not None else None
         wheel_radius = float(wr) if wr is not None else 0.5
     _check("wheel_radius", wheel_radius, positive=True)
+    if rail_radius is None:
+        rr = _get(flat, "rail_radius") if flat is not None else None
+        rail_radius = float(rr) if rr is not None else 0.3
     pair = getattr(flat, "profiles", None)
     if contact == "hertz" and k_hertz is None and pair is not None:
         # a flat on real profiles: Hertz of their local curvatures at the contact point
@@ -515,7 +519,14 @@ def _prepare(
         settings["flat_axle_offset"] = offsets[fw // 2]
     for side, z in zip(("rail_left", "rail_right"), _rails(rail), strict=True):
         settings[side] = None if z is None else (z.x.tolist(), z.z.tolist())
-    irr = None if flat is None else _sample_flat(flat, irregularity_samples, wheel_radius)
+    wheel = _whole_wheel.is_wheel(flat)
+    settings["whole_wheel_revolutions"] = int(revolutions) if wheel else None
+    if flat is None:
+        irr = None
+    elif wheel:
+        irr = _whole_wheel.samples(flat, irregularity_samples)
+    else:
+        irr = _sample_flat(flat, irregularity_samples, wheel_radius)
     irr_arg = None if irr is None else (irr[0].tolist(), irr[1].tolist())
     return model, vehicle, spec, irr_arg, wheel_radius, settings
 
@@ -537,7 +548,7 @@ def simulate(
     rail: Any = None,
     irregularity_samples: int = 2001,
     wheel_radius: float | None = None,
-    rail_radius: float = 0.3,
+    rail_radius: float | None = None,
     table: Any = None,
     table_method: str | None = None,
     rtol: float | None = None,
@@ -563,21 +574,22 @@ def simulate(
     perfect wheel.
 
     ``contact``: "hertz" or :class:`HertzContact` (eq. 1, its ``k_hertz`` (N/m^1.5) or the one
-    computed from ``wheel_radius`` (m; default: the flat's, else 0.5 m), ``rail_radius`` (m) and
-    the ``material``), :class:`TableContact` (a contact table, see the module doc) or "kalker" or
-    :class:`KalkerContact` (Kalker's normal problem solved in the loop; needs a flat from
-    :mod:`wheelflat_rs.geometry`). ``integrator``: "rk45", "rk4" or an :class:`Integrator` with
-    its tolerances. ``output``: an :class:`Output`, the window of the run (``time_before`` s
-    before the flat reaches the contact, its passage, ``time_after`` s after it) and its sample
-    step. ``material``: a :class:`Material` (``E`` in Pa, ``nu``). The flat meets the rail at
-    ``flat_position`` (m along the rail; default :meth:`Track.default_flat_position`), on the
-    ``flat_wheel`` (0 or "left", 1 or "right", or "both": the same flat on both wheels at the same
-    angle, as a locked wheelset's wheels wear it; the peak is then the larger of the two wheels',
-    and ``force`` the left wheel's); ``irregularity_samples`` points sample it. ``rail``: the
-    rail tops' irregularity, a :class:`wheelflat_rs.rail.RailIrregularity` under both wheels or
-    ``{"left": ..., "right": ...}`` (see :mod:`wheelflat_rs.rail`); it adds to the wheel's in the
-    contact, and the ``irregularity`` of the result is their sum. With ``flat=None`` the run
-    covers ``time_before`` before ``flat_position`` and ``time_after`` after it.
+    computed from ``wheel_radius`` (m; default: the flat's, else 0.5 m), ``rail_radius`` (m;
+    default: the flat's, else 0.3 m) and the ``material``), :class:`TableContact` (a contact
+    table, see the module doc) or "kalker" or :class:`KalkerContact` (Kalker's normal problem
+    solved in the loop; needs a flat from :mod:`wheelflat_rs.geometry`). ``integrator``: "rk45",
+    "rk4" or an :class:`Integrator` with its tolerances. ``output``: an :class:`Output`, the
+    window of the run (``time_before`` s before the flat reaches the contact, its passage,
+    ``time_after`` s after it) and its sample step. ``material``: a :class:`Material` (``E`` in
+    Pa, ``nu``). The flat meets the rail at ``flat_position`` (m along the rail; default
+    :meth:`Track.default_flat_position`), on the ``flat_wheel`` (0 or "left", 1 or "right", or
+    "both": the same flat on both wheels at the same angle, as a locked wheelset's wheels wear
+    it; the peak is then the larger of the two wheels', and ``force`` the left wheel's);
+    ``irregularity_samples`` points sample it. ``rail``: the rail tops' irregularity, a
+    :class:`wheelflat_rs.rail.RailIrregularity` under both wheels or ``{"left": ..., "right":
+    ...}`` (see :mod:`wheelflat_rs.rail`); it adds to the wheel's in the contact, and the
+    ``irregularity`` of the result is their sum. With ``flat=None`` the run covers
+    ``time_before`` before ``flat_position`` and ``time_after`` after it.
 
     ``flats``: defects on several wheels, ``{wheel: flat}`` or ``{wheel: (flat, angle)}`` with
     the wheels named as ``flat_wheel`` ("left", "right", ``(wheelset, side)``) and ``angle``
@@ -587,6 +599,11 @@ def simulate(
     is in ``contact_force``). A defect at ``angle`` meets the rail ``R angle`` after the
     reference one. With ``contact="table"`` or ``"kalker"`` all flats must be the reference flat
     (its contact serves every wheel); with Hertz contact they may differ.
+
+    ``flat`` may be a whole wheel, a :class:`~wheelflat_rs.out_of_round.WheelSurface` (every
+    defect and the out-of-round perimeter), with Hertz contact: the run rolls it over
+    ``Output(revolutions=n)`` turns from its largest radius (docs/profiles.md, "A whole wheel in
+    a run").
 
     The keywords of earlier versions, ``table``, ``table_method``, ``k_hertz``, ``kalker_grid``,
     ``kalker_margin``, ``kalker_tol`` (the contact law's), ``rtol``, ``atol``, ``max_step``,
@@ -628,6 +645,8 @@ def simulate(
         flat, flat_wheel, others = _wheel_flats.split(
             flats, flat, flat_wheel, n_wheels, lambda k: _flat_wheel(k, n_wheels)[0]
         )
+    revolutions = _whole_wheel.check_revolutions(window.revolutions, flat)
+    _whole_wheel.check_contact(law.kind, flat, others)
     model, vehicle, spec, irr_arg, wheel_radius, settings = _prepare(
         track,
         vehicle,
@@ -655,6 +674,7 @@ def simulate(
         rail_radius=rail_radius,
         E=mat.E,
         nu=mat.nu,
+        revolutions=revolutions,
     )
     settings.update(_outputs.run_settings(window, track))
     if others:
@@ -681,6 +701,7 @@ def simulate(
                 "RoundedFlat, ...): the in-loop solve uses its 3-D gap"
             )
     out = _core.dyn_simulate(model, vehicle.to_dict(), spec, irr_arg, wheel_radius, settings, geom)
+    wheel = _whole_wheel.is_wheel(flat)
     # The rail arrays went to the core; the result's settings name what each rail had.
     rails = [settings.pop("rail_left"), settings.pop("rail_right")]
     if others:
@@ -699,8 +720,10 @@ def simulate(
         n_sleeper_modes=out["n_sleeper_modes"],
         start_position=out["start_position"],
         flat_rail_position=out["flat_rail_position"],
-        flat_length=None if flat is None else float(_get(flat, "length")),
+        flat_length=None if flat is None or wheel else float(_get(flat, "length")),
     )
+    if wheel:
+        settings.update(wheel_surface=repr(flat), revolutions=revolutions)
     return SimulationResult(
         time=np.asarray(out["time"]),
         contact_force=np.vstack(out["contact_force"]),

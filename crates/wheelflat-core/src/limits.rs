@@ -81,6 +81,64 @@ pub fn check_memory(what: &str, cause: &str, bytes: f64, hint: &str) -> Result<(
     Ok(())
 }
 
+/// Environment variable of the run-time budget of one simulation.
+pub const RUN_TIME_ENV: &str = "WHEELFLAT_MAX_RUN_TIME";
+
+/// Default run-time budget of one simulation (s): one hour.
+pub const DEFAULT_MAX_RUN_TIME: f64 = 3600.0;
+
+/// Seconds of `s`, with an optional unit `s`, `min` or `h`.
+fn parse_seconds(s: &str) -> std::result::Result<f64, String> {
+    let t = s.trim();
+    let (num, mult) = if let Some(n) = t.strip_suffix("min") {
+        (n, 60.0)
+    } else if let Some(n) = t.strip_suffix('h') {
+        (n, 3600.0)
+    } else if let Some(n) = t.strip_suffix('s') {
+        (n, 1.0)
+    } else {
+        (t, 1.0)
+    };
+    match num.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v * mult),
+        _ => Err(format!("{num:?} is not a positive number")),
+    }
+}
+
+fn run_time_budget() -> &'static std::result::Result<f64, String> {
+    static BUDGET: OnceLock<std::result::Result<f64, String>> = OnceLock::new();
+    BUDGET.get_or_init(|| match std::env::var(RUN_TIME_ENV) {
+        Err(_) => Ok(DEFAULT_MAX_RUN_TIME),
+        Ok(v) => parse_seconds(&v).map_err(|e| {
+            format!("{RUN_TIME_ENV}={v:?}: {e}; expected seconds, e.g. 7200, 90min or 2h")
+        }),
+    })
+}
+
+/// The run-time budget in force (s), or the error of an unusable `WHEELFLAT_MAX_RUN_TIME`.
+pub fn max_run_time() -> Result<f64> {
+    run_time_budget()
+        .clone()
+        .map_err(|e| Error::invalid(RUN_TIME_ENV, "unusable", e))
+}
+
+/// Refuses a run whose projected wall time, `wall` s for its first `done` s of a `duration` s
+/// run extrapolated at that rate, exceeds `limit` s; `hint` says what to change.
+pub fn check_run_time(wall: f64, done: f64, duration: f64, limit: f64, hint: &str) -> Result<()> {
+    let projected = wall * duration / done;
+    if projected.is_nan() || projected > limit {
+        return Err(Error::invalid(
+            "run time",
+            format!(
+                "about {projected:.3e} s projected ({wall:.3} s for the first {done:.3e} of \
+                 {duration:.4} s)"
+            ),
+            format!("at most {limit} s ({RUN_TIME_ENV} raises the budget); {hint}"),
+        ));
+    }
+    Ok(())
+}
+
 /// Bytes of `count` values of 8 bytes, in floating point (no overflow whatever the count).
 pub fn doubles(count: f64) -> f64 {
     8.0 * count
@@ -99,6 +157,27 @@ mod tests {
         for bad in ["", "G", "-1G", "0", "12Q", "nan", "inf"] {
             assert!(parse_bytes(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn run_times_parse_and_refuse_above_the_budget() {
+        assert_eq!(parse_seconds("7200"), Ok(7200.0));
+        assert_eq!(parse_seconds("90min"), Ok(5400.0));
+        assert_eq!(parse_seconds(" 2 h"), Ok(7200.0));
+        assert_eq!(parse_seconds("0.5s"), Ok(0.5));
+        for bad in ["", "h", "-1", "0", "12d", "nan", "inf"] {
+            assert!(parse_seconds(bad).is_err(), "{bad}");
+        }
+        // 2 s for the first 1 % of the run: 200 s projected.
+        assert!(check_run_time(2.0, 0.01, 1.0, 250.0, "").is_ok());
+        let e = check_run_time(2.0, 0.01, 1.0, 150.0, "lengthen max_step")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("2.000e2 s projected") && e.contains(RUN_TIME_ENV) && e.contains("max_step"),
+            "{e}"
+        );
+        assert!(check_run_time(f64::NAN, 0.01, 1.0, 150.0, "").is_err());
     }
 
     #[test]

@@ -509,9 +509,22 @@ fn run_inputs(
             }
         }
     }
-    let irr = match irregularity {
-        None => None,
-        Some((sv, rv)) => Some(py_result(SampledIrregularity::new(sv, rv, wheel_radius))?),
+    // A whole wheel (a wheel surface over some revolutions) spans more than a flat's length.
+    let revolutions = match settings.get_item("whole_wheel_revolutions")? {
+        Some(v) if !v.is_none() => Some(v.extract::<usize>().map_err(|_| {
+            PyValueError::new_err("parameter \"whole_wheel_revolutions\" must be an int >= 1")
+        })?),
+        _ => None,
+    };
+    let irr = match (irregularity, revolutions) {
+        (None, _) => None,
+        (Some((sv, rv)), None) => Some(py_result(SampledIrregularity::new(sv, rv, wheel_radius))?),
+        (Some((sv, rv)), Some(n)) => Some(py_result(SampledIrregularity::whole_wheel(
+            sv,
+            rv,
+            wheel_radius,
+            n,
+        ))?),
     };
     Ok((veh, law, st, irr))
 }

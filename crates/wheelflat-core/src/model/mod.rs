@@ -493,6 +493,11 @@ pub fn simulate_checked(
         model.irregularity_depth() + rail_depth,
     );
     let mut steps = 0usize;
+    // The run-time budget: the wall time so far, extrapolated over the run, checked with the
+    // caller's check once 50 ms have gone (sooner is too noisy to extrapolate).
+    let started = std::time::Instant::now();
+    let duration = times.last().copied().unwrap_or(0.0);
+    let max_run_time = crate::limits::max_run_time()?;
     let mut on_step = |m: &mut CoupledModel, t: f64, y: &[f64]| {
         m.update_contact(t, y);
         let c = &m.points;
@@ -504,6 +509,17 @@ pub fn simulate_checked(
         steps += 1;
         if steps % CHECK_EVERY == 0 {
             check()?;
+            let wall = started.elapsed().as_secs_f64();
+            if wall > 0.05 && t > 0.0 {
+                crate::limits::check_run_time(
+                    wall,
+                    t,
+                    duration,
+                    max_run_time,
+                    "lengthen max_step (RK45) or step (RK4), shorten the run, or use a coarser \
+                     in-loop contact grid",
+                )?;
+            }
         }
         bound.check(t, c)
     };

@@ -1,0 +1,122 @@
+"""A whole wheel in one run: ``simulate(track, vehicle, WheelSurface(...))`` rolls the wheel,
+with every defect and its out-of-round perimeter, over whole revolutions.
+
+The run's irregularity is the wheel's ``r(s)`` (:meth:`WheelSurface.irregularity`), periodic with
+the circumference ``2 pi R``, sampled over one circumference that ends at the wheel's largest
+radius ``s*`` (where ``r = 0``, so that the run starts from the static equilibrium of a round
+wheel's contact). The run covers ``revolutions`` turns from ``s*`` down to ``s* - revolutions 2 pi
+R`` and its ``time_before`` / ``time_after`` margins, on the periodic wheel throughout: every
+defect passes the contact once per turn. ``flat_position`` is where the wheel angle 0 (``s = 0``)
+meets the rail on the last turn, and a defect at angle ``theta_k`` meets the rail ``R theta_k``
+earlier (``s = R theta_k``; ``s`` falls as the wheel rolls on).
+
+Samples: one every ``2 pi R / max(2000, 100 n)`` along the circumference (``n`` the highest
+polygon order or measured harmonic: 100 samples a wavelength, linear between them, is within
+``A (2 pi / 100)^2 / 8 = 5e-4 A`` of a polygon of amplitude ``A``), and around each defect as many
+samples over its length as a single flat's run takes (``irregularity_samples``)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .out_of_round import TWO_PI, WheelSurface
+
+#: Most revolutions of one run (the core's limit).
+MAX_REVOLUTIONS = 20
+
+
+def is_wheel(flat: Any) -> bool:
+    """Whether a run's ``flat`` is a whole wheel."""
+    return isinstance(flat, WheelSurface)
+
+
+def check_revolutions(revolutions: Any, flat: Any) -> int:
+    """The ``Output.revolutions`` of a run, checked: a whole number from 1 to
+    :data:`MAX_REVOLUTIONS`, other than 1 only for a whole wheel."""
+    if (
+        isinstance(revolutions, bool)
+        or not isinstance(revolutions, int | np.integer)
+        or not 1 <= revolutions <= MAX_REVOLUTIONS
+    ):
+        raise ValueError(
+            f"invalid Output.revolutions: got {revolutions!r}, expected a whole number from 1 to "
+            f"{MAX_REVOLUTIONS}"
+        )
+    if revolutions != 1 and not is_wheel(flat):
+        raise ValueError(
+            f"invalid Output.revolutions: got {revolutions!r} for a run with "
+            f"{'no flat' if flat is None else type(flat).__name__}, expected 1: revolutions "
+            "count the turns of a whole wheel (wheelflat_rs.out_of_round.WheelSurface)"
+        )
+    return int(revolutions)
+
+
+def check_contact(kind: str, flat: Any, others: list) -> None:
+    """A whole wheel's run takes Hertz contact, and a run takes one whole wheel, as its
+    reference ``flat``."""
+    for w, shape, _ in others:
+        if is_wheel(shape):
+            raise ValueError(
+                f"invalid flats: a WheelSurface on wheel {w}; a run takes one whole wheel, as "
+                "flat= on flat_wheel= ('both' for a locked wheelset's two wheels), and flats "
+                "of wheelflat_rs.geometry on the other wheels"
+            )
+    if is_wheel(flat) and kind != "hertz":
+        raise ValueError(
+            f"invalid contact for a WheelSurface: got {kind!r}, expected 'hertz' (a contact "
+            "table or the in-loop Kalker solve covers one region of the wheel: run a region as "
+            "a flat, wheel.to_surface(xi, eta, angle), with contact 'table' or 'kalker')"
+        )
+
+
+def largest_radius_angle(wheel: WheelSurface) -> float:
+    """A wheel angle (rad, in ``[0, 2 pi)``) at the wheel's largest radius: of the angles whose
+    removal on the contact line is within a thousandth of the out-of-round peak-to-peak (or 1 nm)
+    of the least, the one farthest from every defect."""
+    lobes = max(
+        [1] + [int(math.ceil(TWO_PI / p.shortest_wavelength_angle)) for p in wheel.out_of_round]
+    )
+    n = max(8192, 64 * lobes)
+    theta = np.linspace(0.0, TWO_PI, n, endpoint=False)
+    e = np.asarray(wheel.removal(theta, 0.0))
+    near = e <= e.min() + max(1e-9, 1e-3 * wheel.out_of_round_peak_to_peak)
+    gap = np.full(n, np.inf)
+    for _, angle in wheel.defects:
+        d = np.abs(np.angle(np.exp(1j * (theta - angle))))
+        gap = np.minimum(gap, d)
+    return float(theta[int(np.argmax(np.where(near, gap, -1.0)))])
+
+
+def samples(wheel: WheelSurface, per_defect: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(s, r)``: the wheel's ``r(s)`` over one circumference ``[s* - 2 pi R, s*]``, ``s*`` at
+    its largest radius (the module doc), with equal values at the two ends."""
+    if not isinstance(per_defect, int) or per_defect < 11:
+        raise ValueError(f"invalid irregularity_samples: got {per_defect!r}, expected an int >= 11")
+    radius = wheel.wheel_radius
+    period = wheel.circumference
+    top = radius * largest_radius_angle(wheel)
+    lo = top - period
+    lobes = max(
+        [1] + [int(math.ceil(TWO_PI / p.shortest_wavelength_angle)) for p in wheel.out_of_round]
+    )
+    parts = [np.linspace(lo, top, max(2000, 100 * lobes) + 1)]
+    for flat, angle in wheel.defects:
+        centre = radius * angle
+        half = 0.5 * flat.length
+        # every copy of the defect (one circumference apart) that reaches into the range
+        for k in range(-2, 3):
+            c = centre + k * period
+            if c + half > lo and c - half < top:
+                parts.append(np.linspace(c - half, c + half, per_defect))
+    s = np.concatenate(parts)
+    s = np.unique(s[(s >= lo) & (s <= top)])
+    # drop samples closer than 1e-12 of the circumference to a neighbour (repeated edges)
+    keep = np.concatenate([[True], np.diff(s) > 1e-12 * period])
+    s = s[keep]
+    s[0], s[-1] = lo, top
+    r = np.asarray(wheel.irregularity(s), dtype=float)
+    r[0] = r[-1]  # the same point of the wheel
+    return s, r

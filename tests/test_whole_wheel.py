@@ -1,0 +1,154 @@
+"""A whole wheel in one run: ``simulate(track, vehicle, WheelSurface(...))`` over whole turns."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import wheelflat_rs as wf
+from wheelflat_rs import _whole_wheel
+from wheelflat_rs.dynamics import HertzContact, Output, Track, hertz_constant, simulate
+
+FLAT = wf.FreshFlat(0.05)
+R = FLAT.wheel_radius
+TURN = 2 * np.pi * R
+
+
+def test_a_defect_on_a_whole_wheel_is_that_flat_run_from_the_same_start():
+    track = Track()
+    x_f = track.default_flat_position()
+    angle = 2.0
+    # The defect at angle theta meets the rail R theta before the wheel angle 0 does.
+    wheel = wf.WheelSurface(defects=[(FLAT, angle)])
+    r = simulate(track, None, wheel, speed_kmh=50, flat_position=x_f + R * angle)
+    v = r.settings["speed"]
+    assert r.settings["revolutions"] == 1 and "WheelSurface(" in r.settings["wheel_surface"]
+    # The same flat alone, its run started where the wheel's starts (its leading edge
+    # reaches the contact time_before after the start).
+    x0 = r.settings["start_position"]
+    tb = (x_f - 0.5 * FLAT.length - x0) / v
+    assert tb > 0.05
+    one = simulate(track, None, FLAT, speed_kmh=50, output=Output(time_before=tb))
+    assert one.settings["start_position"] == pytest.approx(x0, abs=1e-9)
+    assert r.peak_force == pytest.approx(one.peak_force, rel=1e-4)
+    n = min(r.time.size, one.time.size)
+    scale = one.peak_force
+    np.testing.assert_allclose(r.contact_force[:, :n], one.contact_force[:, :n], atol=2e-3 * scale)
+    # Run alone, the flat peaks higher or lower, not the same to 1e-4: the start matters.
+    assert r.peak_force != pytest.approx(simulate(track, None, FLAT, speed_kmh=50).peak_force)
+
+
+def test_the_run_covers_its_turns_and_follows_the_wheel():
+    wheel = wf.WheelSurface(defects=[(FLAT, 1.0)], out_of_round=[wf.Polygon(3, 5e-5, 0.4)])
+    out = Output(revolutions=2, output_step=1e-4)
+    r = simulate(Track(), None, wheel, speed_kmh=100, output=out)
+    v = r.settings["speed"]
+    span = r.time[-1] - r.time[0]
+    assert span >= 2 * TURN / v + 0.002 + 0.025 - 1e-4
+    # The irregularity at the contact is the wheel's r(s) at the run's positions s(t).
+    s = r.flat_position
+    assert s[0] - s[-1] == pytest.approx(v * span, rel=1e-9)
+    got = r.irregularity
+    want = wheel.irregularity(s)
+    assert np.abs(got - want).max() < 1e-6
+    # Each turn passes the defect once: two impacts one turn apart in time.
+    f = r.contact_force[0]
+    big = np.flatnonzero(f > 0.5 * (f.max() + r.static_force[0]))
+    groups = np.split(big, np.flatnonzero(np.diff(big) > 10) + 1)
+    peaks = [r.time[g[np.argmax(f[g])]] for g in groups]
+    assert len(peaks) == 2
+    assert peaks[1] - peaks[0] == pytest.approx(TURN / v, abs=3e-4)
+
+
+def test_a_polygonal_wheel_loads_the_rail_at_its_order_times_the_turn_frequency():
+    order = 10
+    wheel = wf.WheelSurface(out_of_round=[wf.Polygon(order, 1e-4)])
+    r = simulate(Track(), None, wheel, speed_kmh=50, output=Output(output_step=1e-4))
+    v = r.settings["speed"]
+    # One whole turn from the start: its harmonics are the turn frequency's multiples.
+    t0 = r.time[0] + 0.002
+    sel = (r.time >= t0) & (r.time < t0 + TURN / v)
+    f = r.contact_force[0][sel] - r.contact_force[0][sel].mean()
+    spectrum = np.abs(np.fft.rfft(f * np.hanning(f.size)))
+    assert int(np.argmax(spectrum[1:])) + 1 == order
+    # The wheel's drop follows the polygon: peak to peak 2 A.
+    assert np.ptp(r.irregularity) == pytest.approx(2e-4, rel=0.02)
+
+
+def test_both_wheels_of_a_locked_wheelset_carry_the_same_wheel():
+    wheel = wf.WheelSurface(defects=[(FLAT, 1.0)])
+    r = simulate(Track(), None, wheel, speed_kmh=50, flat_wheel="both")
+    np.testing.assert_allclose(
+        r.contact_force[0], r.contact_force[1], rtol=0, atol=1e-6 * r.peak_force
+    )
+    one = simulate(Track(), None, wheel, speed_kmh=50)
+    assert r.peak_force != pytest.approx(one.peak_force, rel=1e-3)
+
+
+def test_the_largest_radius_start_is_away_from_the_defects():
+    wheel = wf.WheelSurface(defects=[(FLAT, 0.0)])
+    theta = _whole_wheel.largest_radius_angle(wheel)
+    assert abs(np.angle(np.exp(1j * theta))) == pytest.approx(np.pi, abs=1e-3)
+    s, r = _whole_wheel.samples(wheel, 2001)
+    assert s[-1] - s[0] == pytest.approx(TURN, rel=1e-12)
+    assert r[0] == r[-1] and r[-1] < 1e-12
+    assert np.all(np.diff(s) > 0)
+    # The flat's own samples are among the wheel's: the same r there.
+    near = np.abs(s - np.round(s / TURN) * TURN) <= 0.5 * FLAT.length
+    np.testing.assert_allclose(
+        r[near], FLAT.irregularity(s[near] - np.round(s[near] / TURN) * TURN), atol=1e-9
+    )
+
+
+def test_the_rail_radius_of_hertz_defaults_to_the_flats():
+    flat = wf.FreshFlat(0.05, rail_radius=0.15)
+    r = simulate(Track(), None, flat, speed_kmh=50)
+    assert r.settings["k_hertz"] == pytest.approx(hertz_constant(0.5, 0.15), rel=1e-12)
+    assert r.settings["k_hertz"] != pytest.approx(hertz_constant(0.5, 0.3), rel=1e-3)
+    wheel = wf.WheelSurface(rail_radius=0.2, out_of_round=wf.Polygon(2, 1e-5))
+    r = simulate(Track(), None, wheel, speed_kmh=200, output=Output(output_step=1e-4))
+    assert r.settings["k_hertz"] == pytest.approx(hertz_constant(0.5, 0.2), rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"contact": "kalker"}, "expected 'hertz'"),
+        ({"output": Output(revolutions=0)}, "revolutions: got 0"),
+        ({"output": Output(revolutions=21)}, "from 1 to 20"),
+        ({"output": Output(revolutions=1.5)}, "whole number"),
+        ({"output": Output(revolutions=True)}, "whole number"),
+        ({"flats": {"right": (wf.WheelSurface(), 0.0)}}, "a WheelSurface on wheel 1"),
+    ],
+)
+def test_bad_whole_wheel_runs_are_refused(kwargs, match):
+    wheel = wf.WheelSurface(defects=[(FLAT, 1.0)])
+    with pytest.raises(ValueError, match=match):
+        simulate(Track(), None, wheel, speed_kmh=50, **kwargs)
+
+
+def test_revolutions_are_for_a_whole_wheel_only():
+    with pytest.raises(ValueError, match="turns of a whole wheel"):
+        simulate(Track(), None, FLAT, speed_kmh=50, output=Output(revolutions=2))
+    with pytest.raises(ValueError, match="expected 'hertz'"):
+        simulate(
+            Track(), None, wf.WheelSurface(), speed_kmh=50, contact=wf.dynamics.KalkerContact()
+        )
+    # Hertz as an option object is Hertz.
+    r = simulate(Track(), None, wf.WheelSurface(), speed_kmh=200, contact=HertzContact())
+    s = simulate(Track(), None, wf.WheelSurface(), speed_kmh=200, contact="hertz")
+    np.testing.assert_array_equal(r.contact_force, s.contact_force)
+    # A perfect wheel over a turn feels only the sleepers' passing: a few percent.
+    assert r.peak_force == pytest.approx(r.static_force[0], rel=0.05)
+
+
+def test_more_turns_than_the_track_holds_are_refused_before_the_run():
+    with pytest.raises(ValueError, match="run window"):
+        simulate(Track(), None, wf.WheelSurface(), speed_kmh=50, output=Output(revolutions=8))
+
+
+def test_a_sweep_rolls_the_whole_wheel_at_each_speed():
+    wheel = wf.WheelSurface(defects=[(FLAT, 1.0)], out_of_round=wf.Polygon(4, 5e-5))
+    rows = wf.sweep(Track(), None, wheel, speeds_kmh=[60, 90], workers=1)
+    for row in rows.itertuples():
+        one = simulate(Track(), None, wheel, speed_kmh=row.speed_kmh)
+        assert row.peak_force == pytest.approx(one.peak_force, rel=1e-12)
