@@ -9,6 +9,7 @@ import wheelflat_rs as wf
 from sweep_standin import TABLE_STUDY, CosineDip
 from wheelflat_rs import distributed as wd
 from wheelflat_rs.distributed import ResultStore, run_study_file
+from wheelflat_rs.dynamics import hertz_constant
 
 pd = pytest.importorskip("pandas")
 pytest.importorskip("pyarrow")
@@ -63,6 +64,18 @@ def test_sampled_flat_gives_the_flats_values():
     x = np.linspace(-0.03, 0.03, 7)
     np.testing.assert_allclose(sampled.irregularity(x), flat.irregularity(x), atol=1e-9)
     assert sampled.irregularity(np.array([0.1]))[0] == 0.0
+
+
+def test_sampled_flat_keeps_the_rail_radius_of_the_hertz_constant(track, vehicle):
+    # A flat on a 150 mm crown: its stand-in gives the run of the flat itself, bit for bit.
+    flat = UnpicklableDip(3e-4, 0.05)
+    flat.rail_radius = 0.15
+    sampled = wd._portable_flat(flat, {})
+    assert sampled.rail_radius == 0.15
+    a = wf.simulate(track, vehicle, flat, speed_kmh=80, output=wf.Output(0.001, 0.004))
+    b = wf.simulate(track, vehicle, sampled, speed_kmh=80, output=wf.Output(0.001, 0.004))
+    assert a.settings["k_hertz"] == b.settings["k_hertz"] == hertz_constant(0.5, 0.15)
+    np.testing.assert_array_equal(a.contact_force, b.contact_force)
 
 
 def test_sweep_vary_and_contacts_keep_the_local_order(track, vehicle):

@@ -110,19 +110,18 @@ def test_memory_budget_is_read_from_the_environment():
 
 
 def test_run_time_budget_refuses_a_run_projected_past_it():
-    # A run of some 30,000 steps takes well over the 50 ms after which its rate is projected;
-    # with a budget of 10 ms it is refused at once, with the budget named; without, it runs.
+    # A run of at least 30,000 steps of at least 6 right-hand sides takes far more than 10 ms:
+    # with that budget it is refused before it starts, with the budget named; without, it runs.
     code = PRELUDE + textwrap.dedent("""
         import time
         t = wf.Track.case_a()
         f = g.FreshFlat(length=0.05)
         slow = wf.Integrator(max_step=1e-6)
         start = time.perf_counter()
-        expect(ValueError, ["run time", "projected", "WHEELFLAT_MAX_RUN_TIME", "max_step"],
+        expect(ValueError, ["run time", "projected", "before the run", "WHEELFLAT_MAX_RUN_TIME",
+                            "max_step"],
                wf.simulate, t, None, f, speed_kmh=50, integrator=slow)
         assert time.perf_counter() - start < 5.0
-        r = wf.simulate(t, None, f, speed_kmh=200, output=wf.Output(time_after=0.0))
-        assert r.peak_force > 0
     """)
     import os
 
@@ -141,6 +140,34 @@ def test_run_time_budget_refuses_a_run_projected_past_it():
         [sys.executable, "-c", plain], capture_output=True, text=True, timeout=300, env=env
     )
     assert out.returncode == 0, out.stderr[-3000:]
+    # An in-loop Kalker run spends most of its time at the impact, early in the run: a budget
+    # of 2.5 times its wall time lets it finish (the rest is projected at the cheapest rate);
+    # one of 0.4 times stops it while it runs.
+    kalker = PRELUDE + textwrap.dedent("""
+        import sys, time
+        t = wf.Track.case_a()
+        t.model()
+        start = time.perf_counter()
+        r = wf.simulate(t, None, g.FreshFlat(length=0.05), speed_kmh=50,
+                        contact=wf.KalkerContact(grid=(32, 32)),
+                        integrator=wf.Integrator(max_step=1e-5))
+        print("WALL", time.perf_counter() - start)
+    """)
+    out = subprocess.run(
+        [sys.executable, "-c", kalker], capture_output=True, text=True, timeout=300, env=env
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    wall = float(out.stdout.split("WALL")[1])
+    env["WHEELFLAT_MAX_RUN_TIME"] = f"{2.5 * max(wall, 0.2)}s"
+    out = subprocess.run(
+        [sys.executable, "-c", kalker], capture_output=True, text=True, timeout=300, env=env
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    env["WHEELFLAT_MAX_RUN_TIME"] = f"{0.4 * wall}s"
+    out = subprocess.run(
+        [sys.executable, "-c", kalker], capture_output=True, text=True, timeout=300, env=env
+    )
+    assert out.returncode != 0 and "for the first" in out.stderr, out.stderr[-3000:]
     env["WHEELFLAT_MAX_RUN_TIME"] = "soon"
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env

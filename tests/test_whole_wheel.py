@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 import wheelflat_rs as wf
@@ -21,7 +23,9 @@ def test_a_defect_on_a_whole_wheel_is_that_flat_run_from_the_same_start():
     wheel = wf.WheelSurface(defects=[(FLAT, angle)])
     r = simulate(track, None, wheel, speed_kmh=50, flat_position=x_f + R * angle)
     v = r.settings["speed"]
-    assert r.settings["revolutions"] == 1 and "WheelSurface(" in r.settings["wheel_surface"]
+    assert r.settings["revolutions"] == 1
+    assert json.loads(r.settings["wheel_surface"]) == wheel.params()
+    assert "whole_wheel_revolutions" not in r.settings
     # The same flat alone, its run started where the wheel's starts (its leading edge
     # reaches the contact time_before after the start).
     x0 = r.settings["start_position"]
@@ -84,6 +88,28 @@ def test_both_wheels_of_a_locked_wheelset_carry_the_same_wheel():
     assert r.peak_force != pytest.approx(one.peak_force, rel=1e-3)
 
 
+def test_the_run_starts_at_the_largest_radius_whatever_its_margin():
+    wheel = wf.WheelSurface(defects=[(FLAT, 0.0)], out_of_round=wf.Polygon(5, 1e-4, 0.3))
+    top = R * _whole_wheel.largest_radius_angle(wheel)
+    turn_s, turn_r = _whole_wheel._turn(wheel, 2001)
+    for tb in (0.0, 0.002, 0.05):
+        r = simulate(
+            Track(), None, wheel, speed_kmh=100, output=Output(time_before=tb, output_step=1e-4)
+        )
+        v = r.settings["speed"]
+        assert np.angle(np.exp(1j * (r.flat_position[0] - top) / R)) == pytest.approx(0, abs=1e-9)
+        assert r.irregularity[0] < 1e-3 * 2e-4
+        # The cut samples are the turn's interpolant, one circumference on.
+        s, rr = _whole_wheel.samples(wheel, 2001, v * tb)
+        assert s[-1] - s[0] == pytest.approx(TURN, rel=1e-12) and np.all(np.diff(s) > 0)
+        assert rr[0] == rr[-1]
+        x = np.linspace(s[0], s[-1], 5001)
+        wrapped = turn_s[0] + np.mod(x - turn_s[0], TURN)
+        np.testing.assert_allclose(
+            np.interp(x, s, rr), np.interp(wrapped, turn_s, turn_r), rtol=0, atol=1e-15
+        )
+
+
 def test_the_largest_radius_start_is_away_from_the_defects():
     wheel = wf.WheelSurface(defects=[(FLAT, 0.0)])
     theta = _whole_wheel.largest_radius_angle(wheel)
@@ -117,7 +143,9 @@ def test_the_rail_radius_of_hertz_defaults_to_the_flats():
         ({"output": Output(revolutions=21)}, "from 1 to 20"),
         ({"output": Output(revolutions=1.5)}, "whole number"),
         ({"output": Output(revolutions=True)}, "whole number"),
-        ({"flats": {"right": (wf.WheelSurface(), 0.0)}}, "a WheelSurface on wheel 1"),
+        ({"flats": {"right": (wf.WheelSurface(), 0.0)}}, "no defects on other wheels"),
+        ({"flats": {"right": (FLAT, 0.5)}}, "no defects on other wheels"),
+        ({"wheel_radius": 0.46}, "expected the WheelSurface's 0.5 m"),
     ],
 )
 def test_bad_whole_wheel_runs_are_refused(kwargs, match):

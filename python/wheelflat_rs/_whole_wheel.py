@@ -2,18 +2,22 @@
 with every defect and its out-of-round perimeter, over whole revolutions.
 
 The run's irregularity is the wheel's ``r(s)`` (:meth:`WheelSurface.irregularity`), periodic with
-the circumference ``2 pi R``, sampled over one circumference that ends at the wheel's largest
-radius ``s*`` (where ``r = 0``, so that the run starts from the static equilibrium of a round
-wheel's contact). The run covers ``revolutions`` turns from ``s*`` down to ``s* - revolutions 2 pi
-R`` and its ``time_before`` / ``time_after`` margins, on the periodic wheel throughout: every
-defect passes the contact once per turn. ``flat_position`` is where the wheel angle 0 (``s = 0``)
-meets the rail on the last turn, and a defect at angle ``theta_k`` meets the rail ``R theta_k``
-earlier (``s = R theta_k``; ``s`` falls as the wheel rolls on).
+the circumference ``2 pi R``: the core takes samples over one circumference and repeats them. The
+run starts at the wheel's largest radius ``s*`` (the point of least removal farthest from every
+defect, where ``r`` is 0 or, on an out-of-round wheel, within a thousandth of its peak-to-peak),
+so that it starts from the static equilibrium of an undisturbed stretch of the wheel; it rolls
+``time_before`` (s), ``revolutions`` turns and ``time_after`` (s) from there, on the periodic wheel
+throughout: every defect passes the contact once per turn, and once more if it lies within the
+margins' arc of ``s*``. ``flat_position`` is where the wheel angle 0 (``s = 0``) meets the rail,
+within the first turn from the start; a defect at angle ``theta_k`` meets the rail ``R theta_k``
+before it (``s = R theta_k``; ``s`` falls as the wheel rolls on).
 
 Samples: one every ``2 pi R / max(2000, 100 n)`` along the circumference (``n`` the highest
 polygon order or measured harmonic: 100 samples a wavelength, linear between them, is within
 ``A (2 pi / 100)^2 / 8 = 5e-4 A`` of a polygon of amplitude ``A``), and around each defect as many
-samples over its length as a single flat's run takes (``irregularity_samples``)."""
+samples over its length as a single flat's run takes (``irregularity_samples``). The turn's
+samples are computed once per wheel and sample count (the last few are kept), and each run cuts
+them where it starts."""
 
 from __future__ import annotations
 
@@ -56,13 +60,14 @@ def check_revolutions(revolutions: Any, flat: Any) -> int:
 
 def check_contact(kind: str, flat: Any, others: list) -> None:
     """A whole wheel's run takes Hertz contact, and a run takes one whole wheel, as its
-    reference ``flat``."""
+    reference ``flat``, with no defects on other wheels (they would pass once, not once a
+    turn)."""
     for w, shape, _ in others:
-        if is_wheel(shape):
+        if is_wheel(shape) or is_wheel(flat):
             raise ValueError(
-                f"invalid flats: a WheelSurface on wheel {w}; a run takes one whole wheel, as "
-                "flat= on flat_wheel= ('both' for a locked wheelset's two wheels), and flats "
-                "of wheelflat_rs.geometry on the other wheels"
+                f"invalid flats: a run of a whole wheel (WheelSurface) takes no defects on other "
+                f"wheels (here on wheel {w}): give the whole wheel as flat= on flat_wheel= "
+                "('both' for a locked wheelset's two wheels)"
             )
     if is_wheel(flat) and kind != "hertz":
         raise ValueError(
@@ -90,11 +95,15 @@ def largest_radius_angle(wheel: WheelSurface) -> float:
     return float(theta[int(np.argmax(np.where(near, gap, -1.0)))])
 
 
-def samples(wheel: WheelSurface, per_defect: int) -> tuple[np.ndarray, np.ndarray]:
-    """``(s, r)``: the wheel's ``r(s)`` over one circumference ``[s* - 2 pi R, s*]``, ``s*`` at
-    its largest radius (the module doc), with equal values at the two ends."""
-    if not isinstance(per_defect, int) or per_defect < 11:
-        raise ValueError(f"invalid irregularity_samples: got {per_defect!r}, expected an int >= 11")
+_TURNS: dict[tuple[str, int], tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _turn(wheel: WheelSurface, per_defect: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(s, r)`` over one circumference ``[s* - 2 pi R, s*]``, ``s*`` the wheel's largest
+    radius, with equal values at the two ends (cached: the last 8 wheels)."""
+    key = (repr(wheel.params()), per_defect)
+    if key in _TURNS:
+        return _TURNS[key]
     radius = wheel.wheel_radius
     period = wheel.circumference
     top = radius * largest_radius_angle(wheel)
@@ -119,4 +128,34 @@ def samples(wheel: WheelSurface, per_defect: int) -> tuple[np.ndarray, np.ndarra
     s[0], s[-1] = lo, top
     r = np.asarray(wheel.irregularity(s), dtype=float)
     r[0] = r[-1]  # the same point of the wheel
+    if len(_TURNS) >= 8:
+        _TURNS.pop(next(iter(_TURNS)))
+    _TURNS[key] = (s, r)
     return s, r
+
+
+def samples(
+    wheel: WheelSurface, per_defect: int, margin: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(s, r)``: the wheel's ``r(s)`` over one circumference ending ``margin`` (m, the arc the
+    run rolls before its first turn, ``v time_before``) before the largest radius ``s*``, so
+    that a run, which starts ``margin`` beyond the samples' end, starts at ``s*``. The same
+    linear interpolant as the turn's samples, cut at the new end."""
+    if not isinstance(per_defect, int) or per_defect < 11:
+        raise ValueError(f"invalid irregularity_samples: got {per_defect!r}, expected an int >= 11")
+    s, r = _turn(wheel, per_defect)
+    period = wheel.circumference
+    top = s[-1]
+    end = top - math.fmod(margin, period)
+    if end >= top:
+        return s.copy(), r.copy()
+    # Samples above the cut move one circumference down; the cut's own value is the interpolant.
+    r_end = float(np.interp(end, s, r))
+    below = s < end
+    above = s > end
+    s_new = np.concatenate([[end - period], s[above][:-1] - period, s[below][1:], [end]])
+    r_new = np.concatenate([[r_end], r[above][:-1], r[below][1:], [r_end]])
+    # the old ends (the same point) become one interior sample
+    s_new = np.insert(s_new, np.count_nonzero(above), top - period)
+    r_new = np.insert(r_new, np.count_nonzero(above), r[-1])
+    return s_new, r_new

@@ -31,6 +31,7 @@ The runs are here; the parameter classes (:class:`Rail`, :class:`Sleeper`, :clas
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 from dataclasses import dataclass
@@ -524,7 +525,12 @@ def _prepare(
     if flat is None:
         irr = None
     elif wheel:
-        irr = _whole_wheel.samples(flat, irregularity_samples)
+        if abs(wheel_radius - flat.wheel_radius) > 1e-12 * flat.wheel_radius:
+            raise ValueError(
+                f"invalid wheel_radius: got {wheel_radius!r}, expected the WheelSurface's "
+                f"{flat.wheel_radius!r} m (or None)"
+            )
+        irr = _whole_wheel.samples(flat, irregularity_samples, v * float(time_before))
     else:
         irr = _sample_flat(flat, irregularity_samples, wheel_radius)
     irr_arg = None if irr is None else (irr[0].tolist(), irr[1].tolist())
@@ -722,8 +728,9 @@ def simulate(
         flat_rail_position=out["flat_rail_position"],
         flat_length=None if flat is None or wheel else float(_get(flat, "length")),
     )
+    del settings["whole_wheel_revolutions"]
     if wheel:
-        settings.update(wheel_surface=repr(flat), revolutions=revolutions)
+        settings.update(wheel_surface=json.dumps(flat.params()), revolutions=revolutions)
     return SimulationResult(
         time=np.asarray(out["time"]),
         contact_force=np.vstack(out["contact_force"]),

@@ -283,11 +283,21 @@ class SampledFlat:
     ``length`` and ``wheel_radius`` in m.
     """
 
-    def __init__(self, s: np.ndarray, r: np.ndarray, length: float, wheel_radius: Any) -> None:
+    def __init__(
+        self,
+        s: np.ndarray,
+        r: np.ndarray,
+        length: float,
+        wheel_radius: Any,
+        rail_radius: Any = None,
+    ) -> None:
         self.s, self.r = np.asarray(s, dtype=float), np.asarray(r, dtype=float)
         self.length = length
         if wheel_radius is not None:
             self.wheel_radius = wheel_radius
+        if rail_radius is not None:
+            # simulate's Hertz constant takes the flat's rail radius
+            self.rail_radius = rail_radius
 
     def irregularity(self, s: Any) -> np.ndarray:
         s = np.asarray(s, dtype=float)
@@ -315,7 +325,7 @@ def _portable_flat(flat: Any, kwargs: Mapping[str, Any]) -> Any:
     if wr is None:
         wr = float(flat_wr) if flat_wr is not None else 0.5
     s, r = _sample_flat(flat, n, float(wr))
-    return SampledFlat(s, r, float(flat.length), flat_wr)
+    return SampledFlat(s, r, float(flat.length), flat_wr, getattr(flat, "rail_radius", None))
 
 
 @dataclass(frozen=True)

@@ -122,21 +122,59 @@ pub fn max_run_time() -> Result<f64> {
         .map_err(|e| Error::invalid(RUN_TIME_ENV, "unusable", e))
 }
 
-/// Refuses a run whose projected wall time, `wall` s for its first `done` s of a `duration` s
-/// run extrapolated at that rate, exceeds `limit` s; `hint` says what to change.
-pub fn check_run_time(wall: f64, done: f64, duration: f64, limit: f64, hint: &str) -> Result<()> {
-    let projected = wall * duration / done;
+/// Refuses a run whose wall time, at least `projected` s (`basis` says how it was found),
+/// exceeds `limit` s; `hint` says what to change.
+pub fn check_run_time(projected: f64, basis: &str, limit: f64, hint: &str) -> Result<()> {
     if projected.is_nan() || projected > limit {
         return Err(Error::invalid(
             "run time",
-            format!(
-                "about {projected:.3e} s projected ({wall:.3} s for the first {done:.3e} of \
-                 {duration:.4} s)"
-            ),
+            format!("at least {projected:.3e} s projected ({basis})"),
             format!("at most {limit} s ({RUN_TIME_ENV} raises the budget); {hint}"),
         ));
     }
     Ok(())
+}
+
+/// The wall time of a run so far and a lower bound on its total: the time so far plus the
+/// rest of the run at the cheapest rate (wall seconds per simulated second) of any stretch of
+/// it yet. The bound is taken once half the run has gone: a run's cost is front-loaded
+/// when its impact comes early (small steps, in-loop contact solves), and its first stretches
+/// carry one-off set-up work.
+#[derive(Clone, Debug)]
+pub struct RunClock {
+    started: std::time::Instant,
+    last: (f64, f64),
+    cheapest: f64,
+}
+
+impl Default for RunClock {
+    fn default() -> Self {
+        RunClock {
+            started: std::time::Instant::now(),
+            last: (0.0, 0.0),
+            cheapest: f64::INFINITY,
+        }
+    }
+}
+
+impl RunClock {
+    /// `(wall time so far, projected total or None before half the run)` at simulated
+    /// time `t` of a `duration` s run.
+    pub fn lap(&mut self, t: f64, duration: f64) -> (f64, Option<f64>) {
+        let wall = self.started.elapsed().as_secs_f64();
+        self.record(wall, t, duration)
+    }
+
+    fn record(&mut self, wall: f64, t: f64, duration: f64) -> (f64, Option<f64>) {
+        let (w0, t0) = self.last;
+        if t > t0 {
+            self.cheapest = self.cheapest.min((wall - w0) / (t - t0));
+            self.last = (wall, t);
+        }
+        let projected =
+            (t >= 0.5 * duration).then(|| wall + (duration - t).max(0.0) * self.cheapest);
+        (wall, projected)
+    }
 }
 
 /// Bytes of `count` values of 8 bytes, in floating point (no overflow whatever the count).
@@ -168,16 +206,42 @@ mod tests {
         for bad in ["", "h", "-1", "0", "12d", "nan", "inf"] {
             assert!(parse_seconds(bad).is_err(), "{bad}");
         }
-        // 2 s for the first 1 % of the run: 200 s projected.
-        assert!(check_run_time(2.0, 0.01, 1.0, 250.0, "").is_ok());
-        let e = check_run_time(2.0, 0.01, 1.0, 150.0, "lengthen max_step")
+        assert!(check_run_time(200.0, "rate", 250.0, "").is_ok());
+        let e = check_run_time(200.0, "rate", 150.0, "lengthen max_step")
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("2.000e2 s projected") && e.contains(RUN_TIME_ENV) && e.contains("max_step"),
+            e.contains("2.000e2 s projected (rate)")
+                && e.contains(RUN_TIME_ENV)
+                && e.contains("max_step"),
             "{e}"
         );
-        assert!(check_run_time(f64::NAN, 0.01, 1.0, 150.0, "").is_err());
+        assert!(check_run_time(f64::NAN, "", 150.0, "").is_err());
+    }
+
+    #[test]
+    fn the_projection_takes_the_cheapest_stretch_for_the_rest() {
+        let mut c = RunClock::default();
+        // 1 s of wall for the first 0.1 s (the impact): too early to project. Then 0.1 s for
+        // the next 0.5 s: the rest, 0.4 s, at the cheaper rate 0.2 s/s.
+        assert_eq!(c.record(1.0, 0.1, 1.0), (1.0, None));
+        let (wall, total) = c.record(1.1, 0.6, 1.0);
+        assert_eq!(wall, 1.1);
+        assert!(
+            (total.unwrap() - (1.1 + 0.4 * 0.2)).abs() < 1e-12,
+            "{total:?}"
+        );
+        // A slower stretch later does not raise the bound; a stalled clock changes nothing.
+        let (_, later) = c.record(3.1, 0.7, 1.0);
+        assert!(
+            (later.unwrap() - (3.1 + 0.3 * 0.2)).abs() < 1e-12,
+            "{later:?}"
+        );
+        let (_, same) = c.record(3.2, 0.7, 1.0);
+        assert!(
+            (same.unwrap() - (3.2 + 0.3 * 0.2)).abs() < 1e-12,
+            "{same:?}"
+        );
     }
 
     #[test]

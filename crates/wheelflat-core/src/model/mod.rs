@@ -420,6 +420,46 @@ pub const CHECK_EVERY: usize = 256;
 /// RK4 step that would need more is refused before the run starts.
 pub const MAX_STEPS: usize = 10_000_000;
 
+/// What to change when a run would take longer than the run-time budget.
+const RUN_TIME_HINT: &str = "lengthen max_step (RK45) or step (RK4), shorten the run, or (in-loop \
+                             Kalker) use a coarser contact grid";
+
+/// Refuses, before it starts, a run that needs more wall time than `limit` (s) whatever its
+/// contact law: its fewest steps (`duration / max_step` for RK45, `duration / step` for RK4)
+/// times their right-hand side evaluations (6 and 4), each at least as long as one of the same
+/// model with Hertz's law, which costs no contact solve (timed here on its own copy of the
+/// model, so that the run's own law and its state are not touched).
+fn check_run_time_up_front(
+    model: &CoupledModel,
+    y0: &[f64],
+    integrator: &Integrator,
+    duration: f64,
+    limit: f64,
+) -> Result<()> {
+    let (steps, evals) = match *integrator {
+        Integrator::Rk4 { step } => (duration / step, 4.0),
+        Integrator::Rk45 { max_step, .. } => (duration / max_step, 6.0),
+    };
+    let mut probe = model.with_law(Arc::new(Hertz::new(1e11)?))?;
+    let mut dy = vec![0.0; y0.len()];
+    // The fastest of a few evaluations (the first may pay for caches and first touches).
+    let per_eval = (0..8)
+        .map(|_| {
+            let started = std::time::Instant::now();
+            probe.rhs(0.0, y0, &mut dy);
+            started.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min);
+    crate::limits::check_run_time(
+        steps * evals * per_eval,
+        &format!(
+            "before the run: at least {steps:.3e} steps of {evals} evaluations of {per_eval:.2e} s"
+        ),
+        limit,
+        RUN_TIME_HINT,
+    )
+}
+
 /// One run from static equilibrium.
 pub fn simulate(
     track: Arc<TrackModel>,
@@ -493,11 +533,11 @@ pub fn simulate_checked(
         model.irregularity_depth() + rail_depth,
     );
     let mut steps = 0usize;
-    // The run-time budget: the wall time so far, extrapolated over the run, checked with the
-    // caller's check once 50 ms have gone (sooner is too noisy to extrapolate).
-    let started = std::time::Instant::now();
+    // The run-time budget, before the run and while it goes.
     let duration = times.last().copied().unwrap_or(0.0);
     let max_run_time = crate::limits::max_run_time()?;
+    check_run_time_up_front(&model, &y0, &st.integrator, duration, max_run_time)?;
+    let mut clock = crate::limits::RunClock::default();
     let mut on_step = |m: &mut CoupledModel, t: f64, y: &[f64]| {
         m.update_contact(t, y);
         let c = &m.points;
@@ -509,17 +549,19 @@ pub fn simulate_checked(
         steps += 1;
         if steps % CHECK_EVERY == 0 {
             check()?;
-            let wall = started.elapsed().as_secs_f64();
-            if wall > 0.05 && t > 0.0 {
-                crate::limits::check_run_time(
-                    wall,
-                    t,
-                    duration,
-                    max_run_time,
-                    "lengthen max_step (RK45) or step (RK4), shorten the run, or use a coarser \
-                     in-loop contact grid",
-                )?;
-            }
+            let (wall, projected) = clock.lap(t, duration);
+            // Past the budget, or projected past it at the cheapest rate yet once half of
+            // the run has gone (and 50 ms: sooner is too noisy to extrapolate).
+            let projected = match projected {
+                Some(p) if wall > 0.05 => p,
+                _ => wall,
+            };
+            crate::limits::check_run_time(
+                projected,
+                &format!("{wall:.3} s for the first {t:.3e} s of {duration:.4} s"),
+                max_run_time,
+                RUN_TIME_HINT,
+            )?;
         }
         bound.check(t, c)
     };
