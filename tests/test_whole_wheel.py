@@ -143,8 +143,8 @@ def test_the_rail_radius_of_hertz_defaults_to_the_flats():
         ({"output": Output(revolutions=21)}, "from 1 to 20"),
         ({"output": Output(revolutions=1.5)}, "whole number"),
         ({"output": Output(revolutions=True)}, "whole number"),
-        ({"flats": {"right": (wf.WheelSurface(), 0.0)}}, "no defects on other wheels"),
-        ({"flats": {"right": (FLAT, 0.5)}}, "no defects on other wheels"),
+        ({"flats": {"right": (FLAT, 0.5)}}, "every wheel's defects are a WheelSurface"),
+        ({"flats": {"right": wf.WheelSurface(wheel_radius=0.46)}}, "a radius of 0.46 m"),
         ({"wheel_radius": 0.46}, "expected the WheelSurface's 0.5 m"),
     ],
 )
@@ -152,6 +152,40 @@ def test_bad_whole_wheel_runs_are_refused(kwargs, match):
     wheel = wf.WheelSurface(defects=[(FLAT, 1.0)])
     with pytest.raises(ValueError, match=match):
         simulate(Track(), None, wheel, speed_kmh=50, **kwargs)
+
+
+def test_two_whole_wheels_of_a_wheelset_each_strike_once_a_turn():
+    wheel = wf.WheelSurface(defects=[(FLAT, 1.0)])
+    # The same wheel on both sides at the same angle is the locked wheelset.
+    both = simulate(Track(), None, wheel, speed_kmh=50, flat_wheel="both")
+    pair = simulate(Track(), None, None, speed_kmh=50, flats={"left": wheel, "right": wheel})
+    np.testing.assert_allclose(
+        pair.contact_force, both.contact_force, rtol=0, atol=1e-6 * both.peak_force
+    )
+    # The right wheel 0.5 rad behind, over two turns: each wheel strikes twice, the right one
+    # R 0.5 / v after the left one each turn.
+    angle = 0.5
+    r = simulate(
+        Track(),
+        None,
+        wheel,
+        speed_kmh=100,
+        flats={"right": (wheel, angle)},
+        output=Output(revolutions=2, output_step=1e-4),
+    )
+    v = r.settings["speed"]
+    times = []
+    for f in r.contact_force:
+        big = np.flatnonzero(f > 0.5 * (f.max() + r.static_force[0]))
+        groups = np.split(big, np.flatnonzero(np.diff(big) > 10) + 1)
+        times.append([r.time[g[np.argmax(f[g])]] for g in groups])
+    assert len(times[0]) == len(times[1]) == 2
+    for left, right in zip(*times, strict=True):
+        assert right - left == pytest.approx(R * angle / v, abs=3e-4)
+    assert times[0][1] - times[0][0] == pytest.approx(TURN / v, abs=3e-4)
+    # A flat beside a whole wheel, or a whole wheel beside a flat, is refused.
+    with pytest.raises(ValueError, match="every wheel's defects are a WheelSurface"):
+        simulate(Track(), None, FLAT, speed_kmh=50, flats={"right": (wheel, 0.0)})
 
 
 def test_revolutions_are_for_a_whole_wheel_only():

@@ -70,7 +70,8 @@ def core_defects(
     """The core's ``wheel_defects``: ``(wheel, s, r, delay)``, ``delay`` the distance beyond the
     reference flat's meeting point where each defect meets the rail: a defect at ``angle`` behind
     the reference reaches the rail ``R angle`` later, and a wheelset ``d`` behind the reference
-    one reaches any rail point ``d`` later."""
+    one reaches any rail point ``d`` later. ``sample(shape, angle)`` gives a defect's ``(s,
+    r)``."""
     out = []
     for w, shape, angle in others:
         if w == fw:
@@ -90,7 +91,7 @@ def core_defects(
                 f"invalid flats: the flat on wheel {w} is on a wheel of radius {radius} m, the "
                 f"run's wheels have {wheel_radius} m"
             )
-        s, r = sample(shape)
+        s, r = sample(shape, angle)
         delay = wheel_radius * angle - (axle_offsets[w // 2] - axle_offsets[fw // 2])
         out.append((int(w), s.tolist(), r.tolist(), float(delay)))
     return out

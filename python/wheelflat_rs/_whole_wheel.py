@@ -59,15 +59,22 @@ def check_revolutions(revolutions: Any, flat: Any) -> int:
 
 
 def check_contact(kind: str, flat: Any, others: list) -> None:
-    """A whole wheel's run takes Hertz contact, and a run takes one whole wheel, as its
-    reference ``flat``, with no defects on other wheels (they would pass once, not once a
-    turn)."""
+    """A whole wheel's run takes Hertz contact; beside a whole wheel, the other wheels'
+    defects are whole wheels too (a flat of wheelflat_rs.geometry would pass once, not once a
+    turn), of the same radius."""
     for w, shape, _ in others:
-        if is_wheel(shape) or is_wheel(flat):
+        if is_wheel(shape) != is_wheel(flat):
             raise ValueError(
-                f"invalid flats: a run of a whole wheel (WheelSurface) takes no defects on other "
-                f"wheels (here on wheel {w}): give the whole wheel as flat= on flat_wheel= "
-                "('both' for a locked wheelset's two wheels)"
+                f"invalid flats: the defect on wheel {w} is "
+                f"{'a whole wheel' if is_wheel(shape) else 'a flat'} and the reference "
+                f"{'a whole wheel' if is_wheel(flat) else 'a flat'}: beside a whole wheel "
+                "(WheelSurface) every wheel's defects are a WheelSurface, e.g. "
+                "WheelSurface(defects=[(flat, angle)])"
+            )
+        if is_wheel(shape) and abs(shape.wheel_radius - flat.wheel_radius) > 1e-12:
+            raise ValueError(
+                f"invalid flats: the WheelSurface on wheel {w} has a radius of "
+                f"{shape.wheel_radius} m, the reference {flat.wheel_radius} m"
             )
     if is_wheel(flat) and kind != "hertz":
         raise ValueError(
@@ -139,23 +146,51 @@ def samples(
 ) -> tuple[np.ndarray, np.ndarray]:
     """``(s, r)``: the wheel's ``r(s)`` over one circumference ending ``margin`` (m, the arc the
     run rolls before its first turn, ``v time_before``) before the largest radius ``s*``, so
-    that a run, which starts ``margin`` beyond the samples' end, starts at ``s*``. The same
-    linear interpolant as the turn's samples, cut at the new end."""
-    if not isinstance(per_defect, int) or per_defect < 11:
-        raise ValueError(f"invalid irregularity_samples: got {per_defect!r}, expected an int >= 11")
-    s, r = _turn(wheel, per_defect)
+    that a run, which starts ``margin`` beyond the samples' end, starts at ``s*``."""
+    top = float(_turn(wheel, _checked_count(per_defect))[0][-1])
+    return samples_ending(wheel, per_defect, top - margin)
+
+
+def samples_ending(
+    wheel: WheelSurface, per_defect: int, end: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(s, r)``: the wheel's ``r(s)`` over the circumference ``[end - 2 pi R, end]``: the
+    turn's samples (the same linear interpolant), cut at ``end`` and moved by whole
+    circumferences."""
+    s, r = _turn(wheel, _checked_count(per_defect))
     period = wheel.circumference
-    top = s[-1]
-    end = top - math.fmod(margin, period)
-    if end >= top:
-        return s.copy(), r.copy()
+    lo, top = float(s[0]), float(s[-1])
+    cut = lo + math.fmod(end - lo, period)
+    if cut < lo:
+        cut += period
+    shift = end - cut
+    if cut <= lo or cut >= top:
+        return s + (end - top), r.copy()
     # Samples above the cut move one circumference down; the cut's own value is the interpolant.
-    r_end = float(np.interp(end, s, r))
-    below = s < end
-    above = s > end
-    s_new = np.concatenate([[end - period], s[above][:-1] - period, s[below][1:], [end]])
-    r_new = np.concatenate([[r_end], r[above][:-1], r[below][1:], [r_end]])
+    r_cut = float(np.interp(cut, s, r))
+    below = s < cut
+    above = s > cut
+    s_new = np.concatenate([[cut - period], s[above][:-1] - period, s[below][1:], [cut]])
+    r_new = np.concatenate([[r_cut], r[above][:-1], r[below][1:], [r_cut]])
     # the old ends (the same point) become one interior sample
     s_new = np.insert(s_new, np.count_nonzero(above), top - period)
     r_new = np.insert(r_new, np.count_nonzero(above), r[-1])
-    return s_new, r_new
+    return s_new + shift, r_new
+
+
+def _checked_count(per_defect: Any) -> int:
+    if not isinstance(per_defect, int) or per_defect < 11:
+        raise ValueError(f"invalid irregularity_samples: got {per_defect!r}, expected an int >= 11")
+    return per_defect
+
+
+def other_wheels(reference: Any, per_defect: int) -> Any:
+    """``sample(wheel, angle)`` of the other wheels' whole wheels: each one's circumference
+    ending where its run starts, ``R angle`` beyond the reference's samples' end (its angle 0
+    meets the rail ``R angle`` after the reference's), so that it rolls the reference's turns."""
+    end = float(reference[0][-1])
+
+    def sample(wheel: WheelSurface, angle: float) -> tuple[np.ndarray, np.ndarray]:
+        return samples_ending(wheel, per_defect, end + wheel.wheel_radius * angle)
+
+    return sample

@@ -691,7 +691,9 @@ def simulate(
             law.kind,
             wheel_radius,
             vehicle.axle_offsets,
-            lambda f: _sample_flat(f, irregularity_samples, wheel_radius),
+            _whole_wheel.other_wheels(irr_arg, irregularity_samples)
+            if _whole_wheel.is_wheel(flat)
+            else lambda f, _: _sample_flat(f, irregularity_samples, wheel_radius),
         )
     geom = None
     if spec["kind"] == "kalker":

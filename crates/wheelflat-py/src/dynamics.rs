@@ -492,6 +492,18 @@ fn run_inputs(
     let veh = vehicle(vehicle_params)?;
     let law = contact_law(contact, flat)?;
     let mut st = run_settings(settings)?;
+    // A whole wheel (a wheel surface over some revolutions) spans more than a flat's length,
+    // and so do the other wheels' whole wheels beside it.
+    let revolutions = match settings.get_item("whole_wheel_revolutions")? {
+        Some(v) if !v.is_none() => Some(v.extract::<usize>().map_err(|_| {
+            PyValueError::new_err("parameter \"whole_wheel_revolutions\" must be an int >= 1")
+        })?),
+        _ => None,
+    };
+    let sampled = |sv: Vec<f64>, rv: Vec<f64>| match revolutions {
+        None => SampledIrregularity::new(sv, rv, wheel_radius),
+        Some(n) => SampledIrregularity::whole_wheel(sv, rv, wheel_radius, n),
+    };
     // Other wheels' own defects: (wheel, s, r, delay) each, with the flat's wheel radius.
     if let Some(list) = settings.get_item("wheel_defects")? {
         if !list.is_none() {
@@ -503,28 +515,15 @@ fn run_inputs(
             for (wheel, sv, rv, delay) in items {
                 st.wheel_defects.push(WheelDefect {
                     wheel,
-                    irregularity: py_result(SampledIrregularity::new(sv, rv, wheel_radius))?,
+                    irregularity: py_result(sampled(sv, rv))?,
                     delay,
                 });
             }
         }
     }
-    // A whole wheel (a wheel surface over some revolutions) spans more than a flat's length.
-    let revolutions = match settings.get_item("whole_wheel_revolutions")? {
-        Some(v) if !v.is_none() => Some(v.extract::<usize>().map_err(|_| {
-            PyValueError::new_err("parameter \"whole_wheel_revolutions\" must be an int >= 1")
-        })?),
-        _ => None,
-    };
-    let irr = match (irregularity, revolutions) {
-        (None, _) => None,
-        (Some((sv, rv)), None) => Some(py_result(SampledIrregularity::new(sv, rv, wheel_radius))?),
-        (Some((sv, rv)), Some(n)) => Some(py_result(SampledIrregularity::whole_wheel(
-            sv,
-            rv,
-            wheel_radius,
-            n,
-        ))?),
+    let irr = match irregularity {
+        None => None,
+        Some((sv, rv)) => Some(py_result(sampled(sv, rv))?),
     };
     Ok((veh, law, st, irr))
 }

@@ -218,6 +218,53 @@ mod tests {
     }
 
     #[test]
+    fn carlson_integrals_match_published_values() {
+        // Carlson (1995), "Numerical computation of real or complex elliptic integrals", the
+        // test values of R_F and R_D (13-14 digits), and SciPy's elliprf / elliprd at three
+        // further points (its own implementation), to a few ulps.
+        let rf = [
+            ((1.0, 2.0, 0.0), 1.311_028_777_146_059_8),
+            ((2.0, 3.0, 4.0), 0.584_082_841_677_151_7),
+            ((0.5, 1.0, 1e-3), 1.810_660_748_107_389_3),
+            ((1e-3, 0.3, 2.0), 1.649_762_402_182_996_4),
+        ];
+        for ((x, y, z), want) in rf {
+            let got = carlson_rf(x, y, z);
+            assert!(
+                (got - want).abs() < 4e-16 * want,
+                "R_F({x}, {y}, {z}) = {got}"
+            );
+        }
+        let rd = [
+            ((0.0, 2.0, 1.0), 1.797_210_352_103_388_4),
+            ((2.0, 3.0, 4.0), 0.165_105_272_942_610_54),
+            ((0.5, 1.0, 1e-3), 126.444_771_543_918_42),
+            ((1e-3, 0.3, 2.0), 1.495_407_719_777_392),
+            ((1e-6, 1.0, 3.0), 0.664_334_179_084_809_7),
+        ];
+        for ((x, y, z), want) in rd {
+            let got = carlson_rd(x, y, z);
+            assert!(
+                (got - want).abs() < 4e-16 * want,
+                "R_D({x}, {y}, {z}) = {got}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_curvature_ratio_beyond_the_largest_ellipse_is_an_error() {
+        let largest = curvature_ratio((-600.0_f64).exp());
+        assert!(solve_q(0.5 * largest).is_ok());
+        let e = solve_q(2.0 * largest).unwrap_err().to_string();
+        assert!(
+            e.contains("curvature ratio") && e.contains("at most"),
+            "{e}"
+        );
+        let e = combined_modulus(STEEL_E, STEEL_NU, STEEL_E, STEEL_NU).unwrap();
+        assert!(hertz(1e3, 1.0, 1e-300, e).is_err());
+    }
+
+    #[test]
     fn physics_reference_case() {
         let e = combined_modulus(STEEL_E, STEEL_NU, STEEL_E, STEEL_NU).unwrap();
         let h = hertz(1e5, 1.0 / (2.0 * 0.5), 1.0 / (2.0 * 0.3), e).unwrap();
