@@ -110,6 +110,22 @@ def test_the_run_starts_at_the_largest_radius_whatever_its_margin():
         )
 
 
+def test_the_samples_follow_a_polygon_to_the_stated_bound():
+    # 100 samples a wavelength, linear between them: within h^2 max|r''| / 8 of r, where the
+    # wheel centre's drop curves by A n^2 / R^2 / (1 - A n^2 / R) at the troughs (the polygon's
+    # curvature, raised as the wheel's own circle closes on it): (2 pi / 100)^2 / 8 A / 0.64
+    # for a 30th-order polygon of 0.2 mm (3000 samples, not the 2000 of a round wheel).
+    amp, order = 2e-4, 30
+    wheel = wf.WheelSurface(out_of_round=wf.Polygon(order, amp))
+    s, r = _whole_wheel.samples(wheel, 2001)
+    assert s.size >= 100 * order
+    x = np.linspace(s[0], s[-1], 60001)
+    err = np.abs(np.interp(x, s, r) - wheel.irregularity(x)).max()
+    bound = (2 * np.pi / 100) ** 2 / 8 * amp / (1 - amp * order**2 / R)
+    assert err < 1.03 * bound, err / bound
+    assert err > 0.9 * bound  # and it is the interpolation's error, met
+
+
 def test_the_largest_radius_start_is_away_from_the_defects():
     wheel = wf.WheelSurface(defects=[(FLAT, 0.0)])
     theta = _whole_wheel.largest_radius_angle(wheel)
@@ -204,8 +220,10 @@ def test_revolutions_are_for_a_whole_wheel_only():
 
 
 def test_more_turns_than_the_track_holds_are_refused_before_the_run():
-    with pytest.raises(ValueError, match="run window"):
-        simulate(Track(), None, wf.WheelSurface(), speed_kmh=50, output=Output(revolutions=8))
+    # Any count up to 20 is taken; the track then holds six turns.
+    for n in (8, 20):
+        with pytest.raises(ValueError, match="run window"):
+            simulate(Track(), None, wf.WheelSurface(), speed_kmh=50, output=Output(revolutions=n))
 
 
 def test_a_sweep_rolls_the_whole_wheel_at_each_speed():

@@ -13,9 +13,11 @@ within the first turn from the start; a defect at angle ``theta_k`` meets the ra
 before it (``s = R theta_k``; ``s`` falls as the wheel rolls on).
 
 Samples: one every ``2 pi R / max(2000, 100 n)`` along the circumference (``n`` the highest
-polygon order or measured harmonic: 100 samples a wavelength, linear between them, is within
-``A (2 pi / 100)^2 / 8 = 5e-4 A`` of a polygon of amplitude ``A``), and around each defect as many
-samples over its length as a single flat's run takes (``irregularity_samples``). The turn's
+polygon order or measured harmonic: 100 samples a wavelength, linear between them, are within
+``(2 pi / 100)^2 / 8 A / (1 - A n^2 / R) = 4.9e-4 A / (1 - A n^2 / R)`` of the drop under a
+polygon of amplitude ``A`` flatter than the wheel, whose curvature at the troughs is the
+polygon's raised by ``1 / (1 - A n^2 / R)``), and around each defect as many samples over its
+length as a single flat's run takes (``irregularity_samples``). The turn's
 samples are computed once per wheel and sample count (the last few are kept), and each run cuts
 them where it starts."""
 
