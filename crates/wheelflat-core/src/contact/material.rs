@@ -139,6 +139,16 @@ mod tests {
         assert!(combined_modulus(-1.0, 0.3, 1.0, 0.3).is_err());
         assert!(combined_modulus(1.0, 0.5, 1.0, 0.3).is_err());
         assert!(combined_modulus(1.0, 0.3, 1.0, f64::NAN).is_err());
+        // The open range (-1, 0.5) of Poisson's ratio, for either body, and a dissimilar pair
+        // from the formula's own terms.
+        for nu in [-1.0, 0.5, -1.5] {
+            assert!(combined_modulus(1.0, nu, 1.0, 0.3).is_err(), "{nu}");
+            assert!(combined_modulus(1.0, 0.3, 1.0, nu).is_err(), "{nu}");
+        }
+        assert!(combined_modulus(1.0, -0.999, 1.0, 0.499).is_ok());
+        let e = combined_modulus(210e9, 0.3, 70e9, 0.33).unwrap();
+        let want = 1.0 / (0.91 / 210e9 + (1.0 - 0.33 * 0.33) / 70e9);
+        assert!((e - want).abs() < 1e-12 * want, "{e}");
     }
 
     #[test]
