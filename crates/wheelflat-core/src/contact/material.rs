@@ -160,5 +160,16 @@ mod tests {
         assert_eq!(g.len(), 12);
         assert_eq!(g.element_area(), 1.0);
         assert!(g.on_border(0) && g.on_border(11) && !g.on_border(5) && g.on_border(4));
+        assert!(!g.is_empty());
+        // Every element of two grids, from its row and column: the first and last of each.
+        for (nx, ny) in [(3, 4), (5, 7), (1, 6)] {
+            let g = Grid::new(nx, ny, 1.0, 1.0).unwrap();
+            for i in 0..nx {
+                for j in 0..ny {
+                    let edge = i == 0 || j == 0 || i == nx - 1 || j == ny - 1;
+                    assert_eq!(g.on_border(i * ny + j), edge, "{nx} x {ny}: ({i}, {j})");
+                }
+            }
+        }
     }
 }
