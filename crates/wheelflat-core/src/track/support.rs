@@ -100,6 +100,28 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_scaled_support_carries_that_share_of_every_force() {
+        // One seat's ballast spread over points: each carries f of the force at every
+        // compression and rate, whatever the law.
+        let base = Support::linear(180e6, 60e3);
+        for law in [
+            SupportLaw::Linear,
+            SupportLaw::Tensionless,
+            SupportLaw::Cubic { k3: 4e15 },
+        ] {
+            let s = Support { law, ..base };
+            let part = s.scaled(0.125);
+            for (d, v) in [(1e-4, 0.0), (2e-4, 0.3), (-1e-4, -0.2), (0.0, 0.5)] {
+                let (whole, share) = (s.force(d, v), part.force(d, v));
+                assert!(
+                    (share - 0.125 * whole).abs() <= 1e-12 * whole.abs(),
+                    "{law:?} {d} {v}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn laws() {
         let s = Support::linear(2.0, 1.0);
         assert_eq!(s.force(1.0, 1.0), 3.0);
