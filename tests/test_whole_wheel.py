@@ -117,7 +117,7 @@ def test_the_samples_follow_a_polygon_to_the_stated_bound():
     # for a 30th-order polygon of 0.2 mm (3000 samples, not the 2000 of a round wheel).
     amp, order = 2e-4, 30
     wheel = wf.WheelSurface(out_of_round=wf.Polygon(order, amp))
-    s, r = _whole_wheel.samples(wheel, 2001)
+    s, r = _whole_wheel.samples(wheel, 2001, 0.0)
     assert s.size >= 100 * order
     x = np.linspace(s[0], s[-1], 60001)
     err = np.abs(np.interp(x, s, r) - wheel.irregularity(x)).max()
@@ -130,7 +130,7 @@ def test_the_largest_radius_start_is_away_from_the_defects():
     wheel = wf.WheelSurface(defects=[(FLAT, 0.0)])
     theta = _whole_wheel.largest_radius_angle(wheel)
     assert abs(np.angle(np.exp(1j * theta))) == pytest.approx(np.pi, abs=1e-3)
-    s, r = _whole_wheel.samples(wheel, 2001)
+    s, r = _whole_wheel.samples(wheel, 2001, 0.0)
     assert s[-1] - s[0] == pytest.approx(TURN, rel=1e-12)
     assert r[0] == r[-1] and r[-1] < 1e-12
     assert np.all(np.diff(s) > 0)
@@ -139,6 +139,46 @@ def test_the_largest_radius_start_is_away_from_the_defects():
     np.testing.assert_allclose(
         r[near], FLAT.irregularity(s[near] - np.round(s[near] / TURN) * TURN), atol=1e-9
     )
+
+
+def test_every_defect_gets_its_own_samples_wherever_it_lies():
+    # A fresh flat's kinked edges need its own 2001 samples: on the turn's 1.6 mm grid alone
+    # r would miss by tens of um. At angles on either side of the start and across 2 pi.
+    for angle in (0.3, 2.0, 4.0, 6.2):
+        wheel = wf.WheelSurface(defects=[(FLAT, angle)])
+        s, r = _whole_wheel.samples(wheel, 2001, 0.0)
+        c = R * angle
+        c = c + TURN * np.round((s[-1] - c) / TURN - 0.5)  # the copy inside the samples
+        assert s[0] <= c <= s[-1]
+        inside = np.abs(s - c) <= 0.5 * FLAT.length
+        assert inside.sum() >= 2001, angle
+        x = np.linspace(c - 0.03, c + 0.03, 4001)
+        err = np.abs(np.interp(x, s, r) - FLAT.irregularity(x - c)).max()
+        assert err < 1e-7, (angle, err)
+
+
+def test_the_start_is_at_the_largest_radius_even_with_defects_beside_every_crest():
+    # Three crests of a 3rd-order polygon, each 0.5 rad from a defect: the start is on a crest
+    # (the least removal), not at the point farthest from the defects.
+    polygon = wf.Polygon(3, 1e-4)
+    wheel = wf.WheelSurface(
+        defects=[(FLAT, 0.5), (FLAT, 0.5 + 2 * np.pi / 3), (FLAT, 0.5 + 4 * np.pi / 3)],
+        out_of_round=polygon,
+    )
+    theta = _whole_wheel.largest_radius_angle(wheel)
+    assert wheel.removal(theta) < 1e-3 * 2e-4
+    # within the band of 1e-3 of the peak-to-peak about a crest: A 9/2 d^2 <= 2e-7, d <= 0.021
+    crest = np.min(np.abs(np.angle(np.exp(1j * (theta - 2 * np.pi / 3 * np.arange(3))))))
+    assert crest <= 0.0211
+    r = simulate(Track(), None, wheel, speed_kmh=100, output=Output(time_before=0.0))
+    assert r.irregularity[0] < 1e-3 * 2e-4
+
+
+@pytest.mark.parametrize("n", [5, 10, 11.0, True])
+def test_a_whole_wheel_takes_a_whole_number_of_samples_per_defect(n):
+    wheel = wf.WheelSurface(defects=[(FLAT, 1.0)])
+    with pytest.raises(ValueError, match="irregularity_samples"):
+        simulate(Track(), None, wheel, speed_kmh=50, irregularity_samples=n)
 
 
 def test_the_rail_radius_of_hertz_defaults_to_the_flats():

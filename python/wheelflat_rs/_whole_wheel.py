@@ -143,9 +143,7 @@ def _turn(wheel: WheelSurface, per_defect: int) -> tuple[np.ndarray, np.ndarray]
     return s, r
 
 
-def samples(
-    wheel: WheelSurface, per_defect: int, margin: float = 0.0
-) -> tuple[np.ndarray, np.ndarray]:
+def samples(wheel: WheelSurface, per_defect: int, margin: float) -> tuple[np.ndarray, np.ndarray]:
     """``(s, r)``: the wheel's ``r(s)`` over one circumference ending ``margin`` (m, the arc the
     run rolls before its first turn, ``v time_before``) before the largest radius ``s*``, so
     that a run, which starts ``margin`` beyond the samples' end, starts at ``s*``."""
