@@ -138,6 +138,12 @@ mod tests {
             ..s
         };
         assert_eq!(c.force(0.5, 0.0), 1.0 + 0.5);
+        // Damping at a rate other than 1 in every law; a tensionless support just touching
+        // carries nothing, whatever its rate.
+        assert_eq!(s.force(1.0, 2.0), 4.0);
+        assert_eq!(t.force(1.0, 2.0), 4.0);
+        assert_eq!(c.force(0.5, 2.0), 1.0 + 0.5 + 2.0);
+        assert_eq!(t.force(0.0, 1.0), 0.0);
         assert!(Support::linear(-1.0, 0.0).validate("ballast").is_err());
     }
 }
