@@ -244,6 +244,66 @@ def test_two_whole_wheels_of_a_wheelset_each_strike_once_a_turn():
         simulate(Track(), None, FLAT, speed_kmh=50, flats={"right": (wheel, 0.0)})
 
 
+def test_a_cut_anywhere_keeps_the_turns_interpolant():
+    # Ends on the turn's own samples, whole turns away, a hair beside them, and far off: strictly
+    # increasing samples over one circumference, equal ends, the turn's interpolant.
+    wheel = wf.WheelSurface(defects=[(FLAT, 1.0)], out_of_round=wf.Polygon(3, 1e-4))
+    s, r = _whole_wheel._turn(wheel, 2001)
+    ends = [*(s[::97] + TURN * np.arange(-3, 3).repeat(11)[: s[::97].size]), *(s[5::113] + 1e-15)]
+    for end in [*ends, -1000.0, 1000.0, s[0], s[-1]]:
+        a, b = _whole_wheel.samples_ending(wheel, 2001, end)
+        assert np.all(np.diff(a) > 0) and b[0] == b[-1], end
+        assert a[-1] - a[0] == pytest.approx(TURN, rel=1e-12) and a[-1] == pytest.approx(end)
+        x = np.linspace(a[0], a[-1], 2001)
+        np.testing.assert_allclose(
+            np.interp(x, a, b), np.interp(s[0] + np.mod(x - s[0], TURN), s, r), atol=1e-13
+        )
+
+
+def test_other_wheels_roll_from_any_start_on_any_vehicle():
+    # No time before the first turn, angles on and off the turn's samples: every run is taken.
+    wheel = wf.WheelSurface(defects=[(FLAT, 1.0)])
+    other = wf.WheelSurface(defects=[(FLAT, 2.5)], out_of_round=wf.Polygon(2, 2e-5))
+    for angle in (0.538, 2 * np.pi * 502 / 2000, 0.0):
+        for tb in (0.0, 0.25 * TURN / (150 / 3.6)):
+            r = simulate(
+                Track(),
+                None,
+                wheel,
+                speed_kmh=150,
+                flats={"right": (other, angle)},
+                output=Output(time_before=tb, time_after=0.0, output_step=1e-4),
+            )
+            assert r.peak_force > r.static_force[0]
+    # A bogie: the same wheel on both wheelsets' left wheels, the trailing one 0.9 rad behind,
+    # strikes R 0.9 / v after the leading one.
+    from wheelflat_rs.vehicles import Bogie
+
+    r = simulate(
+        Track(),
+        Bogie(),
+        wheel,
+        speed_kmh=100,
+        flat_wheel=(0, "left"),
+        flats={(1, "left"): (wheel, 0.9)},
+        output=Output(output_step=1e-4),
+    )
+    v = r.settings["speed"]
+    lead, trail = (r.time[np.argmax(r.contact_force[w])] for w in (0, 2))
+    assert trail - lead == pytest.approx(R * 0.9 / v, abs=3e-4)
+
+
+def test_a_threaded_sweep_samples_its_wheel_once(monkeypatch):
+    calls = []
+    real = _whole_wheel._sample_turn
+    monkeypatch.setattr(
+        _whole_wheel, "_sample_turn", lambda *a: calls.append(1) or real(*a), raising=True
+    )
+    wheel = wf.WheelSurface(defects=[(FLAT, 0.7)], out_of_round=wf.Polygon(7, 3e-5))
+    wf.sweep(Track(), None, wheel, speeds_kmh=[120, 150, 180, 200], workers=4)
+    assert len(calls) == 1
+
+
 def test_revolutions_are_for_a_whole_wheel_only():
     with pytest.raises(ValueError, match="turns of a whole wheel"):
         simulate(Track(), None, FLAT, speed_kmh=50, output=Output(revolutions=2))

@@ -24,6 +24,7 @@ them where it starts."""
 from __future__ import annotations
 
 import math
+import threading
 from typing import Any
 
 import numpy as np
@@ -105,14 +106,32 @@ def largest_radius_angle(wheel: WheelSurface) -> float:
 
 
 _TURNS: dict[tuple[str, int], tuple[np.ndarray, np.ndarray]] = {}
+_TURN_LOCKS: dict[tuple[str, int], threading.Lock] = {}
+_CACHE_LOCK = threading.Lock()
 
 
 def _turn(wheel: WheelSurface, per_defect: int) -> tuple[np.ndarray, np.ndarray]:
     """``(s, r)`` over one circumference ``[s* - 2 pi R, s*]``, ``s*`` the wheel's largest
-    radius, with equal values at the two ends (cached: the last 8 wheels)."""
+    radius, with equal values at the two ends (cached: the last 8 wheels; the threads of a sweep
+    wait for the one that samples a wheel)."""
     key = (repr(wheel.params()), per_defect)
-    if key in _TURNS:
-        return _TURNS[key]
+    with _CACHE_LOCK:
+        lock = _TURN_LOCKS.setdefault(key, threading.Lock())
+    with lock:
+        with _CACHE_LOCK:
+            if key in _TURNS:
+                return _TURNS[key]
+        out = _sample_turn(wheel, per_defect)
+        with _CACHE_LOCK:
+            while len(_TURNS) >= 8:
+                old = next(iter(_TURNS))
+                del _TURNS[old]
+                _TURN_LOCKS.pop(old, None)
+            _TURNS[key] = out
+        return out
+
+
+def _sample_turn(wheel: WheelSurface, per_defect: int) -> tuple[np.ndarray, np.ndarray]:
     radius = wheel.wheel_radius
     period = wheel.circumference
     top = radius * largest_radius_angle(wheel)
@@ -137,9 +156,8 @@ def _turn(wheel: WheelSurface, per_defect: int) -> tuple[np.ndarray, np.ndarray]
     s[0], s[-1] = lo, top
     r = np.asarray(wheel.irregularity(s), dtype=float)
     r[0] = r[-1]  # the same point of the wheel
-    if len(_TURNS) >= 8:
-        _TURNS.pop(next(iter(_TURNS)))
-    _TURNS[key] = (s, r)
+    s.flags.writeable = False
+    r.flags.writeable = False
     return s, r
 
 
@@ -164,7 +182,12 @@ def samples_ending(
     if cut < lo:
         cut += period
     shift = end - cut
-    if cut <= lo or cut >= top:
+    # A cut within 1e-12 of the circumference of a sample is that sample (the turn's samples are
+    # at least that far apart), so that no two samples of the result coincide.
+    near = int(np.argmin(np.abs(s - cut)))
+    if abs(s[near] - cut) <= 1e-12 * period:
+        cut = float(s[near])
+    if cut in (lo, top):  # the turn's own cut, whole circumferences away
         return s + (end - top), r.copy()
     # Samples above the cut move one circumference down; the cut's own value is the interpolant.
     r_cut = float(np.interp(cut, s, r))
@@ -175,7 +198,10 @@ def samples_ending(
     # the old ends (the same point) become one interior sample
     s_new = np.insert(s_new, np.count_nonzero(above), top - period)
     r_new = np.insert(r_new, np.count_nonzero(above), r[-1])
-    return s_new + shift, r_new
+    s_new = s_new + shift
+    if not np.all(np.diff(s_new) > 0.0):  # the snap above rules this out
+        raise RuntimeError("whole-wheel samples not strictly increasing after the cut")
+    return s_new, r_new
 
 
 def _checked_count(per_defect: Any) -> int:
@@ -186,11 +212,15 @@ def _checked_count(per_defect: Any) -> int:
 
 def other_wheels(reference: Any, per_defect: int) -> Any:
     """``sample(wheel, angle)`` of the other wheels' whole wheels: each one's circumference
-    ending where its run starts, ``R angle`` beyond the reference's samples' end (its angle 0
-    meets the rail ``R angle`` after the reference's), so that it rolls the reference's turns."""
+    ending ``R angle`` beyond the reference's samples' end (its angle 0 meets the rail ``R
+    angle`` after the reference's), so that it rolls the reference's turns, less 1e-9 of the
+    circumference (3 nm: the core requires a defect's samples to end at or before where its run
+    starts, which rounding would otherwise miss half the time; the wheel repeats, so the
+    samples' end is free)."""
     end = float(reference[0][-1])
 
     def sample(wheel: WheelSurface, angle: float) -> tuple[np.ndarray, np.ndarray]:
-        return samples_ending(wheel, per_defect, end + wheel.wheel_radius * angle)
+        slack = 1e-9 * wheel.circumference
+        return samples_ending(wheel, per_defect, end + wheel.wheel_radius * angle - slack)
 
     return sample
