@@ -220,8 +220,10 @@ mod tests {
     #[test]
     fn carlson_integrals_match_published_values() {
         // Carlson (1995), "Numerical computation of real or complex elliptic integrals", the
-        // test values of R_F and R_D (13-14 digits), and SciPy's elliprf / elliprd at three
-        // further points (its own implementation), to a few ulps.
+        // test values of R_F and R_D (13-14 digits, here SciPy's elliprf / elliprd to the last
+        // bit, which agree with them), and SciPy's at three further points (its own
+        // implementation). To 2e-15 (9 ulps): the series' truncation is below 1e-17 once the
+        // spread is under 1e-3, and the duplication's rounding a few ulps.
         let rf = [
             ((1.0, 2.0, 0.0), 1.311_028_777_146_059_8),
             ((2.0, 3.0, 4.0), 0.584_082_841_677_151_7),
@@ -231,7 +233,7 @@ mod tests {
         for ((x, y, z), want) in rf {
             let got = carlson_rf(x, y, z);
             assert!(
-                (got - want).abs() < 4e-16 * want,
+                (got - want).abs() < 2e-15 * want,
                 "R_F({x}, {y}, {z}) = {got}"
             );
         }
@@ -245,7 +247,7 @@ mod tests {
         for ((x, y, z), want) in rd {
             let got = carlson_rd(x, y, z);
             assert!(
-                (got - want).abs() < 4e-16 * want,
+                (got - want).abs() < 2e-15 * want,
                 "R_D({x}, {y}, {z}) = {got}"
             );
         }
