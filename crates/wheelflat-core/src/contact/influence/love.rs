@@ -102,3 +102,18 @@ pub fn influence_matrix(grid: &Grid, e_star: f64) -> Result<Mat<f64>> {
         c[di * ny + dj]
     }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_dense_matrix_is_refused_above_its_limit_before_allocation() {
+        // 91 x 91 = 8281 elements: 549 MB dense, above the 8192-element limit.
+        let grid = Grid::new(91, 91, 1e-4, 1e-4).unwrap();
+        let e = influence_matrix(&grid, 1e11).unwrap_err().to_string();
+        assert!(e.contains("at most 8192 elements"), "{e}");
+        let small = Grid::new(3, 2, 1e-4, 2e-4).unwrap();
+        assert_eq!(influence_matrix(&small, 1e11).unwrap().nrows(), 6);
+    }
+}
