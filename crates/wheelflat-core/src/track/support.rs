@@ -144,6 +144,7 @@ mod tests {
         assert_eq!(t.force(1.0, 2.0), 4.0);
         assert_eq!(c.force(0.5, 2.0), 1.0 + 0.5 + 2.0);
         assert_eq!(t.force(0.0, 1.0), 0.0);
+        assert_eq!(t.force(0.5, 2.0), 1.0 + 2.0);
         assert!(Support::linear(-1.0, 0.0).validate("ballast").is_err());
     }
 }
