@@ -17,34 +17,56 @@ pub const MEMORY_ENV: &str = "WHEELFLAT_MAX_MEMORY";
 /// Default memory budget of one allocation-heavy step (bytes): 8 GiB.
 pub const DEFAULT_MAX_MEMORY: f64 = 8.0 * 1024.0 * 1024.0 * 1024.0;
 
-fn parse_bytes(s: &str) -> std::result::Result<f64, String> {
+/// A positive number with an optional unit of `units` (suffix, multiplier), matched
+/// case-insensitively; the first matching suffix wins.
+fn parse_scaled(s: &str, units: &[(&str, f64)]) -> std::result::Result<f64, String> {
     let t = s.trim();
-    let (num, mult) = match t.char_indices().last() {
-        Some((i, c)) if c.is_ascii_alphabetic() => {
-            let p = match c.to_ascii_uppercase() {
-                'K' => 1,
-                'M' => 2,
-                'G' => 3,
-                'T' => 4,
-                _ => return Err(format!("unknown suffix {c:?}")),
-            };
-            (&t[..i], 1024f64.powi(p))
-        }
-        _ => (t, 1.0),
-    };
+    let lower = t.to_ascii_lowercase();
+    let (num, mult) = units
+        .iter()
+        .find(|(u, _)| lower.ends_with(u))
+        .map(|&(u, m)| (&t[..t.len() - u.len()], m))
+        .unwrap_or((t, 1.0));
+    if num.trim_end().ends_with(|c: char| c.is_ascii_alphabetic()) {
+        return Err(format!("unknown unit in {t:?}"));
+    }
     match num.trim().parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v * mult),
         _ => Err(format!("{num:?} is not a positive number")),
     }
 }
 
+/// Bytes, with an optional `K`, `M`, `G` or `T` of powers of 1024.
+fn parse_bytes(s: &str) -> std::result::Result<f64, String> {
+    let k = 1024f64;
+    parse_scaled(
+        s,
+        &[("k", k), ("m", k * k), ("g", k.powi(3)), ("t", k.powi(4))],
+    )
+}
+
+/// The value of the environment variable `var` parsed by `parse`, or `default` without it.
+fn from_env(
+    var: &str,
+    default: f64,
+    parse: fn(&str) -> std::result::Result<f64, String>,
+    expected: &str,
+) -> std::result::Result<f64, String> {
+    match std::env::var(var) {
+        Err(_) => Ok(default),
+        Ok(v) => parse(&v).map_err(|e| format!("{var}={v:?}: {e}; expected {expected}")),
+    }
+}
+
 fn budget() -> &'static std::result::Result<f64, String> {
     static BUDGET: OnceLock<std::result::Result<f64, String>> = OnceLock::new();
-    BUDGET.get_or_init(|| match std::env::var(MEMORY_ENV) {
-        Err(_) => Ok(DEFAULT_MAX_MEMORY),
-        Ok(v) => parse_bytes(&v).map_err(|e| {
-            format!("{MEMORY_ENV}={v:?}: {e}; expected bytes, e.g. 16G or 17179869184")
-        }),
+    BUDGET.get_or_init(|| {
+        from_env(
+            MEMORY_ENV,
+            DEFAULT_MAX_MEMORY,
+            parse_bytes,
+            "bytes, e.g. 16G or 17179869184",
+        )
     })
 }
 
@@ -87,31 +109,20 @@ pub const RUN_TIME_ENV: &str = "WHEELFLAT_MAX_RUN_TIME";
 /// Default run-time budget of one simulation (s): one hour.
 pub const DEFAULT_MAX_RUN_TIME: f64 = 3600.0;
 
-/// Seconds of `s`, with an optional unit `s`, `min` or `h`.
+/// Seconds, with an optional unit `s`, `min` or `h`.
 fn parse_seconds(s: &str) -> std::result::Result<f64, String> {
-    let t = s.trim();
-    let (num, mult) = if let Some(n) = t.strip_suffix("min") {
-        (n, 60.0)
-    } else if let Some(n) = t.strip_suffix('h') {
-        (n, 3600.0)
-    } else if let Some(n) = t.strip_suffix('s') {
-        (n, 1.0)
-    } else {
-        (t, 1.0)
-    };
-    match num.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v * mult),
-        _ => Err(format!("{num:?} is not a positive number")),
-    }
+    parse_scaled(s, &[("min", 60.0), ("h", 3600.0), ("s", 1.0)])
 }
 
 fn run_time_budget() -> &'static std::result::Result<f64, String> {
     static BUDGET: OnceLock<std::result::Result<f64, String>> = OnceLock::new();
-    BUDGET.get_or_init(|| match std::env::var(RUN_TIME_ENV) {
-        Err(_) => Ok(DEFAULT_MAX_RUN_TIME),
-        Ok(v) => parse_seconds(&v).map_err(|e| {
-            format!("{RUN_TIME_ENV}={v:?}: {e}; expected seconds, e.g. 7200, 90min or 2h")
-        }),
+    BUDGET.get_or_init(|| {
+        from_env(
+            RUN_TIME_ENV,
+            DEFAULT_MAX_RUN_TIME,
+            parse_seconds,
+            "seconds, e.g. 7200, 90min or 2h",
+        )
     })
 }
 

@@ -235,13 +235,6 @@ mod tests {
             ((1.0, 1.0038, 0.9961), 1.000_018_149_584_665_8),
             ((2.0, 2.009, 1.994), 0.706_931_076_776_662),
         ];
-        for ((x, y, z), want) in rf {
-            let got = carlson_rf(x, y, z);
-            assert!(
-                (got - want).abs() < 2e-15 * want,
-                "R_F({x}, {y}, {z}) = {got}"
-            );
-        }
         let rd = [
             ((0.0, 2.0, 1.0), 1.797_210_352_103_388_4),
             ((2.0, 3.0, 4.0), 0.165_105_272_942_610_54),
@@ -252,12 +245,15 @@ mod tests {
             ((1.0, 1.0038, 0.9961), 1.002_379_809_618_000_8),
             ((2.0, 2.009, 1.994), 0.354_032_864_251_267_4),
         ];
-        for ((x, y, z), want) in rd {
-            let got = carlson_rd(x, y, z);
-            assert!(
-                (got - want).abs() < 2e-15 * want,
-                "R_D({x}, {y}, {z}) = {got}"
-            );
+        type Integral = fn(f64, f64, f64) -> f64;
+        let cases: [(&str, Integral, &[_]); 2] =
+            [("R_F", carlson_rf, &rf), ("R_D", carlson_rd, &rd)];
+        for (name, f, values) in cases {
+            for &((x, y, z), want) in values {
+                let got = f(x, y, z);
+                let close = (got - want).abs() < 2e-15 * want;
+                assert!(close, "{name}({x}, {y}, {z}) = {got}, expected {want}");
+            }
         }
     }
 
