@@ -261,3 +261,60 @@ fn error_sum_same_bits_on_every_instruction_set() {
         }
     }
 }
+
+#[test]
+fn output_times_must_be_finite_and_non_decreasing_from_t0() {
+    let opts = Rk45Options {
+        rtol: 1e-6,
+        atol: vec![1e-9],
+        ..Default::default()
+    };
+    let bad: [(f64, &[f64], &str); 5] = [
+        (f64::INFINITY, &[1.0], "t0"),
+        (f64::NAN, &[1.0], "t0"),
+        (0.0, &[0.1, 0.05], "output_times[1]"),
+        (0.5, &[0.2], "output_times[0]"),
+        (0.0, &[0.1, f64::NAN], "output_times[1]"),
+    ];
+    for (t0, times, name) in bad {
+        let mut o = Osc { w: 2.0, z: 0.05 };
+        let e = rk4(
+            &mut o,
+            t0,
+            &[1.0, 0.0],
+            1e-3,
+            times,
+            |_, _, _, _| {},
+            |_, _, _| Ok(()),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains(name), "rk4 {t0} {times:?}: {e}");
+        let e = rk45(
+            &mut o,
+            t0,
+            &[1.0, 0.0],
+            times,
+            &opts,
+            |_, _, _, _| {},
+            |_, _, _| Ok(()),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains(name), "rk45 {t0} {times:?}: {e}");
+    }
+    // Equal times and a first time at t0 are taken: each is sampled.
+    let mut o = Osc { w: 2.0, z: 0.05 };
+    let mut seen = vec![];
+    rk45(
+        &mut o,
+        0.0,
+        &[1.0, 0.0],
+        &[0.0, 0.1, 0.1, 0.3],
+        &opts,
+        |_, i, t, _| seen.push((i, t)),
+        |_, _, _| Ok(()),
+    )
+    .expect("rk45");
+    assert_eq!(seen, vec![(0, 0.0), (1, 0.1), (2, 0.1), (3, 0.3)]);
+}
