@@ -91,9 +91,7 @@ def largest_radius_angle(wheel: WheelSurface) -> float:
     """A wheel angle (rad, in ``[0, 2 pi)``) at the wheel's largest radius: of the angles whose
     removal on the contact line is within a thousandth of the out-of-round peak-to-peak (or 1 nm)
     of the least, the one farthest from every defect."""
-    lobes = max(
-        [1] + [int(math.ceil(TWO_PI / p.shortest_wavelength_angle)) for p in wheel.out_of_round]
-    )
+    lobes = wheel._lobes  # the most oscillations of its out-of-round perimeter a turn
     n = max(8192, 64 * lobes)
     theta = np.linspace(0.0, TWO_PI, n, endpoint=False)
     e = np.asarray(wheel.removal(theta, 0.0))
@@ -136,9 +134,7 @@ def _sample_turn(wheel: WheelSurface, per_defect: int) -> tuple[np.ndarray, np.n
     period = wheel.circumference
     top = radius * largest_radius_angle(wheel)
     lo = top - period
-    lobes = max(
-        [1] + [int(math.ceil(TWO_PI / p.shortest_wavelength_angle)) for p in wheel.out_of_round]
-    )
+    lobes = wheel._lobes  # the most oscillations of its out-of-round perimeter a turn
     parts = [np.linspace(lo, top, max(2000, 100 * lobes) + 1)]
     for flat, angle in wheel.defects:
         centre = radius * angle
