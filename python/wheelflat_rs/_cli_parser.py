@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from ._cli_units import _DEFAULT_RADII
+from ._cli_wheel import add_wheel_options
 
 
 class _Parser(argparse.ArgumentParser):
@@ -374,6 +375,7 @@ def _add_simulate(sub: Any, func: Callable[[Any], int]) -> None:
     )
     _add_case(p)
     _add_flat(p)
+    add_wheel_options(p)
     p.add_argument(
         "--speed", required=True, metavar="KMH", help="vehicle speed in km/h (must be > 0)"
     )
@@ -483,13 +485,18 @@ def _add_params(sub: Any, func: Callable[[Any], int]) -> None:
     """The ``params`` subcommand: a built-in track case file."""
     p = sub.add_parser(
         "params",
-        help="write a built-in track case file (TOML) to stdout, as a template to edit",
+        help="write a built-in track case file or an example wheel file (TOML) to stdout, as a "
+        "template to edit",
         description="Write the built-in TOML case file to stdout, e.g. 'wheelflat params case-a "
         "> mytrack.toml', then edit it and pass it with --case mytrack.toml. The values are "
-        "reconstructions (the paper's Table 1 is lost); SI units.",
+        "reconstructions (the paper's Table 1 is lost); SI units. 'wheelflat params wheel > "
+        "wheel.toml' writes an example whole wheel (two flats and a polygonised perimeter) for "
+        "'wheelflat simulate --wheel wheel.toml'.",
         formatter_class=_Fmt,
     )
-    p.add_argument("which", choices=["case-a", "case-b"], help="which case file")
+    p.add_argument(
+        "which", choices=["case-a", "case-b", "wheel"], help="which case file, or the wheel"
+    )
     p.set_defaults(func=func)
 
 

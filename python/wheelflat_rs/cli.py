@@ -34,6 +34,7 @@ from ._cli_units import (
     parse_quantity,
     parse_values,
 )
+from ._cli_wheel import peak_line, wheel_name, whole_wheel
 
 __all__ = ["main", "build_parser", "parse_quantity", "parse_values"]
 
@@ -461,7 +462,11 @@ def cmd_simulate(args) -> int:
         _writable_file(args.plot, "--plot")
     contact = _contacts(args.contact, allow_many=False)[0]
     track = make_track(args.case)
-    flat, pair = on_profiles(args, make_flat(args), _mm(args, "wheel_radius", "--wheel-radius"))
+    wheel = whole_wheel(args)
+    if wheel is None:
+        flat, pair = on_profiles(args, make_flat(args), _mm(args, "wheel_radius", "--wheel-radius"))
+    else:
+        flat, pair = wheel[0], None
     kw = _sim_kwargs(args)
     if contact == "table":
         kw.update(_table_kwargs(flat, args))
@@ -470,21 +475,26 @@ def cmd_simulate(args) -> int:
         kw["k_hertz"] = _k_hertz(pair)
     opts = as_options(kw, contact)
     fields = _track_fields(args)
-    if fields:
+    if fields or wheel:
         import dataclasses
 
-        opts["output"] = dataclasses.replace(
-            opts["output"], fields=fields, rail_positions=_rail_positions(args)
-        )
+        more = {"revolutions": wheel[1]} if wheel else {}
+        if fields:
+            more.update(fields=fields, rail_positions=_rail_positions(args))
+        opts["output"] = dataclasses.replace(opts["output"], **more)
     r = simulate(track, make_vehicle(args), flat, speed_ms=speed, **opts)
     if args.out:
         _write_history(r, args.out)
     if args.plot:
         from .plotting_dynamics import history_figure
 
+        name = wheel_name(args) if wheel else flat_name(args)
         history_figure(
-            {f"{contact}": r}, title=f"{track.name}, {flat_name(args)}, {speed * 3.6:g} km/h"
+            {f"{contact}": r}, title=f"{track.name}, {name}, {speed * 3.6:g} km/h"
         ).savefig(args.plot, dpi=130)
+    if wheel:
+        print(peak_line(r, flat))
+        return 0
     print(
         f"peak contact force {r.peak_force / 1e3:.1f} kN at t = {r.peak_time * 1e3:.2f} ms from "
         f"the start of the run ({_from_flat(r.peak_time_from_flat)}) "
@@ -718,7 +728,7 @@ def _sweep_study(args) -> int:
 
 
 def cmd_params(args) -> int:
-    name = {"case-a": "case_a.toml", "case-b": "case_b.toml"}[args.which]
+    name = {"case-a": "case_a.toml", "case-b": "case_b.toml", "wheel": "wheel.toml"}[args.which]
     sys.stdout.write(resources.files("wheelflat_rs").joinpath("data", name).read_text("utf-8"))
     return 0
 
@@ -752,6 +762,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     _check_unknown(parser, argv)
     args = parser.parse_args(argv)
+    args.given_options = frozenset(t.split("=", 1)[0] for t in argv if t.startswith("--"))
     if args.command is None:
         parser.print_help()
         return 2
