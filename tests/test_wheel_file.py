@@ -238,7 +238,7 @@ def test_simulate_puts_the_wheel_on_both_wheels(capsys, tmp_path):
         (["--flat-depth", "0.5"], r"--flat-depth with --wheel"),
         (["--wheel-radius", "460"], r"--wheel-radius with --wheel"),
         (["--rail-radius=150"], r"--rail-radius with --wheel"),
-        (["--contact", "kalker"], r"--contact kalker with --wheel: a whole wheel runs with Hertz"),
+        (["--contact", "table"], r"--contact table with --wheel: a whole wheel runs with Hertz"),
         (["--wheel-profile", "s1002", "--rail-profile", "60e1"], r"--wheel-profile with --wheel"),
     ],
 )
@@ -272,3 +272,16 @@ def test_the_example_wheel_file_is_the_readmes_wheel(capsys, tmp_path):
         out_of_round=[wf.Polygon(order=3, amplitude=2e-4), wf.Polygon(order=18, amplitude=5e-5)],
     )
     assert read_wheel(tmp_path / "wheel.toml") == readme
+
+
+def test_simulate_rolls_the_wheel_file_with_kalker(capsys, tmp_path):
+    wheel = wf.WheelSurface(defects=[(wf.FreshFlat(0.05), 1.0)], out_of_round=wf.Polygon(4, 5e-5))
+    write_wheel(wheel, tmp_path / "w.toml")
+    rc, out, err = run(capsys, "simulate", "--wheel", str(tmp_path / "w.toml"), "--speed", "70",
+                       "--contact", "kalker")  # fmt: skip
+    assert rc == 0, err
+    api = simulate(Track.case_a(), None, wheel, speed_kmh=70, contact="kalker")
+    hertz = simulate(Track.case_a(), None, wheel, speed_kmh=70)
+    peak = float(out.split("peak contact force ")[1].split(" kN")[0])
+    assert peak == pytest.approx(api.peak_force / 1e3, abs=0.05)
+    assert abs(peak - hertz.peak_force / 1e3) > 5.0

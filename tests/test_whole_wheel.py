@@ -194,7 +194,7 @@ def test_the_rail_radius_of_hertz_defaults_to_the_flats():
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"contact": "kalker"}, "expected 'hertz'"),
+        ({"contact": "table"}, "expected 'hertz' or 'kalker'"),
         ({"output": Output(revolutions=0)}, "revolutions: got 0"),
         ({"output": Output(revolutions=21)}, "from 1 to 20"),
         ({"output": Output(revolutions=1.5)}, "whole number"),
@@ -307,10 +307,8 @@ def test_a_threaded_sweep_samples_its_wheel_once(monkeypatch):
 def test_revolutions_are_for_a_whole_wheel_only():
     with pytest.raises(ValueError, match="turns of a whole wheel"):
         simulate(Track(), None, FLAT, speed_kmh=50, output=Output(revolutions=2))
-    with pytest.raises(ValueError, match="expected 'hertz'"):
-        simulate(
-            Track(), None, wf.WheelSurface(), speed_kmh=50, contact=wf.dynamics.KalkerContact()
-        )
+    with pytest.raises(ValueError, match="expected 'hertz' or 'kalker'"):
+        simulate(Track(), None, wf.WheelSurface(), speed_kmh=50, contact="table")
     # Hertz as an option object is Hertz.
     r = simulate(Track(), None, wf.WheelSurface(), speed_kmh=200, contact=HertzContact())
     s = simulate(Track(), None, wf.WheelSurface(), speed_kmh=200, contact="hertz")

@@ -36,7 +36,8 @@ def add_wheel_options(p: argparse.ArgumentParser) -> None:
         help="a whole wheel instead of --flat: its defects at their wheel angles and its "
         "out-of-round perimeter (polygons, measured roundness), a TOML file laid out as "
         "wheelflat_rs.wheel_file describes (SI units inside; its radii are the wheel's); rolled "
-        "over --revolutions turns from its largest radius, with Hertz contact",
+        "over --revolutions turns from its largest radius, with Hertz or the in-loop Kalker "
+        "contact",
     )
     p.add_argument(
         "--revolutions",
@@ -46,9 +47,10 @@ def add_wheel_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def whole_wheel(args) -> tuple[Any, int] | None:
+def whole_wheel(args, contact: str) -> tuple[Any, int] | None:
     """``(wheel, revolutions)`` of ``--wheel`` and ``--revolutions``, or None without
-    ``--wheel``; every conflicting option is an error naming it."""
+    ``--wheel``; every conflicting option (and a ``contact`` other than hertz or kalker) is an
+    error naming it."""
     from . import _whole_wheel
 
     path, text = getattr(args, "wheel", None), getattr(args, "revolutions", None)
@@ -65,10 +67,10 @@ def whole_wheel(args) -> tuple[Any, int] | None:
                 f"invalid {option} with --wheel: the wheel file describes the whole wheel "
                 "(its defects, radii and roundness)"
             )
-    if args.contact != "hertz":
+    if contact not in ("hertz", "kalker"):
         raise CliError(
-            f"invalid --contact {args.contact} with --wheel: a whole wheel runs with Hertz "
-            "contact (a table or the in-loop Kalker solve covers one region of the wheel)"
+            f"invalid --contact {contact} with --wheel: a whole wheel runs with Hertz or the "
+            "in-loop Kalker contact (a table covers one region of the wheel)"
         )
     n = 1
     if text is not None:

@@ -62,7 +62,7 @@ def check_revolutions(revolutions: Any, flat: Any) -> int:
 
 
 def check_contact(kind: str, flat: Any, others: list) -> None:
-    """A whole wheel's run takes Hertz contact; beside a whole wheel, the other wheels'
+    """A whole wheel's run takes Hertz or the in-loop Kalker contact; beside a whole wheel, the other wheels'
     defects are whole wheels too (a flat of wheelflat_rs.geometry would pass once, not once a
     turn), of the same radius."""
     for w, shape, _ in others:
@@ -79,12 +79,24 @@ def check_contact(kind: str, flat: Any, others: list) -> None:
                 f"invalid flats: the WheelSurface on wheel {w} has a radius of "
                 f"{shape.wheel_radius} m, the reference {flat.wheel_radius} m"
             )
-    if is_wheel(flat) and kind != "hertz":
+    if is_wheel(flat) and kind not in ("hertz", "kalker"):
         raise ValueError(
-            f"invalid contact for a WheelSurface: got {kind!r}, expected 'hertz' (a contact "
-            "table or the in-loop Kalker solve covers one region of the wheel: run a region as "
-            "a flat, wheel.to_surface(xi, eta, angle), with contact 'table' or 'kalker')"
+            f"invalid contact for a WheelSurface: got {kind!r}, expected 'hertz' or 'kalker' (a "
+            "contact table covers one region of the wheel: run a region as a flat, "
+            "wheel.to_surface(xi, eta, angle), with contact 'table')"
         )
+
+
+def kalker_regions(wheel: WheelSurface, k_hertz: float) -> dict[str, Any]:
+    """The in-loop Kalker law's part of a whole wheel's contact spec: each defect's own
+    geometry at its centre ``R theta_k`` on the circumference (the core solves Kalker's problem
+    on it within its zone, once a turn), Hertz's ``k_hertz`` (N/m^1.5) elsewhere."""
+    radius = wheel.wheel_radius
+    return {
+        "regions": [(radius * angle, flat._core) for flat, angle in wheel.defects],
+        "period": wheel.circumference,
+        "k_hertz": float(k_hertz),
+    }
 
 
 def largest_radius_angle(wheel: WheelSurface) -> float:

@@ -462,7 +462,7 @@ def cmd_simulate(args) -> int:
         _writable_file(args.plot, "--plot")
     contact = _contacts(args.contact, allow_many=False)[0]
     track = make_track(args.case)
-    wheel = whole_wheel(args)
+    wheel = whole_wheel(args, contact)
     if wheel is None:
         flat, pair = on_profiles(args, make_flat(args), _mm(args, "wheel_radius", "--wheel-radius"))
     else:

@@ -607,7 +607,8 @@ def simulate(
     (its contact serves every wheel); with Hertz contact they may differ.
 
     ``flat`` may be a whole wheel, a :class:`~wheelflat_rs.out_of_round.WheelSurface` (every
-    defect and the out-of-round perimeter), with Hertz contact: the run rolls it over
+    defect and the out-of-round perimeter), with Hertz or the in-loop Kalker contact (each
+    defect's own 3-D contact in its zone, Hertz elsewhere): the run rolls it over
     ``Output(revolutions=n)`` turns from its largest radius (docs/profiles.md, "A whole wheel in
     a run").
 
@@ -703,7 +704,10 @@ def simulate(
         _check("kalker_tol", law.tol, positive=True)
         spec["tol"] = float(law.tol)
         geom = getattr(flat, "_core", None)
-        if flat is None or not isinstance(geom, _core.FlatGeometry):
+        if _whole_wheel.is_wheel(flat):
+            k_h = hertz_constant(flat.wheel_radius, flat.rail_radius, mat.E, mat.nu)
+            spec.update(_whole_wheel.kalker_regions(flat, k_h))
+        elif flat is None or not isinstance(geom, _core.FlatGeometry):
             raise ValueError(
                 "contact='kalker' needs a flat from wheelflat_rs.geometry (FreshFlat, "
                 "RoundedFlat, ...): the in-loop solve uses its 3-D gap"

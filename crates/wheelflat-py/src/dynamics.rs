@@ -15,8 +15,8 @@ use wheelflat_core::geometry::FlatContactOptions;
 use wheelflat_core::integrate::IntegrationStats;
 use wheelflat_core::model::contact::{combined_modulus, hertz_constant};
 use wheelflat_core::model::{
-    simulate_checked, ContactLaw, ForceTable, Hertz, Integrator, KalkerContact, PowerLawTable,
-    RunSettings, SampledIrregularity, WheelDefect, IN_LOOP_PCA_MARGIN,
+    simulate_checked, ContactLaw, ForceTable, Hertz, Integrator, KalkerContact, PeriodicRegions,
+    PowerLawTable, RunSettings, SampledIrregularity, WheelDefect, IN_LOOP_PCA_MARGIN,
 };
 use wheelflat_core::track::{
     RailSection, SleeperModel, SleeperParams, Support, SupportLaw, TrackModel, TrackParams,
@@ -452,12 +452,6 @@ fn stats_dict<'py>(py: Python<'py>, s: &IntegrationStats) -> PyResult<Bound<'py,
 
 /// The in-loop Kalker law of a run on the flat's geometry.
 fn kalker_law(d: &Bound<'_, PyDict>, flat: Option<&FlatGeometry>) -> PyResult<Arc<dyn ContactLaw>> {
-    let flat = flat.ok_or_else(|| {
-        PyValueError::new_err(
-            "contact='kalker' needs a flat from wheelflat_rs.geometry (FreshFlat, RoundedFlat, ...): \
-             the in-loop solve uses its 3-D gap",
-        )
-    })?;
     let mut opts = FlatContactOptions {
         nx: u(d, "nx")?,
         ny: u(d, "ny")?,
@@ -466,10 +460,46 @@ fn kalker_law(d: &Bound<'_, PyDict>, flat: Option<&FlatGeometry>) -> PyResult<Ar
         ..FlatContactOptions::default()
     };
     opts.solve.tol = f(d, "tol")?;
+    if let Some(regions) = d.get_item("regions")? {
+        return whole_wheel_kalker(d, &regions, opts);
+    }
+    let flat = flat.ok_or_else(|| {
+        PyValueError::new_err(
+            "contact='kalker' needs a flat from wheelflat_rs.geometry (FreshFlat, RoundedFlat, ...): \
+             the in-loop solve uses its 3-D gap",
+        )
+    })?;
     Ok(Arc::new(py_result(KalkerContact::new(
         flat.inner.clone(),
         opts,
         f(d, "margin")?,
+    ))?))
+}
+
+/// A whole wheel's in-loop Kalker law: each defect's own law around its centre, once a turn
+/// (`regions`: `(centre, geometry)` pairs, `period` the circumference, m), Hertz elsewhere.
+fn whole_wheel_kalker(
+    d: &Bound<'_, PyDict>,
+    regions: &Bound<'_, PyAny>,
+    opts: FlatContactOptions,
+) -> PyResult<Arc<dyn ContactLaw>> {
+    let items: Vec<(f64, Bound<'_, PyAny>)> = regions.extract().map_err(|_| {
+        PyValueError::new_err("parameter \"regions\" must be a list of (centre, FlatGeometry)")
+    })?;
+    let margin = f(d, "margin")?;
+    let mut laws: Vec<(f64, f64, Arc<dyn ContactLaw>)> = Vec::with_capacity(items.len());
+    for (centre, geom) in items {
+        let geom: PyRef<'_, FlatGeometry> = geom.extract().map_err(|_| {
+            PyValueError::new_err("parameter \"regions\" must be a list of (centre, FlatGeometry)")
+        })?;
+        let law = py_result(KalkerContact::new(geom.inner.clone(), opts, margin))?;
+        laws.push((centre, law.zone(), Arc::new(law)));
+    }
+    let far = Arc::new(py_result(Hertz::new(f(d, "k_hertz")?))?);
+    Ok(Arc::new(py_result(PeriodicRegions::new(
+        f(d, "period")?,
+        laws,
+        far,
     ))?))
 }
 

@@ -381,6 +381,12 @@ impl KalkerContact {
         })
     }
 
+    /// Half width (m) of the zone around the flat centre where the law solves Kalker's
+    /// problem: half the flat's length plus the zone margin.
+    pub fn zone(&self) -> f64 {
+        self.near
+    }
+
     /// Number of PCA refits (full fitted solves) made so far.
     pub fn refits(&self) -> usize {
         self.state.lock().map(|s| s.refits).unwrap_or(0)

@@ -22,6 +22,7 @@ pub mod contact;
 mod irregularity;
 pub mod kalker;
 mod kernels;
+mod regions;
 pub mod system;
 
 use crate::error::{check_positive, Error, Result};
@@ -34,6 +35,7 @@ pub use bounds::{wheel_name, WheelDefect};
 pub use contact::{ContactLaw, ForceTable, Hertz, PowerLawTable};
 pub use irregularity::{RailIrregularity, SampledIrregularity, MAX_RAIL_IRREGULARITY};
 pub use kalker::{KalkerContact, IN_LOOP_PCA_MARGIN};
+pub use regions::PeriodicRegions;
 use std::sync::Arc;
 pub use system::{ContactPoint, CoupledModel, TrackOutputs};
 
