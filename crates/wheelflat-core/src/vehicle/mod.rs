@@ -332,6 +332,188 @@ mod tests {
     }
 
     #[test]
+    fn build_assembles_the_suspension_energy_and_the_mass_products() {
+        // Primary spring i joins the wheelset point z_w + y_i theta (y = +-a_s) to z_si: the
+        // energy's Hessian, written out, for stiffness k and (the same form) damping c.
+        let p = VehicleParams {
+            primary_stiffness: 3.0e6,
+            primary_damping: 7.0e3,
+            suspension_half_spacing: 0.9,
+            contact_half_spacing: 0.7,
+            ..Default::default()
+        };
+        let v = p.build().expect("vehicle");
+        let a = 0.9;
+        let form = [
+            [2.0, 0.0, -1.0, -1.0],
+            [0.0, 2.0 * a * a, -a, a],
+            [-1.0, -a, 1.0, 0.0],
+            [-1.0, a, 0.0, 1.0],
+        ];
+        let masses = [
+            p.wheelset_mass,
+            p.roll_inertia,
+            p.sprung_mass,
+            p.sprung_mass,
+        ];
+        for i in 0..4 {
+            for j in 0..4 {
+                let (k, c) = (3.0e6 * form[i][j], 7.0e3 * form[i][j]);
+                assert!(
+                    (v.stiffness[(i, j)] - k).abs() <= 1e-9 * 3.0e6,
+                    "K[{i},{j}]"
+                );
+                assert!((v.damping[(i, j)] - c).abs() <= 1e-9 * 7.0e3, "D[{i},{j}]");
+                // M is diagonal: M^-1 D and M^-1 K are the rows divided by the masses.
+                assert!((v.minv_k[4 * i + j] - k / masses[i]).abs() <= 1e-9 * 3.0e6 / masses[i]);
+                assert!((v.minv_d[4 * i + j] - c / masses[i]).abs() <= 1e-9 * 7.0e3 / masses[i]);
+            }
+        }
+        // The wheels at z_w +- a_c theta; M^-1 B^T and M^-1 f likewise.
+        let b = [[1.0, 0.7, 0.0, 0.0], [1.0, -0.7, 0.0, 0.0]];
+        for r in 0..2 {
+            for i in 0..4 {
+                assert_eq!(v.wheel_map[(r, i)], b[r][i]);
+                assert!((v.minv_bt[2 * i + r] - b[r][i] / masses[i]).abs() < 1e-15);
+            }
+        }
+        for i in 0..4 {
+            assert!((v.minv_f[i] - v.force[i] / masses[i]).abs() <= 1e-12 * v.force[i].abs());
+        }
+        assert_eq!((v.n_axles(), v.n_wheels(), v.dof()), (1, 2, 4));
+    }
+
+    #[test]
+    fn the_static_load_carries_at_least_the_weight_on_the_wheel() {
+        let p = VehicleParams::default();
+        let weight = (0.5 * p.wheelset_mass + p.sprung_mass) * p.gravity;
+        let at = |static_load: f64| {
+            VehicleParams {
+                static_load,
+                ..p.clone()
+            }
+            .build()
+        };
+        // Exactly the weight: no extra load on the sprung masses, taken.
+        let v = at(weight).expect("the weight alone");
+        assert_eq!(v.force[2], p.sprung_mass * p.gravity);
+        let e = at(weight * (1.0 - 1e-12)).unwrap_err().to_string();
+        assert!(
+            e.contains("static_load") && e.contains("at least the weight"),
+            "{e}"
+        );
+        assert!(at(2.0 * weight).is_ok());
+    }
+
+    /// A vehicle of `na` wheelsets, each a mass on the wheels, with `n` masses in all.
+    fn axles(n: usize, na: usize, offsets: Vec<f64>) -> Result<Vehicle> {
+        let m = DMatrix::<f64>::identity(n, n);
+        let mut b = DMatrix::<f64>::zeros(2 * na, n);
+        for r in 0..2 * na {
+            b[(r, (r / 2) % n)] = 1.0;
+        }
+        Vehicle::with_axles(
+            m,
+            DMatrix::zeros(n, n),
+            DMatrix::zeros(n, n),
+            DVector::zeros(n),
+            b,
+            offsets,
+        )
+    }
+
+    #[test]
+    fn with_axles_takes_its_documented_limits_and_no_more() {
+        let e = |r: Result<Vehicle>| r.map(|_| ()).unwrap_err().to_string();
+        // 1 to 8 wheelsets.
+        assert!(e(axles(1, 0, vec![])).contains("1 to 8 wheelsets"));
+        let eight: Vec<f64> = (0..8).map(|k| 2.0 * k as f64).collect();
+        assert_eq!(
+            axles(8, 8, eight.clone()).expect("8 wheelsets").n_axles(),
+            8
+        );
+        let mut nine = eight.clone();
+        nine.push(20.0);
+        assert!(e(axles(9, 9, nine)).contains("1 to 8 wheelsets"));
+        // Offsets: the first 0, non-decreasing (equal ones taken), at most 100 m.
+        assert_eq!(
+            axles(3, 3, vec![0.0, 2.5, 2.5]).expect("equal").n_axles(),
+            3
+        );
+        assert!(axles(2, 2, vec![0.0, 100.0]).is_ok());
+        for bad in [vec![0.1, 2.0], vec![0.0, 3.0, 2.9], vec![0.0, 100.000001]] {
+            assert!(
+                e(axles(3, bad.len(), bad.clone())).contains("non-decreasing"),
+                "{bad:?}"
+            );
+        }
+        // 1 to 200 degrees of freedom.
+        assert!(axles(200, 1, vec![0.0]).is_ok());
+        assert!(e(axles(201, 1, vec![0.0])).contains("1 <= n <= 200"));
+        let z = |r: usize, c: usize| DMatrix::<f64>::zeros(r, c);
+        let i3 = DMatrix::<f64>::identity(3, 3);
+        let ok_b = {
+            let mut b = z(2, 3);
+            b[(0, 0)] = 1.0;
+            b[(1, 0)] = 1.0;
+            b
+        };
+        let with =
+            |m: DMatrix<f64>, d: DMatrix<f64>, k: DMatrix<f64>, f: usize, b: DMatrix<f64>| {
+                e(Vehicle::with_axles(
+                    m,
+                    d,
+                    k,
+                    DVector::zeros(f),
+                    b,
+                    vec![0.0],
+                ))
+            };
+        assert!(e(Vehicle::with_axles(
+            z(0, 0),
+            z(0, 0),
+            z(0, 0),
+            DVector::zeros(0),
+            z(2, 0),
+            vec![0.0]
+        ))
+        .contains("1 <= n <= 200"));
+        // Every matrix n x n, in rows and in columns.
+        assert!(with(i3.clone(), z(3, 2), z(3, 3), 3, ok_b.clone()).contains("vehicle.damping"));
+        assert!(with(i3.clone(), z(2, 3), z(3, 3), 3, ok_b.clone()).contains("vehicle.damping"));
+        assert!(with(i3.clone(), z(3, 3), z(2, 3), 3, ok_b.clone()).contains("vehicle.stiffness"));
+        // Symmetric to 1e-9 of the largest entry.
+        let mut k = DMatrix::<f64>::from_element(3, 3, 1e6);
+        k[(0, 1)] += 1e-4;
+        assert!(Vehicle::with_axles(
+            i3.clone(),
+            z(3, 3),
+            k.clone(),
+            DVector::zeros(3),
+            ok_b.clone(),
+            vec![0.0]
+        )
+        .is_ok());
+        k[(0, 1)] += 1e-2;
+        assert!(with(i3.clone(), z(3, 3), k, 3, ok_b.clone()).contains("a non-symmetric matrix"));
+        assert!(with(i3.clone(), z(3, 3), z(3, 3), 2, ok_b.clone()).contains("vehicle.force"));
+        // Two wheel rows per wheelset, one column per degree of freedom.
+        let e3 = e(Vehicle::with_axles(
+            i3.clone(),
+            z(3, 3),
+            z(3, 3),
+            DVector::zeros(3),
+            z(5, 3),
+            vec![0.0, 1.0, 2.0],
+        ));
+        assert!(
+            e3.contains("shape (5, 3)") && e3.contains("shape (6, 3)"),
+            "{e3}"
+        );
+        assert!(with(i3.clone(), z(3, 3), z(3, 3), 3, z(2, 2)).contains("vehicle.wheel_map"));
+    }
+
+    #[test]
     fn rejects_bad_vehicles() {
         let p = VehicleParams {
             sprung_mass: -1.0,
