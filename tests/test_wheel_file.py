@@ -238,7 +238,7 @@ def test_simulate_puts_the_wheel_on_both_wheels(capsys, tmp_path):
         (["--flat-depth", "0.5"], r"--flat-depth with --wheel"),
         (["--wheel-radius", "460"], r"--wheel-radius with --wheel"),
         (["--rail-radius=150"], r"--rail-radius with --wheel"),
-        (["--contact", "table"], r"--contact table with --wheel: a whole wheel runs with Hertz"),
+        (["--contact", "table", "--table", "t.npz"], r"--table with --wheel: each defect"),
         (["--wheel-profile", "s1002", "--rail-profile", "60e1"], r"--wheel-profile with --wheel"),
     ],
 )
@@ -285,3 +285,28 @@ def test_simulate_rolls_the_wheel_file_with_kalker(capsys, tmp_path):
     peak = float(out.split("peak contact force ")[1].split(" kN")[0])
     assert peak == pytest.approx(api.peak_force / 1e3, abs=0.05)
     assert abs(peak - hertz.peak_force / 1e3) > 5.0
+
+
+def test_simulate_rolls_the_wheel_file_with_a_table_per_defect(capsys, tmp_path):
+    from wheelflat_rs.dynamics import TableContact
+    from wheelflat_rs.tables import ContactTable
+
+    wheel = wf.WheelSurface(defects=[(wf.FreshFlat(0.05), 1.0), (wf.CosineFlat(4e-4, 0.06), 4.0)])
+    write_wheel(wheel, tmp_path / "w.toml")
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    rc, out, err = run(capsys, "simulate", "--wheel", str(tmp_path / "w.toml"), "--speed", "70",
+                       "--contact", "table", "--cache-dir", str(cache))  # fmt: skip
+    assert rc == 0, err
+    assert err.count("computing the contact table") == 2
+    # The two tables kept, the fresh flat's and the cosine flat's, in the wheel's order.
+    tables = [ContactTable.load(next(cache.glob(f"{k}-*.npz"))) for k in ("fresh", "cosine")]
+    api = simulate(Track.case_a(), None, wheel, speed_kmh=70, contact=TableContact(tables))
+    peak = float(out.split("peak contact force ")[1].split(" kN")[0])
+    assert peak == pytest.approx(api.peak_force / 1e3, abs=0.05)
+    hertz = simulate(Track.case_a(), None, wheel, speed_kmh=70)
+    assert abs(peak - hertz.peak_force / 1e3) > 5.0
+    # A second run finds both tables.
+    rc, out2, err = run(capsys, "simulate", "--wheel", str(tmp_path / "w.toml"), "--speed", "70",
+                        "--contact", "table", "--cache-dir", str(cache))  # fmt: skip
+    assert rc == 0 and "computing" not in err and out2 == out

@@ -194,7 +194,7 @@ def test_the_rail_radius_of_hertz_defaults_to_the_flats():
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"contact": "table"}, "expected 'hertz' or 'kalker'"),
+        ({"contact": "table"}, "needs one table per defect"),
         ({"output": Output(revolutions=0)}, "revolutions: got 0"),
         ({"output": Output(revolutions=21)}, "from 1 to 20"),
         ({"output": Output(revolutions=1.5)}, "whole number"),
@@ -307,7 +307,7 @@ def test_a_threaded_sweep_samples_its_wheel_once(monkeypatch):
 def test_revolutions_are_for_a_whole_wheel_only():
     with pytest.raises(ValueError, match="turns of a whole wheel"):
         simulate(Track(), None, FLAT, speed_kmh=50, output=Output(revolutions=2))
-    with pytest.raises(ValueError, match="expected 'hertz' or 'kalker'"):
+    with pytest.raises(ValueError, match="needs one table per defect"):
         simulate(Track(), None, wf.WheelSurface(), speed_kmh=50, contact="table")
     # Hertz as an option object is Hertz.
     r = simulate(Track(), None, wf.WheelSurface(), speed_kmh=200, contact=HertzContact())

@@ -36,8 +36,8 @@ def add_wheel_options(p: argparse.ArgumentParser) -> None:
         help="a whole wheel instead of --flat: its defects at their wheel angles and its "
         "out-of-round perimeter (polygons, measured roundness), a TOML file laid out as "
         "wheelflat_rs.wheel_file describes (SI units inside; its radii are the wheel's); rolled "
-        "over --revolutions turns from its largest radius, with Hertz or the in-loop Kalker "
-        "contact",
+        "over --revolutions turns from its largest radius, with any --contact (a table per "
+        "defect)",
     )
     p.add_argument(
         "--revolutions",
@@ -49,8 +49,8 @@ def add_wheel_options(p: argparse.ArgumentParser) -> None:
 
 def whole_wheel(args, contact: str) -> tuple[Any, int] | None:
     """``(wheel, revolutions)`` of ``--wheel`` and ``--revolutions``, or None without
-    ``--wheel``; every conflicting option (and a ``contact`` other than hertz or kalker) is an
-    error naming it."""
+    ``--wheel``; every conflicting option is an error naming it (``--table``: a table per
+    defect is built with ``contact`` "table")."""
     from . import _whole_wheel
 
     path, text = getattr(args, "wheel", None), getattr(args, "revolutions", None)
@@ -67,10 +67,10 @@ def whole_wheel(args, contact: str) -> tuple[Any, int] | None:
                 f"invalid {option} with --wheel: the wheel file describes the whole wheel "
                 "(its defects, radii and roundness)"
             )
-    if contact not in ("hertz", "kalker"):
+    if contact == "table" and "--table" in given:
         raise CliError(
-            f"invalid --contact {contact} with --wheel: a whole wheel runs with Hertz or the "
-            "in-loop Kalker contact (a table covers one region of the wheel)"
+            "invalid --table with --wheel: each defect of the wheel takes its own table, built "
+            "(or found in --cache-dir and the tables of 'wheelflat reproduce') for it"
         )
     n = 1
     if text is not None:
@@ -89,6 +89,14 @@ def whole_wheel(args, contact: str) -> tuple[Any, int] | None:
         return read_wheel(path), n
     except (OSError, ValueError) as e:
         raise CliError(f"invalid --wheel: {e}") from None
+
+
+def wheel_tables(wheel, args, default_table) -> dict[str, Any]:
+    """The tables of a whole wheel's defects for ``--contact table``: each defect's default
+    table (``default_table(flat, cache_dir)``: found in ``--cache-dir`` or the tables of
+    ``wheelflat reproduce``, else computed), in the wheel's order."""
+    tables = [default_table(flat, args.cache_dir) for flat, _ in wheel.defects]
+    return {"table": tables, "table_method": args.table_method}
 
 
 def wheel_name(args) -> str:
@@ -113,7 +121,8 @@ def peak_line(r, wheel) -> str:
         near = f", {gap(a) * 1e3:.1f} mrad from defect {j} ({flat.kind} at {a:.4g} rad)"
     least = float(np.min(r.contact_force[fw]))
     spans = [b - a for (w, a, b) in r.lost_contact if w == fw]
-    lost = f"{sum(spans) * 1e3:.2f} ms in {len(spans)} intervals" if spans else "none"
+    n = len(spans)
+    lost = f"{sum(spans) * 1e3:.2f} ms in {n} interval{'s' if n > 1 else ''}" if spans else "none"
     return (
         f"peak contact force {r.peak_force / 1e3:.1f} kN at t = {r.peak_time * 1e3:.2f} ms from "
         f"the start of the run, wheel angle {angle:.4f} rad at the contact{near}; least "

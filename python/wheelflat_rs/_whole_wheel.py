@@ -61,10 +61,9 @@ def check_revolutions(revolutions: Any, flat: Any) -> int:
     return int(revolutions)
 
 
-def check_contact(kind: str, flat: Any, others: list) -> None:
-    """A whole wheel's run takes Hertz or the in-loop Kalker contact; beside a whole wheel, the other wheels'
-    defects are whole wheels too (a flat of wheelflat_rs.geometry would pass once, not once a
-    turn), of the same radius."""
+def check_others(flat: Any, others: list) -> None:
+    """Beside a whole wheel, the other wheels' defects are whole wheels too (a flat of
+    wheelflat_rs.geometry would pass once, not once a turn), of the same radius."""
     for w, shape, _ in others:
         if is_wheel(shape) != is_wheel(flat):
             raise ValueError(
@@ -79,12 +78,49 @@ def check_contact(kind: str, flat: Any, others: list) -> None:
                 f"invalid flats: the WheelSurface on wheel {w} has a radius of "
                 f"{shape.wheel_radius} m, the reference {flat.wheel_radius} m"
             )
-    if is_wheel(flat) and kind not in ("hertz", "kalker"):
+
+
+def table_regions(wheel: WheelSurface, tables: Any, spec_of: Any, k_hertz: float) -> dict[str, Any]:
+    """A whole wheel's contact spec of tables: one table per defect, in ``wheel.defects``'s
+    order (a single table for a wheel of one defect), each the law of its defect in its zone
+    (the table's positions, ``|s_k| <= min(-positions[0], positions[-1])``), once a turn, and
+    Hertz's ``k_hertz`` (N/m^1.5) elsewhere; ``spec_of(table)`` is a table's own contact spec."""
+    n = len(wheel.defects)
+    if tables is None:
         raise ValueError(
-            f"invalid contact for a WheelSurface: got {kind!r}, expected 'hertz' or 'kalker' (a "
-            "contact table covers one region of the wheel: run a region as a flat, "
-            "wheel.to_surface(xi, eta, angle), with contact 'table')"
+            "contact='table' for a WheelSurface needs one table per defect: "
+            "TableContact([contact_table(flat, positions, forces) for flat, _ in wheel.defects])"
         )
+    items = list(tables) if isinstance(tables, list | tuple) else [tables]
+    if len(items) != n:
+        raise ValueError(
+            f"invalid table for a WheelSurface: got {len(items)} tables, expected one per defect "
+            f"({n}), in wheel.defects's order"
+        )
+    radius = wheel.wheel_radius
+    regions = []
+    for k, ((flat, angle), table) in enumerate(zip(wheel.defects, items, strict=True)):
+        own = getattr(table, "flat_params", None)
+        if own is not None and own != flat.params():
+            raise ValueError(
+                f"invalid table[{k}]: it is the table of {own.get('kind')!r} flat {own}, expected "
+                f"that of defect {k}, {flat!r}"
+            )
+        spec = spec_of(table)
+        pos = np.asarray(spec["positions"], dtype=np.float64)
+        zone = float(min(-pos[0], pos[-1]))
+        if not zone > 0.0:
+            raise ValueError(
+                f"invalid table[{k}]: its positions run from {pos[0]!r} to {pos[-1]!r} m, "
+                "expected positions on both sides of the defect centre"
+            )
+        regions.append((radius * angle, zone, spec))
+    return {
+        "kind": "regions",
+        "regions": regions,
+        "period": wheel.circumference,
+        "k_hertz": float(k_hertz),
+    }
 
 
 def kalker_regions(wheel: WheelSurface, k_hertz: float) -> dict[str, Any]:

@@ -34,7 +34,7 @@ from ._cli_units import (
     parse_quantity,
     parse_values,
 )
-from ._cli_wheel import peak_line, wheel_name, whole_wheel
+from ._cli_wheel import peak_line, wheel_name, wheel_tables, whole_wheel
 
 __all__ = ["main", "build_parser", "parse_quantity", "parse_values"]
 
@@ -469,7 +469,7 @@ def cmd_simulate(args) -> int:
         flat, pair = wheel[0], None
     kw = _sim_kwargs(args)
     if contact == "table":
-        kw.update(_table_kwargs(flat, args))
+        kw.update(wheel_tables(flat, args, _default_table) if wheel else _table_kwargs(flat, args))
     if pair is not None and flat is None and contact == "hertz":
         # a round wheel on the profiles (a flat on them brings their K_H to simulate itself)
         kw["k_hertz"] = _k_hertz(pair)

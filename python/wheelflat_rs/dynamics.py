@@ -476,7 +476,17 @@ def _prepare(
     if contact == "hertz" and k_hertz is None and pair is not None:
         # a flat on real profiles: Hertz of their local curvatures at the contact point
         k_hertz = pair.k_hertz(E, nu)
-    spec = _contact_spec(contact, table, table_method, k_hertz, wheel_radius, rail_radius, E, nu)
+    if contact == "table" and _whole_wheel.is_wheel(flat):
+        spec = _whole_wheel.table_regions(
+            flat,
+            table,
+            lambda t: _contact_spec(contact, t, table_method, None, 0.5, 0.3, E, nu),
+            hertz_constant(wheel_radius, rail_radius, E, nu),
+        )
+    else:
+        spec = _contact_spec(
+            contact, table, table_method, k_hertz, wheel_radius, rail_radius, E, nu
+        )
     model = track.model()
     if integrator == "rk4" and step is None:
         wmax = (
@@ -607,8 +617,9 @@ def simulate(
     (its contact serves every wheel); with Hertz contact they may differ.
 
     ``flat`` may be a whole wheel, a :class:`~wheelflat_rs.out_of_round.WheelSurface` (every
-    defect and the out-of-round perimeter), with Hertz or the in-loop Kalker contact (each
-    defect's own 3-D contact in its zone, Hertz elsewhere): the run rolls it over
+    defect and the out-of-round perimeter), with Hertz contact, or each defect's own in its zone
+    and Hertz elsewhere: the in-loop Kalker solve or ``TableContact([table_0, ...])``, a table
+    per defect in ``wheel.defects``'s order. The run rolls it over
     ``Output(revolutions=n)`` turns from its largest radius (docs/profiles.md, "A whole wheel in
     a run").
 
@@ -653,7 +664,7 @@ def simulate(
             flats, flat, flat_wheel, n_wheels, lambda k: _flat_wheel(k, n_wheels)[0]
         )
     revolutions = _whole_wheel.check_revolutions(window.revolutions, flat)
-    _whole_wheel.check_contact(law.kind, flat, others)
+    _whole_wheel.check_others(flat, others)
     model, vehicle, spec, irr_arg, wheel_radius, settings = _prepare(
         track,
         vehicle,

@@ -199,12 +199,38 @@ fn contact_law(
             v(d, "forces")?,
             v2(d, "approach")?,
         ))?),
+        "regions" => regions_law(d)?,
         other => {
             return Err(PyValueError::new_err(format!(
             "invalid contact: got {other:?}, expected \"hertz\", \"power_law\", \"force_table\" or \"kalker\""
         )))
         }
     })
+}
+
+/// A whole wheel's law of tables: each defect's law (`regions`: `(centre, zone, spec)`, m, m,
+/// a contact spec of its own) around its centre, once a turn (`period`, m), Hertz elsewhere.
+fn regions_law(d: &Bound<'_, PyDict>) -> PyResult<Arc<dyn ContactLaw>> {
+    let bad =
+        || PyValueError::new_err("parameter \"regions\" must be a list of (centre, zone, spec)");
+    let items: Vec<(f64, f64, Bound<'_, PyDict>)> = d
+        .get_item("regions")?
+        .ok_or_else(bad)?
+        .extract()
+        .map_err(|_| bad())?;
+    let mut laws: Vec<(f64, f64, Arc<dyn ContactLaw>)> = Vec::with_capacity(items.len());
+    for (centre, zone, spec) in items {
+        if s(&spec, "kind")? == "regions" {
+            return Err(bad());
+        }
+        laws.push((centre, zone, contact_law(&spec, None)?));
+    }
+    let far = Arc::new(py_result(Hertz::new(f(d, "k_hertz")?))?);
+    Ok(Arc::new(py_result(PeriodicRegions::new(
+        f(d, "period")?,
+        laws,
+        far,
+    ))?))
 }
 
 /// The rail irregularity under `key` of a run's settings: None or `(x, z)` lists (m).
