@@ -310,3 +310,38 @@ def test_simulate_rolls_the_wheel_file_with_a_table_per_defect(capsys, tmp_path)
     rc, out2, err = run(capsys, "simulate", "--wheel", str(tmp_path / "w.toml"), "--speed", "70",
                         "--contact", "table", "--cache-dir", str(cache))  # fmt: skip
     assert rc == 0 and "computing" not in err and out2 == out
+
+
+def test_a_slices_defect_keeps_its_material_at_the_slices_wheel_angles(tmp_path):
+    # An asymmetric scan: material removed only on the slices after its centre angle.
+    theta = 4.0 + np.linspace(-0.05, 0.05, 41)
+    y = np.linspace(-0.02, 0.02, 9)
+    bump = np.clip(theta - 4.0, 0.0, None) * 2e-3  # up to 0.1 mm, at larger angles only
+    offsets = -np.outer(bump, 1.0 - (y / 0.04) ** 2)
+    from wheelflat_rs.wheel_scan import write_slice_arrays
+
+    write_slice_arrays(tmp_path / "scan.slcw", theta, y, offsets)
+    (tmp_path / "w.toml").write_text(
+        f"wheel_radius = {R}\nrail_radius = {RR}\n[[defect]]\ntype = 'slices'\n"
+        "file = 'scan.slcw'\ntheta_centre = 4.0\n"
+    )
+    wheel = read_wheel(tmp_path / "w.toml")
+    assert wheel.defects[0][1] == 4.0
+    # The wheel's removal on the contact line at each slice's angle is that slice's.
+    got = wheel.removal(theta, 0.0)
+    np.testing.assert_allclose(got, bump, atol=1e-9)
+    assert got[-1] > 9e-5 and got[0] == 0.0
+    # Written and read again: the same slices, at the same angles.
+    write_wheel(wheel, tmp_path / "again.toml")
+    back = read_wheel(tmp_path / "again.toml")
+    np.testing.assert_allclose(back.removal(theta, 0.0), bump, atol=1e-9)
+
+
+def test_a_flat_on_real_profiles_is_not_written_to_a_wheel_file(tmp_path):
+    from wheelflat_rs import profiles as P
+
+    pair = P.ProfilePair(P.s1002(), P.rail_60e1(), inclination="1:40", wheel_radius=0.5)
+    wheel = wf.WheelSurface(defects=[(pair.with_flat(wf.FreshFlat(0.05)), 1.0)])
+    with pytest.raises(ValueError, match=r"defects\[0\] is a flat on real profiles"):
+        write_wheel(wheel, tmp_path / "w.toml")
+    assert not (tmp_path / "w.toml").exists()

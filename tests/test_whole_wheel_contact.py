@@ -148,7 +148,7 @@ def test_a_defect_on_a_whole_wheel_is_that_flats_table_run_from_the_same_start()
         (None, "needs one table per defect"),
         ([], "got 0 tables, expected one per defect \\(2\\)"),
         ("one", "got 1 tables"),
-        ("swapped", "invalid table\\[0\\]: it is the table of 'cosine' flat"),
+        ("swapped", "invalid table\\[0\\]: it is the table of a 'cosine' flat \\(depth 0.0004"),
     ],
 )
 def test_a_whole_wheels_tables_are_one_per_defect_in_order(tables, match):
@@ -161,3 +161,37 @@ def test_a_whole_wheels_tables_are_one_per_defect_in_order(tables, match):
     simulate(Track(), None, wheel, speed_kmh=50, contact=TableContact([t0, t1]))
     one = wf.WheelSurface(defects=DEFECTS[:1])
     simulate(Track(), None, one, speed_kmh=50, contact=TableContact(t0))
+
+
+def test_a_whole_wheels_tables_cover_their_defects_in_the_runs_material():
+    wheel = wf.WheelSurface(defects=[(FLAT, 1.0)])
+    short = wf.contact_table(FLAT, np.arange(0.0, 0.0201, 0.002), [1e4, 1e5, 3e5], grid=(16, 16))
+    with pytest.raises(ValueError, match=r"expected them to cover the defect, \+-0.025 m"):
+        simulate(Track(), None, wheel, speed_kmh=50, contact=TableContact(short))
+    soft = wf.contact_table(
+        FLAT, np.arange(0.0, 0.0601, 0.005), [1e4, 1e5, 3e5], grid=(16, 16), E=200e9
+    )
+    with pytest.raises(ValueError, match=r"combined modulus of 1.0989e\+11 Pa"):
+        simulate(Track(), None, wheel, speed_kmh=50, contact=TableContact(soft))
+    # The table's material is the run's: taken.
+    r = simulate(
+        Track(),
+        None,
+        wheel,
+        speed_kmh=50,
+        contact=TableContact(soft),
+        material=wf.Material(E=200e9),
+    )
+    assert r.peak_force > r.static_force[0]
+
+
+@pytest.mark.parametrize("contact", ["kalker", "table"])
+def test_a_whole_wheels_defect_on_real_profiles_is_refused_with_its_own_contact(contact):
+    from wheelflat_rs import profiles as P
+
+    pair = P.ProfilePair(P.s1002(), P.rail_60e1(), inclination="1:40", wheel_radius=0.5)
+    flat = pair.with_flat(FLAT)
+    wheel = wf.WheelSurface(defects=[(flat, 1.0)])
+    law = TableContact([_table(FLAT)]) if contact == "table" else contact
+    with pytest.raises(ValueError, match=r"defects\[0\] for contact .* a flat on real profiles"):
+        simulate(Track(), None, wheel, speed_kmh=50, contact=law)

@@ -95,7 +95,12 @@ def wheel_tables(wheel, args, default_table) -> dict[str, Any]:
     """The tables of a whole wheel's defects for ``--contact table``: each defect's default
     table (``default_table(flat, cache_dir)``: found in ``--cache-dir`` or the tables of
     ``wheelflat reproduce``, else computed), in the wheel's order."""
-    tables = [default_table(flat, args.cache_dir) for flat, _ in wheel.defects]
+    made: dict[str, Any] = {}  # equal defects share one table
+    for flat, _ in wheel.defects:
+        key = repr(flat.params())
+        if key not in made:
+            made[key] = default_table(flat, args.cache_dir)
+    tables = [made[repr(flat.params())] for flat, _ in wheel.defects]
     return {"table": tables, "table_method": args.table_method}
 
 

@@ -80,11 +80,16 @@ def check_others(flat: Any, others: list) -> None:
             )
 
 
-def table_regions(wheel: WheelSurface, tables: Any, spec_of: Any, k_hertz: float) -> dict[str, Any]:
+def table_regions(
+    wheel: WheelSurface, tables: Any, spec_of: Any, k_hertz: float, e_star: float
+) -> dict[str, Any]:
     """A whole wheel's contact spec of tables: one table per defect, in ``wheel.defects``'s
     order (a single table for a wheel of one defect), each the law of its defect in its zone
-    (the table's positions, ``|s_k| <= min(-positions[0], positions[-1])``), once a turn, and
-    Hertz's ``k_hertz`` (N/m^1.5) elsewhere; ``spec_of(table)`` is a table's own contact spec."""
+    (the table's positions, ``|s_k| <= min(-positions[0], positions[-1])``, at least half the
+    defect's length), once a turn, and Hertz's ``k_hertz`` (N/m^1.5) elsewhere, of the combined
+    modulus ``e_star`` (Pa) the tables must have been computed with; ``spec_of(table)`` is a
+    table's own contact spec."""
+    _on_crown(wheel, "table")
     n = len(wheel.defects)
     if tables is None:
         raise ValueError(
@@ -102,19 +107,31 @@ def table_regions(wheel: WheelSurface, tables: Any, spec_of: Any, k_hertz: float
     for k, ((flat, angle), table) in enumerate(zip(wheel.defects, items, strict=True)):
         own = getattr(table, "flat_params", None)
         if own is not None and own != flat.params():
+            brief = ", ".join(
+                f"{key} {own[key]!r}" for key in ("depth", "length", "wheel_radius") if key in own
+            )
             raise ValueError(
-                f"invalid table[{k}]: it is the table of {own.get('kind')!r} flat {own}, expected "
-                f"that of defect {k}, {flat!r}"
+                f"invalid table[{k}]: it is the table of a {own.get('kind')!r} flat ({brief}), "
+                f"expected that of defect {k}, {flat!r}"
+            )
+        mat = (getattr(table, "metadata", None) or {}).get("material") or {}
+        if "e_star" in mat and abs(mat["e_star"] - e_star) > 1e-9 * e_star:
+            raise ValueError(
+                f"invalid table[{k}]: computed with a combined modulus of {mat['e_star']:.6g} Pa, "
+                f"the run's material gives {e_star:.6g} Pa (Hertz's law away from the defects "
+                "would not meet the table's at its zone's edges)"
             )
         spec = spec_of(table)
         pos = np.asarray(spec["positions"], dtype=np.float64)
         zone = float(min(-pos[0], pos[-1]))
-        if not zone > 0.0:
+        half = 0.5 * float(flat.length)
+        if not zone >= half:
             raise ValueError(
                 f"invalid table[{k}]: its positions run from {pos[0]!r} to {pos[-1]!r} m, "
-                "expected positions on both sides of the defect centre"
+                f"expected them to cover the defect, +-{half:.6g} m at least (and the contact "
+                "patch beyond its edges: beyond the table Hertz's law of the round wheel answers)"
             )
-        regions.append((radius * angle, zone, spec))
+        regions.append((radius * angle, half, zone, spec))
     return {
         "kind": "regions",
         "regions": regions,
@@ -123,10 +140,23 @@ def table_regions(wheel: WheelSurface, tables: Any, spec_of: Any, k_hertz: float
     }
 
 
+def _on_crown(wheel: WheelSurface, contact: str) -> None:
+    """A whole wheel's defect laws meet Hertz's law of the crowned rail at their zones' edges:
+    a defect on real profiles (whose round wheel is not Hertz's) is refused."""
+    for k, (flat, _) in enumerate(wheel.defects):
+        if getattr(flat, "profiles", None) is not None:
+            raise ValueError(
+                f"invalid defects[{k}] for contact {contact!r} on a whole wheel: a flat on real "
+                "profiles; a whole wheel's defects take their own contact on the crowned rail of "
+                "the wheel's rail_radius (Hertz away from them)"
+            )
+
+
 def kalker_regions(wheel: WheelSurface, k_hertz: float) -> dict[str, Any]:
     """The in-loop Kalker law's part of a whole wheel's contact spec: each defect's own
     geometry at its centre ``R theta_k`` on the circumference (the core solves Kalker's problem
     on it within its zone, once a turn), Hertz's ``k_hertz`` (N/m^1.5) elsewhere."""
+    _on_crown(wheel, "kalker")
     radius = wheel.wheel_radius
     return {
         "regions": [(radius * angle, flat._core) for flat, angle in wheel.defects],

@@ -477,11 +477,14 @@ def _prepare(
         # a flat on real profiles: Hertz of their local curvatures at the contact point
         k_hertz = pair.k_hertz(E, nu)
     if contact == "table" and _whole_wheel.is_wheel(flat):
+        from . import tables as _tables
+
         spec = _whole_wheel.table_regions(
             flat,
             table,
             lambda t: _contact_spec(contact, t, table_method, None, 0.5, 0.3, E, nu),
             hertz_constant(wheel_radius, rail_radius, E, nu),
+            _tables._e_star(E, nu, None, None),
         )
     else:
         spec = _contact_spec(

@@ -5,8 +5,8 @@
 in the case files (m, rad), except where a measured file says its own units::
 
     # a whole wheel: SI units (m, rad)
-    wheel_radius = 0.46        # m, the wheel's largest radius
-    rail_radius = 0.3          # m, the rail head's transverse radius
+    wheel_radius = 0.46        # m, the wheel's largest radius (default 0.5)
+    rail_radius = 0.3          # m, the rail head's transverse radius (default 0.3)
 
     [[defect]]                 # any number of defects, each at its wheel angle
     type = "rounded"           # fresh, rounded, intermediate, cosine (wheelflat_rs.geometry)
@@ -17,7 +17,9 @@ in the case files (m, rad), except where a measured file says its own units::
 
     [[defect]]
     type = "slices"            # a measured defect: profile slices (wheelflat_rs.wheel_scan)
-    file = "scan.slcw"         # .slcw or CSV index, relative to this file
+    file = "scan.slcw"         # .slcw or CSV index, relative to this file; slice angles are
+                               # wheel angles, as the defects' (the material of a slice at
+                               # theta is at wheel angle theta)
     # angle: default the slices' own angle of the defect centre; theta_centre (rad, default the
     # slice with the largest removal), y_contact (m), z_positive ("outward") as read_slices
 
@@ -35,9 +37,9 @@ in the case files (m, rad), except where a measured file says its own units::
 
     [[roundness]]              # a measured roundness: inline, or a two-column text file
     file = "roundness.csv"     # angle and radius deviation per row (',' or blanks; '#' comments)
-    angle_unit = "deg"         # rad (default) or deg
-    deviation_unit = "um"      # m (default), mm or um; + outwards
-    # or: angles = [...] (rad) and radius_deviation = [...] (m)
+    angle_unit = "deg"         # rad (default) or deg, of the file or the inline angles
+    deviation_unit = "um"      # m (default), mm or um, likewise; + outwards
+    # or inline: angles = [...] and radius_deviation = [...], in those units
 
 An unknown key, a missing file, a value the classes refuse: a ``ValueError`` naming the file
 and the entry (``wheel.toml: defect[2].depth: ...``).
@@ -175,11 +177,12 @@ def _defect(w: _Where, k: int, t: dict[str, Any], r: float, rr: float, base: Pat
             }
             if "theta_centre" in t:
                 opts["theta_centre"] = w.number(entry, t, "theta_centre")
-            flat = read_slices(path, **radii, **opts)
+            scan = read_slices(path, **radii, **opts)
             if angle is None:  # the slices' own angle of the defect centre
                 angle = opts.get("theta_centre")
                 if angle is None:
-                    angle = _first_angle(path) - float(flat.xi[0]) / r
+                    angle = _first_angle(path) - float(scan.xi[0]) / r
+            flat = _at_wheel_angles(scan)
     except (ValueError, OSError) as e:
         if isinstance(e, ValueError) and str(e).startswith(w.source):
             raise
@@ -187,6 +190,19 @@ def _defect(w: _Where, k: int, t: dict[str, Any], r: float, rr: float, base: Pat
     if angle is None:
         raise w.error(entry, "missing 'angle' (rad, where the defect's centre is on the wheel)")
     return flat, angle
+
+
+def _at_wheel_angles(surface: geometry.SampledSurface) -> geometry.SampledSurface:
+    """A surface's arc coordinate turned about its centre: slices give ``xi = R (theta -
+    theta_c)``, a wheel's defect has the material of its ``xi`` at wheel angle ``theta_k - xi /
+    R``; the same turn takes a defect back to its slices."""
+    return geometry.SampledSurface(
+        -surface.xi[::-1],
+        surface.eta,
+        surface.removal[::-1],
+        wheel_radius=surface.wheel_radius,
+        rail_radius=surface.rail_radius,
+    )
 
 
 def _first_angle(path: Path) -> float:
@@ -309,6 +325,12 @@ def write_wheel(wheel: WheelSurface, path: str | os.PathLike[str]) -> list[Path]
 
     if not isinstance(wheel, WheelSurface):
         raise ValueError(f"invalid wheel: got {type(wheel).__name__}, expected a WheelSurface")
+    for k, (flat, _) in enumerate(wheel.defects):
+        if getattr(flat, "profiles", None) is not None:
+            raise ValueError(
+                f"invalid wheel: defects[{k}] is a flat on real profiles, which a wheel file "
+                "does not hold (its defects are on the crowned rail of the wheel's rail_radius)"
+            )
     p = Path(path)
     lines = [
         "# a whole wheel: SI units (m, rad); read by wheelflat_rs.wheel_file.read_wheel",
@@ -321,7 +343,7 @@ def write_wheel(wheel: WheelSurface, path: str | os.PathLike[str]) -> list[Path]
         prm = flat.params()
         if isinstance(flat, geometry.SampledSurface):
             name = f"{p.stem}_defect{k}.slcw"
-            written += write_slices(flat, p.parent / name, theta_centre=angle)
+            written += write_slices(_at_wheel_angles(flat), p.parent / name, theta_centre=angle)
             lines += ['type = "slices"', f'file = "{name}"', f"theta_centre = {_value(angle)}"]
         elif isinstance(flat, geometry.SampledPerimeter):
             lines += ['type = "perimeter"', f"xi = {_value(prm['xi'])}", f"z = {_value(prm['z'])}"]

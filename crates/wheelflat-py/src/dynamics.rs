@@ -208,22 +208,26 @@ fn contact_law(
     })
 }
 
-/// A whole wheel's law of tables: each defect's law (`regions`: `(centre, zone, spec)`, m, m,
-/// a contact spec of its own) around its centre, once a turn (`period`, m), Hertz elsewhere.
+/// A whole wheel's law of tables: each defect's law (`regions`: `(centre, half length, zone,
+/// spec)`, m, and a contact spec of its own) around its centre, once a turn (`period`, m),
+/// Hertz elsewhere.
 fn regions_law(d: &Bound<'_, PyDict>) -> PyResult<Arc<dyn ContactLaw>> {
-    let bad =
-        || PyValueError::new_err("parameter \"regions\" must be a list of (centre, zone, spec)");
-    let items: Vec<(f64, f64, Bound<'_, PyDict>)> = d
+    let bad = || {
+        PyValueError::new_err(
+            "parameter \"regions\" must be a list of (centre, half length, zone, spec)",
+        )
+    };
+    let items: Vec<(f64, f64, f64, Bound<'_, PyDict>)> = d
         .get_item("regions")?
         .ok_or_else(bad)?
         .extract()
         .map_err(|_| bad())?;
-    let mut laws: Vec<(f64, f64, Arc<dyn ContactLaw>)> = Vec::with_capacity(items.len());
-    for (centre, zone, spec) in items {
+    let mut laws: Vec<(f64, f64, f64, Arc<dyn ContactLaw>)> = Vec::with_capacity(items.len());
+    for (centre, half, zone, spec) in items {
         if s(&spec, "kind")? == "regions" {
             return Err(bad());
         }
-        laws.push((centre, zone, contact_law(&spec, None)?));
+        laws.push((centre, half, zone, contact_law(&spec, None)?));
     }
     let far = Arc::new(py_result(Hertz::new(f(d, "k_hertz")?))?);
     Ok(Arc::new(py_result(PeriodicRegions::new(
@@ -513,13 +517,14 @@ fn whole_wheel_kalker(
         PyValueError::new_err("parameter \"regions\" must be a list of (centre, FlatGeometry)")
     })?;
     let margin = f(d, "margin")?;
-    let mut laws: Vec<(f64, f64, Arc<dyn ContactLaw>)> = Vec::with_capacity(items.len());
+    let mut laws: Vec<(f64, f64, f64, Arc<dyn ContactLaw>)> = Vec::with_capacity(items.len());
     for (centre, geom) in items {
         let geom: PyRef<'_, FlatGeometry> = geom.extract().map_err(|_| {
             PyValueError::new_err("parameter \"regions\" must be a list of (centre, FlatGeometry)")
         })?;
+        let half = 0.5 * geom.inner.length();
         let law = py_result(KalkerContact::new(geom.inner.clone(), opts, margin))?;
-        laws.push((centre, law.zone(), Arc::new(law)));
+        laws.push((centre, half, law.zone(), Arc::new(law)));
     }
     let far = Arc::new(py_result(Hertz::new(f(d, "k_hertz")?))?);
     Ok(Arc::new(py_result(PeriodicRegions::new(

@@ -145,14 +145,6 @@ impl Window {
             y_max: self.y_max.max(o.y_max),
         }
     }
-
-    /// Whether `o` lies inside this window.
-    pub fn contains(&self, o: &Window) -> bool {
-        o.x_min >= self.x_min
-            && o.x_max <= self.x_max
-            && o.y_min >= self.y_min
-            && o.y_max <= self.y_max
-    }
 }
 
 /// A potential contact area: `nx x ny` elements of `dx x dy`, centred at `(x0, y0)`; element

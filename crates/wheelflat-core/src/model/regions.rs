@@ -3,20 +3,24 @@
 //!
 //! A whole wheel carries its defects at wheel positions `s = c_k` (m; `c_k = R theta_k` for a
 //! defect at wheel angle `theta_k`), and its flat position `s` runs over several turns of the
-//! circumference `P = 2 pi R`. At `s` the law takes the defect whose centre is nearest on the
-//! circle, at its own flat position `s_k = s - c_k - P round((s - c_k) / P)` (in `[-P/2, P/2]`),
-//! and asks that defect's law (the in-loop Kalker solve on the defect's own 3-D geometry) if
-//! `|s_k|` lies within its zone; elsewhere the far law answers at `s`. The zones are the
-//! defect laws' own (half the defect's length plus the Kalker margin): where a defect's law
-//! would itself fall back to the round wheel, the far law does.
+//! circumference `P = 2 pi R`. At `s` each defect has its own flat position
+//! `s_k = s - c_k - P round((s - c_k) / P)` (in `[-P/2, P/2]`); of the defects whose zone holds
+//! it (`|s_k| <= zone_k`), the law asks the one the contact point is least far outside of,
+//! `|s_k| - L_k / 2` smallest (`L_k` the defect's length: a point on a defect is inside it),
+//! at `s_k`; where no zone holds `s`, the far law answers at `s`. A defect's law is its
+//! in-loop Kalker solve on the defect's own 3-D geometry (zone: half its length plus the
+//! Kalker margin, where the law would itself fall back to the round wheel) or its contact
+//! table (zone: the table's positions).
 
 use super::contact::ContactLaw;
 use crate::error::{Error, Result};
 use std::sync::Arc;
 
-/// One defect: its centre on the wheel (m), the half width of its zone (m) and its law.
+/// One defect: its centre on the wheel (m), its half length (m), the half width of its zone
+/// (m) and its law.
 struct Region {
     centre: f64,
+    half: f64,
     zone: f64,
     law: Arc<dyn ContactLaw>,
 }
@@ -30,12 +34,13 @@ pub struct PeriodicRegions {
 }
 
 impl PeriodicRegions {
-    /// `period` (m, the circumference), the defects as `(centre, zone, law)` (m, m), and the
-    /// far law. Every zone is finite and positive, and each fits in one turn (`2 zone <
-    /// period`), so that a position is in at most one copy of a defect's zone.
+    /// `period` (m, the circumference), the defects as `(centre, half length, zone, law)` (m),
+    /// and the far law. Every zone is finite and positive, and each fits in one turn (`2 zone <
+    /// period`), so that a position is in at most one copy of a defect's zone; a half length
+    /// is finite and `>= 0`.
     pub fn new(
         period: f64,
-        regions: Vec<(f64, f64, Arc<dyn ContactLaw>)>,
+        regions: Vec<(f64, f64, f64, Arc<dyn ContactLaw>)>,
         far: Arc<dyn ContactLaw>,
     ) -> Result<Self> {
         if !(period.is_finite() && period > 0.0) {
@@ -46,7 +51,7 @@ impl PeriodicRegions {
             ));
         }
         let mut out = Vec::with_capacity(regions.len());
-        for (k, (centre, zone, law)) in regions.into_iter().enumerate() {
+        for (k, (centre, half, zone, law)) in regions.into_iter().enumerate() {
             if !centre.is_finite() {
                 return Err(Error::invalid(
                     format!("regions[{k}].centre"),
@@ -64,7 +69,19 @@ impl PeriodicRegions {
                     ),
                 ));
             }
-            out.push(Region { centre, zone, law });
+            if !(half.is_finite() && half >= 0.0) {
+                return Err(Error::invalid(
+                    format!("regions[{k}].half_length"),
+                    half,
+                    "a finite half length >= 0 (m)",
+                ));
+            }
+            out.push(Region {
+                centre,
+                half,
+                zone,
+                law,
+            });
         }
         Ok(PeriodicRegions {
             period,
@@ -73,22 +90,23 @@ impl PeriodicRegions {
         })
     }
 
-    /// The defect whose zone holds `s` (the nearest centre on the circle first), with the
-    /// defect's own flat position; None where no zone does.
+    /// The defect whose zone holds `s` and whose extent the contact point is least far
+    /// outside of (module doc), with the defect's own flat position; None where no zone does.
     fn locate(&self, s: f64) -> Option<(&Region, f64)> {
         if !s.is_finite() {
             return None;
         }
         let p = self.period;
-        let mut best: Option<(&Region, f64)> = None;
+        let mut best: Option<(&Region, f64, f64)> = None;
         for r in &self.regions {
             let d = s - r.centre;
             let own = d - p * (d / p).round();
-            if own.abs() <= r.zone && best.is_none_or(|(_, b)| own.abs() < b.abs()) {
-                best = Some((r, own));
+            let outside = own.abs() - r.half;
+            if own.abs() <= r.zone && best.is_none_or(|(_, _, b)| outside < b) {
+                best = Some((r, own, outside));
             }
         }
-        best
+        best.map(|(r, own, _)| (r, own))
     }
 
     fn with_laws(&self, laws: Vec<Arc<dyn ContactLaw>>) -> PeriodicRegions {
@@ -100,6 +118,7 @@ impl PeriodicRegions {
                 .zip(laws)
                 .map(|(r, law)| Region {
                     centre: r.centre,
+                    half: r.half,
                     zone: r.zone,
                     law,
                 })
@@ -214,8 +233,8 @@ mod tests {
             PeriodicRegions::new(
                 4.0,
                 vec![
-                    (1.0, 0.5, probe(a) as Arc<dyn ContactLaw>),
-                    (3.0, 0.5, probe(b) as Arc<dyn ContactLaw>),
+                    (1.0, 0.2, 0.5, probe(a) as Arc<dyn ContactLaw>),
+                    (3.0, 0.2, 0.5, probe(b) as Arc<dyn ContactLaw>),
                 ],
                 far.clone(),
             )
@@ -257,8 +276,8 @@ mod tests {
         let law = PeriodicRegions::new(
             p,
             vec![
-                (0.5, 0.1, a.clone() as Arc<dyn ContactLaw>),
-                (2.0, 0.2, b.clone()),
+                (0.5, 0.05, 0.1, a.clone() as Arc<dyn ContactLaw>),
+                (2.0, 0.1, 0.2, b.clone()),
             ],
             far.clone(),
         )
@@ -281,17 +300,35 @@ mod tests {
     }
 
     #[test]
-    fn overlapping_zones_take_the_nearest_defect() {
+    fn overlapping_zones_take_the_defect_the_contact_is_least_outside_of() {
         let (a, b) = (probe(1.0), probe(2.0));
         let far = Arc::new(Hertz::new(1e11).unwrap());
+        // Equal defects: the nearer centre.
+        let equal = PeriodicRegions::new(
+            10.0,
+            vec![
+                (1.0, 0.1, 0.5, a.clone() as Arc<dyn ContactLaw>),
+                (1.6, 0.1, 0.5, b.clone()),
+            ],
+            far.clone(),
+        )
+        .unwrap();
+        assert_eq!(equal.force(1.0, 1.29), 1.0);
+        assert_eq!(equal.force(1.0, 1.31), 2.0);
+        // A long defect at 1.0 (half length 0.4) and a short one at 1.69 (0.2): at 1.38 the
+        // contact is on the long one (0.02 inside its edge), nearer the short one's centre
+        // (0.31 away, 0.11 outside it).
         let law = PeriodicRegions::new(
             10.0,
-            vec![(1.0, 0.5, a as Arc<dyn ContactLaw>), (1.6, 0.5, b)],
+            vec![
+                (1.0, 0.4, 0.6, a as Arc<dyn ContactLaw>),
+                (1.69, 0.2, 0.6, b),
+            ],
             far,
         )
         .unwrap();
-        assert_eq!(law.force(1.0, 1.29), 1.0);
-        assert_eq!(law.force(1.0, 1.31), 2.0);
+        assert_eq!(law.force(1.0, 1.38), 1.0);
+        assert_eq!(law.force(1.0, 1.5), 2.0);
     }
 
     #[test]
@@ -300,7 +337,7 @@ mod tests {
         let one = |zone: f64| {
             PeriodicRegions::new(
                 1.0,
-                vec![(0.0, zone, probe(1.0) as Arc<dyn ContactLaw>)],
+                vec![(0.0, 0.0, zone, probe(1.0) as Arc<dyn ContactLaw>)],
                 far.clone(),
             )
         };
@@ -311,10 +348,17 @@ mod tests {
         assert!(PeriodicRegions::new(0.0, vec![], far.clone()).is_err());
         assert!(PeriodicRegions::new(
             1.0,
-            vec![(f64::NAN, 0.1, probe(1.0) as Arc<dyn ContactLaw>)],
+            vec![(f64::NAN, 0.0, 0.1, probe(1.0) as Arc<dyn ContactLaw>)],
             far.clone()
         )
         .is_err());
+        for half in [-0.1, f64::NAN, f64::INFINITY] {
+            let r = vec![(0.0, half, 0.1, probe(1.0) as Arc<dyn ContactLaw>)];
+            assert!(
+                PeriodicRegions::new(1.0, r, far.clone()).is_err(),
+                "half {half}"
+            );
+        }
         // No defects: the far law everywhere.
         let law = PeriodicRegions::new(1.0, vec![], far.clone()).unwrap();
         assert_eq!(law.force(1e-4, 0.3), far.force(1e-4, 0.3));

@@ -368,3 +368,50 @@ fn ground_by_rail_law() {
     );
     assert!(LateralLaw::from_name("crowned").is_err());
 }
+
+/// The lateral laws by name, both ways; a window scaled about its own centre; a PCA of at
+/// least two elements each way, on the window's edges.
+#[test]
+fn laws_windows_and_pcas_keep_their_definitions() {
+    for law in [
+        LateralLaw::Uniform,
+        LateralLaw::ScaledDepth,
+        LateralLaw::GroundByRail,
+    ] {
+        assert_eq!(
+            LateralLaw::from_name(law.name()).expect("its own name"),
+            law
+        );
+    }
+    assert_eq!(
+        [
+            LateralLaw::Uniform.name(),
+            LateralLaw::ScaledDepth.name(),
+            LateralLaw::GroundByRail.name()
+        ],
+        ["uniform", "scaled", "ground"]
+    );
+    assert!(LateralLaw::from_name("sideways").is_err());
+    // A window off the origin, scaled by 3 about (2, -1).
+    let w = Window {
+        x_min: 1.0,
+        x_max: 3.0,
+        y_min: -1.5,
+        y_max: -0.5,
+    };
+    let s = w.scaled(3.0);
+    assert_eq!((s.x_min, s.x_max, s.y_min, s.y_max), (-1.0, 5.0, -2.5, 0.5));
+    let u = w.union(&Window {
+        x_min: 2.0,
+        x_max: 4.0,
+        y_min: -3.0,
+        y_max: -1.0,
+    });
+    assert_eq!((u.x_min, u.x_max, u.y_min, u.y_max), (1.0, 4.0, -3.0, -0.5));
+    let p = Pca::from_window(&w, 2, 2).expect("2 x 2");
+    assert_eq!((p.dx, p.dy, p.x0, p.y0), (1.0, 0.5, 2.0, -1.0));
+    for (nx, ny, name) in [(1, 2, "nx"), (2, 1, "ny"), (0, 5, "nx")] {
+        let e = Pca::from_window(&w, nx, ny).unwrap_err().to_string();
+        assert!(e.contains(name) && e.contains("at least 2"), "{e}");
+    }
+}
