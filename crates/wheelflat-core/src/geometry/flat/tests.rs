@@ -415,3 +415,103 @@ fn laws_windows_and_pcas_keep_their_definitions() {
         assert!(e.contains(name) && e.contains("at least 2"), "{e}");
     }
 }
+
+/// Element centres on a PCA off the origin, its outer edges and its size.
+#[test]
+fn a_pca_places_its_elements_and_edges() {
+    let p = Pca {
+        nx: 4,
+        ny: 3,
+        dx: 0.5,
+        dy: 2.0,
+        x0: 10.0,
+        y0: -4.0,
+    };
+    let xs: Vec<f64> = (0..4).map(|i| p.x(i)).collect();
+    let ys: Vec<f64> = (0..3).map(|j| p.y(j)).collect();
+    assert_eq!(xs, [9.25, 9.75, 10.25, 10.75]);
+    assert_eq!(ys, [-6.0, -4.0, -2.0]);
+    let w = p.window();
+    assert_eq!(
+        (w.x_min, w.x_max, w.y_min, w.y_max),
+        (9.0, 11.0, -7.0, -1.0)
+    );
+    assert_eq!((p.len(), p.is_empty()), (12, false));
+    assert!(Pca { nx: 0, ..p }.is_empty());
+    // From its own window: the same PCA.
+    let q = Pca::from_window(&w, 4, 3).expect("valid");
+    assert_eq!((q.dx, q.dy, q.x0, q.y0), (0.5, 2.0, 10.0, -4.0));
+}
+
+/// What `with_law` refuses, and what a flat reports of itself.
+#[test]
+fn with_law_refuses_laws_a_shape_cannot_take() {
+    use crate::geometry::surface::SurfaceGrid;
+    use std::sync::Arc;
+
+    let xi = [-0.02, -0.01, 0.0, 0.01, 0.02];
+    let eta = [-0.01, 0.0, 0.01];
+    let removal: Vec<f64> = xi
+        .iter()
+        .flat_map(|&x| {
+            eta.iter()
+                .map(move |&y| 1e-4 * (1.0 - (x / 0.02_f64).powi(2)) * (1.0 - y * y / 1e-4))
+        })
+        .collect();
+    let grid = Arc::new(SurfaceGrid::new(&xi, &eta, &removal, R, RR).expect("surface"));
+    let surface = FlatShape::Surface(grid);
+    let ok = WheelFlat::with_law(surface.clone(), R, RR, LateralLaw::Uniform).expect("uniform");
+    assert_eq!(
+        (ok.rail_radius(), ok.lateral(), ok.law()),
+        (RR, false, LateralLaw::Uniform)
+    );
+    for law in [LateralLaw::ScaledDepth, LateralLaw::GroundByRail] {
+        let e = WheelFlat::with_law(surface.clone(), R, RR, law)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("\"uniform\" for a sampled surface"), "{e}");
+    }
+    let e = WheelFlat::with_law(surface, R, 0.25, LateralLaw::Uniform)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("rail_radius") && e.contains("0.3 m"), "{e}");
+    // A sampled perimeter: uniform or ground, not scaled.
+    let c = |x: f64| R - (R * R - x * x).sqrt();
+    let sampled =
+        FlatShape::sampled(&[-0.02, 0.0, 0.02], &[c(0.02), 2e-4, c(0.02)], R).expect("perimeter");
+    let e = WheelFlat::with_law(sampled.clone(), R, RR, LateralLaw::ScaledDepth).unwrap_err();
+    assert!(e.to_string().contains("sampled perimeter"), "{e}");
+    let g = WheelFlat::with_law(sampled, R, RR, LateralLaw::GroundByRail).expect("ground");
+    assert!(g.lateral() && g.law() == LateralLaw::GroundByRail);
+    // The analytic flats: the scaled law is lateral, the uniform one not.
+    let fresh = FlatShape::fresh_from_length(0.05, R).expect("fresh");
+    assert!(WheelFlat::new(fresh.clone(), R, RR, true)
+        .expect("scaled")
+        .lateral());
+    assert!(!WheelFlat::new(fresh, R, RR, false)
+        .expect("uniform")
+        .lateral());
+}
+
+/// The centre section governs a depth-scaled rounded flat while its removal falls no faster
+/// than the rail rises: `L^2 <= 2 pi^2 R d` (L = 78.54 mm for d = 0.625 mm on R = 0.5 m).
+#[test]
+fn the_centre_governs_a_scaled_rounded_flat_up_to_its_critical_length() {
+    let d = 6.25e-4;
+    let critical = std::f64::consts::PI * (2.0 * R * d).sqrt();
+    for (length, governs) in [(0.999 * critical, true), (1.001 * critical, false)] {
+        for shape in [
+            FlatShape::Rounded { depth: d, length },
+            FlatShape::Intermediate { depth: d, length },
+        ] {
+            let scaled = WheelFlat::new(shape.clone(), R, RR, true).expect("valid");
+            assert_eq!(scaled.centre_governs, governs, "{shape:?}");
+            // Without the lateral law the centre section always governs.
+            assert!(
+                WheelFlat::new(shape, R, RR, false)
+                    .expect("valid")
+                    .centre_governs
+            );
+        }
+    }
+}
