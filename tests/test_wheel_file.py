@@ -345,3 +345,21 @@ def test_a_flat_on_real_profiles_is_not_written_to_a_wheel_file(tmp_path):
     with pytest.raises(ValueError, match=r"defects\[0\] is a flat on real profiles"):
         write_wheel(wheel, tmp_path / "w.toml")
     assert not (tmp_path / "w.toml").exists()
+
+
+def test_sweep_rolls_the_wheel_file_at_each_speed(capsys, tmp_path):
+    wheel = wf.WheelSurface(defects=[(wf.FreshFlat(0.05), 1.0)], out_of_round=wf.Polygon(6, 4e-5))
+    write_wheel(wheel, tmp_path / "w.toml")
+    out = tmp_path / "s.csv"
+    rc, stdout, err = run(capsys, "sweep", "--wheel", str(tmp_path / "w.toml"), "--revolutions",
+                          "2", "--speeds", "50,90", "--out", str(out), "--jobs", "1")  # fmt: skip
+    assert rc == 0, err
+    rows = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
+    for row in rows:
+        api = simulate(
+            Track.case_a(), None, wheel, speed_kmh=float(row["speed_kmh"]),
+            output=Output(revolutions=2),
+        )  # fmt: skip
+        assert row["peak_force_kN"] == pytest.approx(api.peak_force / 1e3, rel=1e-12)
+    rc, _, err = run(capsys, "sweep", "--revolutions", "2", "--speeds", "50")
+    assert rc == 2 and "--revolutions: it counts the turns of a whole wheel" in err

@@ -455,6 +455,7 @@ def _add_sweep(sub: Any, func: Callable[[Any], int]) -> None:
     )
     _add_case(p)
     _add_flat(p)
+    add_wheel_options(p)
     p.add_argument(
         "--speeds",
         default="10:200:10",

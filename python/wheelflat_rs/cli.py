@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from . import _cli_parser
+from ._cli_frames import _in_csv_units, _is_parquet, _parquet_engine, _write_frame
 from ._cli_parser import REPRODUCE_TABLES, _Parser
 from ._cli_profiles import on_profiles
 from ._cli_units import (
@@ -613,10 +614,18 @@ def cmd_sweep(args) -> int:
         _writable_file(args.plot, "--plot")
     contacts = _contacts(args.contact, allow_many=True)
     track = make_track(args.case)
-    flat, pair = on_profiles(args, make_flat(args), _mm(args, "wheel_radius", "--wheel-radius"))
+    wheel = whole_wheel(args, "table" if "table" in contacts else contacts[0])
+    if wheel is None:
+        flat, pair = on_profiles(args, make_flat(args), _mm(args, "wheel_radius", "--wheel-radius"))
+    else:
+        flat, pair = wheel[0], None
     kw = _sim_kwargs(args)
+    if wheel:
+        from ._dynamics_options import Output
+
+        kw["output"] = Output(revolutions=wheel[1])
     if "table" in contacts:
-        kw.update(_table_kwargs(flat, args))
+        kw.update(wheel_tables(flat, args, _default_table) if wheel else _table_kwargs(flat, args))
     if pair is not None and flat is None and "hertz" in contacts:
         kw["k_hertz"] = _k_hertz(pair)
     frame = sweep(
@@ -630,7 +639,8 @@ def cmd_sweep(args) -> int:
     if args.plot:
         from .plotting_dynamics import peak_figure
 
-        peak_figure(frame, title=f"{track.name}, {flat_name(args)}").savefig(args.plot, dpi=130)
+        name = wheel_name(args) if wheel else flat_name(args)
+        peak_figure(frame, title=f"{track.name}, {name}").savefig(args.plot, dpi=130)
     if args.out:
         best = frame.loc[frame["peak_force"].idxmax()]
         print(
@@ -638,64 +648,6 @@ def cmd_sweep(args) -> int:
             f"({best['contact']}, {best['speed_kmh']:g} km/h)"
         )
     return 0
-
-
-# The outputs of a sweep row (SI) as the CSV files give them: units in the column names, in the
-# units of the 'simulate' history (forces in kN, times in s) and of 'reproduce' (loss of contact
-# in ms); the speed once, in km/h (speed_kmh). The peak time also under names that say what it
-# counts from (peak_time_s: from the start of the run).
-_CSV_UNITS: dict[str, tuple[str, Callable[[float], float]]] = {
-    "peak_force": ("peak_force_kN", lambda v: v / 1e3),
-    "static_force": ("static_force_kN", lambda v: v / 1e3),
-    "min_force": ("min_force_kN", lambda v: v / 1e3),
-    "peak_time": ("peak_time_s", lambda v: v),
-    "peak_time_from_flat": ("peak_time_from_flat_s", lambda v: v),
-    "lost_contact_duration": ("lost_contact_ms", lambda v: v * 1e3),
-    "wall_time": ("wall_time_s", lambda v: v),
-}
-_CSV_DROPPED = ["speed"]  # m/s, the same as speed_kmh
-_CSV_NAMES = {k: name for k, (name, _) in _CSV_UNITS.items()}
-
-
-def _in_csv_units(frame):
-    """A sweep's (or study's) DataFrame with its outputs in the CSV files' units and names."""
-    out = frame.drop(columns=_CSV_DROPPED, errors="ignore")
-    for col, (_name, scale) in _CSV_UNITS.items():
-        if col in out.columns:
-            out[col] = out[col].map(scale)
-    out = out.rename(columns=_CSV_NAMES)
-    if "peak_time_s" in out.columns:
-        at = list(out.columns).index("peak_time_s") + 1
-        out.insert(at, "peak_time_from_start_s", out["peak_time_s"])
-    out.attrs = {}  # the units are in the names now
-    return out
-
-
-def _is_parquet(path: str) -> bool:
-    return path.endswith((".parquet", ".pq"))
-
-
-def _parquet_engine(option: str) -> None:
-    """Refuses a Parquet output, before any run, when pandas has no engine to write it."""
-    from importlib.util import find_spec
-
-    if find_spec("pyarrow") is None and find_spec("fastparquet") is None:
-        raise CliError(
-            f"invalid {option}: writing Parquet needs pyarrow (pip install wheelflat_rs"
-            "[distributed], or pip install pyarrow); a name ending in .csv writes CSV"
-        )
-
-
-def _write_frame(frame, path: str) -> None:
-    """``frame`` as Parquet (a name ending in .parquet) or CSV, written atomically."""
-    from ._files import atomic_open
-
-    if _is_parquet(path):
-        with atomic_open(path, "wb") as fh:
-            frame.to_parquet(fh, index=False)
-    else:
-        with atomic_open(path, "w", encoding="utf-8", newline="") as fh:
-            frame.to_csv(fh, index=False, lineterminator="\n")
 
 
 def _sweep_study(args) -> int:

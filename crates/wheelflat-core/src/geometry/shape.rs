@@ -178,7 +178,9 @@ impl FlatShape {
                     ),
                 ));
             }
-            removed.push(r.max(0.0));
+            // Within the round-off tolerance of the circle either way, nothing is removed (a
+            // residue of 1e-19 m would otherwise stretch the flat's length to its samples).
+            removed.push(if r > tol { r } else { 0.0 });
         }
         if removed.iter().all(|&r| r == 0.0) {
             return Err(Error::invalid(

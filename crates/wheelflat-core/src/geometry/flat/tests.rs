@@ -515,3 +515,53 @@ fn the_centre_governs_a_scaled_rounded_flat_up_to_its_critical_length() {
         }
     }
 }
+
+/// A sampled perimeter's length spans the samples around its removed material (the first and
+/// last removal > 0, and one sample beyond each), as twice the farther of the two from the
+/// centre; past half of it the irregularity is zero.
+#[test]
+fn a_sampled_flats_length_spans_its_removed_material() {
+    let c = |x: f64| crate::geometry::shape::circle(R, x);
+    let xi = [-0.03, -0.02, -0.01, 0.0, 0.01, 0.02, 0.03];
+    let flat_of = |removal: [f64; 7]| {
+        let z: Vec<f64> = xi.iter().zip(removal).map(|(&x, r)| c(x) + r).collect();
+        let shape = FlatShape::sampled(&xi, &z, R).expect("perimeter");
+        WheelFlat::new(shape, R, RR, false).expect("flat")
+    };
+    // Removal on the middle three samples: from -0.02 to 0.02.
+    let middle = flat_of([0.0, 0.0, 1e-4, 2e-4, 1e-4, 0.0, 0.0]);
+    assert!(
+        (middle.length() - 0.04).abs() < 1e-15,
+        "{}",
+        middle.length()
+    );
+    // Off centre, from -0.03 to 0.01: the farther edge, 0.03, sets it.
+    let early = flat_of([0.0, 1e-4, 2e-4, 1e-4, 0.0, 0.0, 0.0]);
+    assert!((early.length() - 0.06).abs() < 1e-15, "{}", early.length());
+    // Removal up to the last sample: the grid's end.
+    let late = flat_of([0.0, 0.0, 0.0, 0.0, 1e-4, 2e-4, 1e-4]);
+    assert!((late.length() - 0.06).abs() < 1e-15, "{}", late.length());
+    for f in [&middle, &early, &late] {
+        let h = 0.5 * f.length();
+        for k in 0..20 {
+            let s = h + 1e-3 * k as f64;
+            assert_eq!(f.irregularity(s), 0.0, "at {s}");
+            assert_eq!(f.irregularity(-s), 0.0, "at {}", -s);
+        }
+    }
+    assert!(middle.irregularity(0.0) > 1e-4);
+    // Heights from the textbook circle R - sqrt(R^2 - x^2) differ from the package's by
+    // round-off: the same length.
+    let z: Vec<f64> = xi
+        .iter()
+        .zip([0.0, 0.0, 1e-4, 2e-4, 1e-4, 0.0, 0.0])
+        .map(|(&x, r)| R - (R * R - x * x).sqrt() + r)
+        .collect();
+    let shape = FlatShape::sampled(&xi, &z, R).expect("perimeter");
+    let textbook = WheelFlat::new(shape, R, RR, false).expect("flat");
+    assert!(
+        (textbook.length() - 0.04).abs() < 1e-15,
+        "{}",
+        textbook.length()
+    );
+}
