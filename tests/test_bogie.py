@@ -307,3 +307,18 @@ def test_a_static_load_below_the_weight_names_the_weight_per_wheel():
     weight = v.gravity * (2 * v.wheelset_mass + v.frame_mass + v.body_mass) / 4
     with pytest.raises(ValueError, match=f"each wheel carries, {weight:.6g} N"):
         v.to_vehicle()
+
+
+def test_a_sweep_row_names_its_vehicle():
+    track = Track()
+    rows = {
+        name: wf.sweep(track, v, wf.FreshFlat(0.05), [80], workers=1, progress=False)
+        for name, v in (("none", None), ("bogie", Bogie()), ("params", Vehicle.default()))
+    }
+    assert rows["none"]["vehicle"].item() == "wheelset"
+    assert rows["params"]["vehicle"].item() == "wheelset"
+    assert rows["bogie"]["vehicle"].item() == "bogie"
+    # The bogie as its matrices: a vehicle of the user's matrices.
+    own = wf.sweep(track, Bogie().to_vehicle(), wf.FreshFlat(0.05), [80], workers=1)
+    assert own["vehicle"].item() == "matrices"
+    assert own["peak_force"].item() == rows["bogie"]["peak_force"].item()

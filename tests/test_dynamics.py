@@ -290,7 +290,8 @@ def test_sweep_frame_and_determinism(case_a, tmp_path):
     np.testing.assert_array_equal(t1["speed_kmh"], speeds)
     t1.to_csv(tmp_path / "sweep.csv", index=False)
     back = pd.read_csv(tmp_path / "sweep.csv")
-    assert list(back.columns[:3]) == ["track", "contact", "speed_kmh"]
+    assert list(back.columns[:4]) == ["track", "contact", "speed_kmh", "vehicle"]
+    assert set(back["vehicle"]) == {"wheelset"}
     np.testing.assert_array_equal(back["peak_force"], t1["peak_force"])
     single = wf.simulate(case_a, None, FreshFlat(), speed_kmh=60)
     assert t1.loc[t1["speed_kmh"] == 60.0, "peak_force"].item() == single.peak_force

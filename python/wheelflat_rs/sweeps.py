@@ -44,8 +44,8 @@ class SweepTable:
     """Deprecated (:func:`sweep` returns a pandas DataFrame): rows of a sweep, one per run (its
     parameters and outputs), with column access and CSV; :meth:`to_dataframe` gives the frame.
 
-    Columns: ``track``, ``contact``, the ``vary`` parameters, ``speed_kmh`` (km/h), ``speed``
-    (m/s), ``peak_force`` (N) and ``peak_time`` (s from the start of the run) of the flat
+    Columns: ``track``, ``contact``, the ``vary`` parameters, ``speed_kmh`` (km/h),
+    ``vehicle``, ``speed`` (m/s), ``peak_force`` (N) and ``peak_time`` (s from the start of the run) of the flat
     wheel, ``peak_time_from_flat`` (s from the flat centre at the contact point), its
     ``static_force`` and ``min_force`` (N), ``lost_contact`` (bool) and
     ``lost_contact_duration`` (s), ``rhs_evaluations`` of the integrator and ``wall_time`` (s)
@@ -142,9 +142,10 @@ def sweep(
     ``pandas.DataFrame``, one row per run in the order of the arguments whatever the number of
     workers (contact slowest, then ``vary``, speed fastest).
 
-    Columns: ``track``, ``contact``, the ``vary`` parameters, ``speed_kmh`` (km/h), ``speed``
-    (m/s), ``peak_force`` (N) of the flat wheel and its ``peak_time`` (s from the start of the
-    run) and ``peak_time_from_flat`` (s from the flat centre at the contact point, ``s = 0``),
+    Columns: ``track``, ``contact``, the ``vary`` parameters, ``speed_kmh`` (km/h),
+    ``vehicle`` ("wheelset", "bogie", "full-car", or "matrices" for a Vehicle of the user's
+    matrices), ``speed`` (m/s), ``peak_force`` (N) of the flat wheel and its ``peak_time`` (s
+    from the start of the run) and ``peak_time_from_flat`` (s from the flat centre at the contact point, ``s = 0``),
     its ``static_force`` and ``min_force`` (N), ``lost_contact`` (bool) and
     ``lost_contact_duration`` (s), ``rhs_evaluations`` of the integrator and ``wall_time`` (s)
     of the run. ``df.attrs["units"]`` maps each column to its unit, ``df.attrs
@@ -235,6 +236,19 @@ def _contact_names(contact: Any) -> list[str]:
     return names
 
 
+def _vehicle_name(vehicle: Any) -> str:
+    """How a sweep row names its vehicle: "wheelset" (the paper's, or a Vehicle of its
+    parameters), "bogie", "full-car", or "matrices" (a Vehicle of the user's matrices)."""
+    if vehicle is None:
+        return "wheelset"
+    from . import vehicles
+
+    for name, cls in vehicles.KINDS.items():
+        if isinstance(vehicle, cls):
+            return name
+    return "matrices" if getattr(vehicle, "matrices", None) is not None else "wheelset"
+
+
 def _sweep_row(
     track: Track,
     vehicle: Vehicle | None,
@@ -251,6 +265,7 @@ def _sweep_row(
     dt = _time.perf_counter() - t0
     fw = r.settings["flat_wheel"]
     row = {"track": track.name, "contact": contact, **extra, "speed_kmh": speed_kmh}
+    row["vehicle"] = _vehicle_name(vehicle)
     row.update(
         speed=r.settings["speed"],
         peak_force=r.peak_force,
