@@ -15,6 +15,7 @@ from wheelflat_rs.wheel_file import read_wheel, wheel_from_toml_string, write_wh
 from wheelflat_rs.wheel_scan import write_slices
 
 R, RR = 0.46, 0.28
+R_DEFAULT = 0.5  # the wheel radius of a WheelSurface by default
 
 
 def _scan() -> wf.SampledSurface:
@@ -363,3 +364,51 @@ def test_sweep_rolls_the_wheel_file_at_each_speed(capsys, tmp_path):
         assert row["peak_force_kN"] == pytest.approx(api.peak_force / 1e3, rel=1e-12)
     rc, _, err = run(capsys, "sweep", "--revolutions", "2", "--speeds", "50")
     assert rc == 2 and "--revolutions: it counts the turns of a whole wheel" in err
+
+
+def test_the_peak_line_names_the_defect_loss_of_contact_and_turns(capsys, tmp_path):
+    # Two fresh flats at 80 km/h, one just short of a full turn: the wheel loses contact.
+    wheel = wf.WheelSurface(defects=[(wf.FreshFlat(0.06), 6.2), (wf.FreshFlat(0.04), 3.0)])
+    write_wheel(wheel, tmp_path / "w.toml")
+    rc, out, err = run(capsys, "simulate", "--wheel", str(tmp_path / "w.toml"), "--speed", "80",
+                       "--revolutions", "1")  # fmt: skip
+    assert rc == 0, err
+    api = simulate(Track.case_a(), None, wheel, speed_kmh=80)
+    k = int(np.argmax(api.contact_force[0]))
+    angle = float(np.mod(api.flat_position[k] / R_DEFAULT, 2 * np.pi))
+    gaps = [abs(math.remainder(angle - a, 2 * np.pi)) for _, a in wheel.defects]
+    j = int(np.argmin(gaps))
+    assert (
+        f"{gaps[j] * 1e3:.1f} mrad from defect {j} (fresh at {wheel.defects[j][1]:.4g} rad)" in out
+    )
+    spans = [b - a for w, a, b in api.lost_contact if w == 0]
+    assert spans, "the run loses contact"
+    n = len(spans)
+    assert (
+        f"loss of contact: {sum(spans) * 1e3:.2f} ms in {n} interval{'s' if n > 1 else ''}" in out
+    )
+    assert sum(spans) == pytest.approx(api.lost_contact_duration)
+    least = float(api.contact_force[0].min()) / 1e3
+    assert f"least {least:.1f} kN" in out
+    # A wheel without defects names none.
+    write_wheel(wf.WheelSurface(out_of_round=wf.Polygon(3, 1e-4)), tmp_path / "round.toml")
+    rc, out, err = run(capsys, "simulate", "--wheel", str(tmp_path / "round.toml"), "--speed", "50")
+    assert rc == 0 and "defect" not in out and "None" not in out and "loss of contact: none" in out
+
+
+def test_the_wheel_options_are_named_in_the_help_and_titles(capsys):
+    import argparse
+
+    from wheelflat_rs._cli_wheel import wheel_name
+
+    for cmd in ("simulate", "sweep"):
+        with pytest.raises(SystemExit):
+            main([cmd, "--help"])
+        text = " ".join(capsys.readouterr().out.split())
+        assert "--wheel FILE.toml" in text and "--revolutions N" in text
+        assert "1 to 20 (default 1)" in text
+    one = argparse.Namespace(wheel="/x/w.toml", revolutions=None)
+    assert wheel_name(one) == "whole wheel w.toml, 1 turn"
+    assert wheel_name(argparse.Namespace(wheel="w.toml", revolutions="3")) == (
+        "whole wheel w.toml, 3 turns"
+    )
