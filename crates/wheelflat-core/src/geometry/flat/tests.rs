@@ -565,3 +565,34 @@ fn a_sampled_flats_length_spans_its_removed_material() {
         textbook.length()
     );
 }
+
+/// A depth-scaled section beyond the rail head's edge has no flat (depth `-Rr`, below zero);
+/// a sampled surface's removal is its own interpolant, at every `(u, eta)`.
+#[test]
+fn depths_beyond_the_rail_edge_and_a_surfaces_own_removal() {
+    let fresh = FlatShape::fresh_from_length(0.05, R).expect("fresh");
+    let scaled = WheelFlat::new(fresh.clone(), R, RR, true).expect("scaled");
+    assert_eq!(scaled.depth_at(RR), -RR);
+    assert_eq!(scaled.depth_at(-1.5 * RR), -RR);
+    assert!(scaled.depth_at(0.0) == scaled.depth());
+    let uniform = WheelFlat::new(fresh, R, RR, false).expect("uniform");
+    assert_eq!(uniform.depth_at(2.0 * RR), uniform.depth());
+
+    use crate::geometry::surface::SurfaceGrid;
+    use std::sync::Arc;
+    let xi = [-0.02, -0.01, 0.0, 0.01, 0.02];
+    let eta = [-0.01, 0.0, 0.01];
+    let f = |x: f64, y: f64| 1e-4 * (1.0 - (x / 0.02).powi(2)) * (1.0 + 20.0 * y);
+    let removal: Vec<f64> = xi
+        .iter()
+        .flat_map(|&x| eta.iter().map(move |&y| f(x, y)))
+        .collect();
+    let grid = Arc::new(SurfaceGrid::new(&xi, &eta, &removal, R, RR).expect("surface"));
+    let flat =
+        WheelFlat::with_law(FlatShape::Surface(grid.clone()), R, RR, LateralLaw::Uniform).unwrap();
+    for &(u, e) in &[(0.0, 0.0), (-0.01, 0.01), (0.013, -0.004), (0.005, 0.007)] {
+        assert_eq!(flat.removed(u, e), grid.eval(u, e), "at {u}, {e}");
+    }
+    // Not the same on both sides across the tread: its own lateral variation, no law's.
+    assert!(flat.removed(0.0, 0.01) > 1.1 * flat.removed(0.0, -0.01));
+}
