@@ -596,3 +596,48 @@ fn depths_beyond_the_rail_edge_and_a_surfaces_own_removal() {
     // Not the same on both sides across the tread: its own lateral variation, no law's.
     assert!(flat.removed(0.0, 0.01) > 1.1 * flat.removed(0.0, -0.01));
 }
+
+/// A sampled perimeter ground by the rail: each lateral section's lowest point against brute
+/// force over x on 0.5 um steps (within the overshoot of the samples, as for the analytic flat
+/// above), flat positions on both sides and off the flat, where the wheel is round.
+#[test]
+fn a_ground_sampled_perimeters_sections_against_brute_force() {
+    let xi = [-0.024, -0.012, -0.004, 0.0, 0.006, 0.015, 0.026];
+    let extra = [0.0, 1.5e-4, 3.2e-4, 4.0e-4, 2.9e-4, 1.1e-4, 0.0];
+    let z: Vec<f64> = xi
+        .iter()
+        .zip(extra)
+        .map(|(&x, e)| circle(R, x) + e)
+        .collect();
+    let shape = FlatShape::sampled(&xi, &z, R).expect("perimeter");
+    let flat = WheelFlat::with_law(shape, R, RR, LateralLaw::GroundByRail).expect("ground");
+    for (s, eta) in [
+        (0.0, 0.004),
+        (0.007, 0.009),
+        (-0.013, 0.002),
+        (0.02, 0.012),
+        (-0.021, -0.006),
+        (0.03, 0.003),
+        (-0.03, 0.003),
+    ] {
+        let (v, x) = flat.section_irregularity(s, eta);
+        let f = |x: f64| circle(R, x) + flat.removed(x - s, eta);
+        let brute = (0..=200_000)
+            .map(|k| -0.05 + 5e-7 * k as f64)
+            .map(f)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            v <= brute + 1e-12 && v > brute - 1.5e-8,
+            "{s} {eta}: {v} {brute}"
+        );
+        // The minimiser is where the value is.
+        assert!(
+            (f(x) - v).abs() < 1e-15,
+            "{s} {eta}: f({x}) = {} != {v}",
+            f(x)
+        );
+    }
+    // Off the flat altogether the wheel is round: its lowest point, at x = 0.
+    assert_eq!(flat.section_irregularity(0.06, 0.004), (0.0, 0.0));
+    assert_eq!(flat.section_irregularity(-0.06, 0.004), (0.0, 0.0));
+}
