@@ -641,3 +641,77 @@ fn a_ground_sampled_perimeters_sections_against_brute_force() {
     assert_eq!(flat.section_irregularity(0.06, 0.004), (0.0, 0.0));
     assert_eq!(flat.section_irregularity(-0.06, 0.004), (0.0, 0.0));
 }
+
+/// The gap of a sampled perimeter (uniform and ground by the rail) and of a sampled surface:
+/// `c_R(x) + Delta(x - s, y) + c_Rr(y) - r(s)` (with the ground law `c_R + max(Delta_0, c_Rr)`),
+/// at points on and off the flat, and on a PCA's elements.
+#[test]
+fn sampled_flats_gaps_are_their_removal_on_the_two_circles() {
+    use crate::geometry::surface::SurfaceGrid;
+    use std::sync::Arc;
+
+    let xi = [-0.02, -0.01, 0.0, 0.01, 0.02];
+    let z: Vec<f64> = xi
+        .iter()
+        .zip([0.0, 2e-4, 3e-4, 1e-4, 0.0])
+        .map(|(&x, e)| circle(R, x) + e)
+        .collect();
+    let shape = FlatShape::sampled(&xi, &z, R).expect("perimeter");
+    let eta = [-0.01, 0.0, 0.01];
+    let f = |x: f64, y: f64| 1e-4 * (1.0 - (x / 0.02).powi(2)) * (1.0 + 20.0 * y);
+    let removal: Vec<f64> = xi
+        .iter()
+        .flat_map(|&x| eta.iter().map(move |&y| f(x, y)))
+        .collect();
+    let grid = Arc::new(SurfaceGrid::new(&xi, &eta, &removal, R, RR).expect("surface"));
+    let flats = [
+        WheelFlat::with_law(shape.clone(), R, RR, LateralLaw::Uniform).unwrap(),
+        WheelFlat::with_law(shape, R, RR, LateralLaw::GroundByRail).unwrap(),
+        WheelFlat::with_law(FlatShape::Surface(grid), R, RR, LateralLaw::Uniform).unwrap(),
+    ];
+    let s = 0.004;
+    for flat in &flats {
+        let r = flat.irregularity(s);
+        assert!(r > 0.0);
+        for (x, y) in [
+            (0.0, 0.0),
+            (0.003, 0.002),
+            (-0.011, -0.004),
+            (0.02, 0.006),
+            (0.05, 0.0),
+        ] {
+            let d = flat.removed(x - s, y);
+            let want = if flat.law() == LateralLaw::GroundByRail {
+                // The centre section's removal against the crown: c_R + max(Delta_0, c_Rr).
+                circle(R, x) + flat.removed(x - s, 0.0).max(circle(RR, y))
+            } else {
+                circle(R, x) + d + circle(RR, y)
+            };
+            let got = flat.gap_at(s, x, y);
+            assert!(
+                (got - (want - r).max(0.0)).abs() < 1e-18,
+                "{:?} {x} {y}",
+                flat.law()
+            );
+        }
+        let pca = Pca::from_window(
+            &Window {
+                x_min: -0.012,
+                x_max: 0.012,
+                y_min: -0.008,
+                y_max: 0.008,
+            },
+            12,
+            8,
+        )
+        .unwrap();
+        let mut out = vec![0.0; pca.len()];
+        assert_eq!(flat.gap_into(s, &pca, &mut out).unwrap(), r);
+        for i in 0..pca.nx {
+            for j in 0..pca.ny {
+                let want = flat.gap_at(s, pca.x(i), pca.y(j));
+                assert!((out[i * pca.ny + j] - want).abs() < 1e-15, "{i} {j}");
+            }
+        }
+    }
+}
