@@ -135,7 +135,7 @@ deviation_unit = "um"
         ),
         (
             "[[defect]]\ntype = 'fresh'\nlength = 0.05\nangle = 1\nlateral = 'sideways'\n",
-            r"lateral: got 'sideways'",
+            r"^w.toml: defect\[0\].lateral: got 'sideways'",
         ),
         ("[[defect]]\ntype = 'fresh'\nlength = 5.0\nangle = 1\n", r"defect\[0\]: invalid"),
         (
@@ -158,7 +158,7 @@ deviation_unit = "um"
         (
             "[[roundness]]\nangles = [0, 1, 2, 3]\nradius_deviation = [0, 0, 0, 0]\n"
             "angle_unit = 'grad'\n",
-            r"angle_unit: got 'grad'",
+            r"^w.toml: roundness\[0\].angle_unit: got 'grad'",
         ),
         ("wheel_radius = 0.5\n", r"the wheel is round"),
         (
@@ -412,3 +412,97 @@ def test_the_wheel_options_are_named_in_the_help_and_titles(capsys):
     assert wheel_name(argparse.Namespace(wheel="w.toml", revolutions="3")) == (
         "whole wheel w.toml, 3 turns"
     )
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        (
+            "type = 'perimeter'\nxi = [0, 1]\nz = [0, 1]\nlateral = 'scaled'\nangle = 0\n",
+            r"^w.toml: defect\[1\].lateral: got 'scaled', expected one of 'uniform', 'ground'",
+        ),
+        (
+            "type = 'perimeter'\nxi = [0, true]\nz = [0, 1]\nangle = 0\n",
+            r"^w.toml: defect\[1\].xi: got \[0, True\], expected a list of numbers",
+        ),
+        (
+            "type = 'perimeter'\nxi = 'a'\nz = [0, 1]\nangle = 0\n",
+            r"^w.toml: defect\[1\].xi: got 'a'",
+        ),
+        ("type = 'slices'\nfile = ''\n", r"^w.toml: defect\[1\]: got file = '', expected a file"),
+        ("type = 'slices'\nfile = 3\n", r"^w.toml: defect\[1\]: got file = 3, expected a file"),
+        (
+            "type = 'slices'\nfile = 'scan.slcw'\nz_positive = 'up'\n",
+            r"^w.toml: defect\[1\].z_positive: got 'up'",
+        ),
+        (
+            "type = 'slices'\nfile = 'scan.slcw'\ny_contact = 'mid'\n",
+            r"^w.toml: defect\[1\].y_contact: got 'mid', expected a number",
+        ),
+        ("type = 'cosine'\ndepth = 1e-4\nangle = 1\n", r"^w.toml: defect\[1\]: missing 'length'"),
+        ("type = 'rounded'\nangle = 1\n", r"^w.toml: defect\[1\]: missing 'depth'"),
+        (
+            "type = 'fresh'\nlength = 0.05\nangle = 1\nfile = 'x'\n",
+            r"^w.toml: defect\[1\]: unknown key 'file'",
+        ),
+        (
+            "type = 'fresh'\nlength = 0.05\nangle = 'north'\n",
+            r"^w.toml: defect\[1\].angle: got 'north', expected a number",
+        ),
+    ],
+)
+def test_every_entry_error_names_its_entry(text, match, tmp_path):
+    write_slices(_scan(), tmp_path / "scan.slcw")
+    first = "[[defect]]\ntype = 'fresh'\nlength = 0.05\nangle = 3\n\n[[defect]]\n"
+    with pytest.raises(ValueError, match=match):
+        wheel_from_toml_string(first + text, source="w.toml", base=tmp_path)
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        (
+            "deviation_unit = 'inch'\nangles = [0, 1, 2, 3]\nradius_deviation = [0, 1, 0, 1]\n",
+            r"^w.toml: roundness\[1\].deviation_unit: got 'inch'",
+        ),
+        ("file = 'r.csv'\nangles = [0, 1]\n", r"^w.toml: roundness\[1\]: give either file"),
+        ("file = 'none.csv'\n", r"^w.toml: roundness\[1\].file: .*none.csv' does not exist"),
+        ("file = 'empty.csv'\n", r"^w.toml: roundness\[1\].file: empty.csv holds no rows"),
+        (
+            "angles = [0, 1, 2, 3]\nradius_deviation = [0, 1e-5, 0, 1e-5]\nkind = 'x'\n",
+            r"^w.toml: roundness\[1\]: unknown key 'kind'",
+        ),
+    ],
+)
+def test_every_roundness_error_names_its_entry(text, match, tmp_path):
+    (tmp_path / "empty.csv").write_text("# nothing measured\nangle, dev\n")
+    (tmp_path / "r.csv").write_text("0 0\n1 1e-5\n2 0\n3 1e-5\n")
+    first = "[[roundness]]\nangles = [0, 1, 2, 3]\nradius_deviation = [0, 1e-5, 0, 1e-5]\n\n"
+    with pytest.raises(ValueError, match=match):
+        wheel_from_toml_string(first + "[[roundness]]\n" + text, source="w.toml", base=tmp_path)
+
+
+def test_roundness_files_take_comments_headers_and_absolute_paths(tmp_path):
+    th = np.linspace(0.0, 330.0, 12)
+    body = "\n".join(f"{a:g}  {0.5 * np.cos(np.radians(2 * a)):.9f}  # deg, mm" for a in th)
+    (tmp_path / "r.txt").write_text(f"# measured\nangle (deg)  deviation (mm)\n{body}\n")
+    text = (
+        f"[[roundness]]\nfile = '{tmp_path / 'r.txt'}'\nangle_unit = 'deg'\ndeviation_unit = 'mm'\n"
+    )
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "w.toml").write_text(text)
+    wheel = read_wheel(tmp_path / "sub" / "w.toml")  # the absolute path, not under sub/
+    (roundness,) = wheel.out_of_round
+    np.testing.assert_allclose(roundness.angles, np.radians(th), rtol=1e-12)
+    np.testing.assert_allclose(
+        roundness.radius_deviation, 5e-4 * np.cos(np.radians(2 * th)), rtol=1e-8, atol=1e-14
+    )
+    # A header after the data is a bad row, named by its line.
+    (tmp_path / "late.txt").write_text(f"{body}\nangle deviation\n")
+    (tmp_path / "w2.toml").write_text("[[roundness]]\nfile = 'late.txt'\n")
+    with pytest.raises(ValueError, match=r"w2.toml: roundness\[0\].file: late.txt line 13"):
+        read_wheel(tmp_path / "w2.toml")
+    # A bad file names the file it is.
+    (tmp_path / "bad.toml").write_text("[[polygon]]\norder = 3\n")
+    with pytest.raises(ValueError, match=r"^" + str(tmp_path / "bad.toml").replace(".", r"\.")):
+        read_wheel(tmp_path / "bad.toml")
