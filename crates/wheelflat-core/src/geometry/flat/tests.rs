@@ -715,3 +715,93 @@ fn sampled_flats_gaps_are_their_removal_on_the_two_circles() {
         }
     }
 }
+
+/// The contact window of flats whose centre section does not govern (a depth-scaled rounded
+/// flat past its critical length, a sampled surface) holds the brute-force sublevel set
+/// `{h < approach}` of a fine grid and is not much larger; the set's bounds refuse what they
+/// cannot size, and the gap's arguments are checked.
+#[test]
+fn contact_windows_hold_the_brute_force_sublevel_set() {
+    use crate::geometry::surface::SurfaceGrid;
+    use std::sync::Arc;
+
+    let d = 6.25e-4;
+    let length = 1.2 * std::f64::consts::PI * (2.0 * R * d).sqrt();
+    let rounded = WheelFlat::new(FlatShape::Rounded { depth: d, length }, R, RR, true).unwrap();
+    assert!(!rounded.centre_governs);
+    let xi: Vec<f64> = (0..41).map(|k| -0.04 + 0.002 * k as f64).collect();
+    let eta: Vec<f64> = (0..21).map(|k| -0.02 + 0.002 * k as f64).collect();
+    let removal: Vec<f64> = xi
+        .iter()
+        .flat_map(|&x| {
+            eta.iter().map(move |&y| {
+                (2e-4 * (1.0 - (x / 0.03).powi(2)) - 0.1 * (y - 0.004).powi(2)).max(0.0)
+            })
+        })
+        .collect();
+    let grid = Arc::new(SurfaceGrid::new(&xi, &eta, &removal, R, RR).unwrap());
+    let surface =
+        WheelFlat::with_law(FlatShape::Surface(grid), R, RR, LateralLaw::Uniform).unwrap();
+    for (flat, s, approach) in [
+        (&rounded, 0.012, 4e-5),
+        (&rounded, -0.03, 2e-5),
+        (&surface, 0.01, 3e-5),
+    ] {
+        let w = flat.contact_window(s, approach).unwrap();
+        let (mut lo_x, mut hi_x, mut lo_y, mut hi_y) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        let fine = Pca::from_window(
+            &Window {
+                x_min: -0.04,
+                x_max: 0.04,
+                y_min: -0.02,
+                y_max: 0.02,
+            },
+            800,
+            400,
+        )
+        .unwrap();
+        let mut h = vec![0.0; fine.len()];
+        flat.gap_into(s, &fine, &mut h).unwrap();
+        for i in 0..fine.nx {
+            for j in 0..fine.ny {
+                if h[i * fine.ny + j] < approach {
+                    let (x, y) = (fine.x(i), fine.y(j));
+                    (lo_x, hi_x) = (lo_x.min(x), hi_x.max(x));
+                    (lo_y, hi_y) = (lo_y.min(y), hi_y.max(y));
+                }
+            }
+        }
+        assert!(lo_x < hi_x, "a set at {s}");
+        let tol = 2e-4; // two steps of the brute-force grid
+        assert!(
+            w.x_min <= lo_x + tol && w.x_max >= hi_x - tol,
+            "{s}: {w:?} vs x {lo_x} {hi_x}"
+        );
+        assert!(
+            w.y_min <= lo_y + tol && w.y_max >= hi_y - tol,
+            "{s}: {w:?} vs y {lo_y} {hi_y}"
+        );
+        let (wx, wy) = (w.x_max - w.x_min, w.y_max - w.y_min);
+        assert!(
+            wx <= 1.1 * (hi_x - lo_x) + 2.0 * tol,
+            "{s}: x {wx} vs {}",
+            hi_x - lo_x
+        );
+        assert!(
+            wy <= 1.1 * (hi_y - lo_y) + 2.0 * tol,
+            "{s}: y {wy} vs {}",
+            hi_y - lo_y
+        );
+    }
+    // An approach comparable with the radii cannot be sized; a finite one can.
+    assert!(rounded.contact_window(0.0, 6e-3).is_err());
+    assert!(rounded.contact_window(0.0, 1e-4).is_ok());
+    assert!(rounded.contact_window(f64::NAN, 1e-4).is_err());
+    // The gap's arguments: a finite position, an output of the PCA's length.
+    let pca = Pca::from_window(&rounded.contact_window(0.0, 1e-4).unwrap(), 8, 6).unwrap();
+    assert!(rounded
+        .gap_into(f64::NAN, &pca, &mut vec![0.0; 48])
+        .is_err());
+    assert!(rounded.gap_into(0.0, &pca, &mut vec![0.0; 47]).is_err());
+    assert!(rounded.gap_into(0.0, &pca, &mut vec![0.0; 48]).is_ok());
+}
