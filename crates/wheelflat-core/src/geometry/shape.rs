@@ -440,4 +440,41 @@ mod tests {
         assert!(FlatShape::sampled(&[0.0, 0.0], &[1.0, 1.0], 0.5).is_err());
         assert!(FlatShape::sampled(&[0.0, 0.01], &[-1e-3, 0.0], 0.5).is_err());
     }
+
+    /// The limits of the two user shapes, at and just past each: a fresh chord up to that of
+    /// the deepest flat (1 % of the radius), a sampled perimeter of at least two samples within
+    /// a quarter of the radius and a height tolerance of 1e-12 of it below the circle.
+    #[test]
+    fn fresh_and_sampled_shapes_take_their_limits_and_no_more() {
+        let r = 0.46;
+        let max_len = fresh_length(MAX_DEPTH_FRACTION * r, r);
+        let at = FlatShape::fresh_from_length(max_len, r).expect("the deepest fresh flat");
+        assert!(
+            (at.depth() - MAX_DEPTH_FRACTION * r).abs() < 1e-15,
+            "{}",
+            at.depth()
+        );
+        let e = FlatShape::fresh_from_length(max_len * (1.0 + 1e-12), r).unwrap_err();
+        assert!(e.to_string().contains("chord length in (0, "), "{e}");
+        // Sampled: two samples are enough, one is not.
+        let c = |x: f64| circle(r, x);
+        assert!(FlatShape::sampled(&[-0.01, 0.01], &[c(0.01) + 1e-4, c(0.01)], r).is_ok());
+        let e = FlatShape::sampled(&[0.0], &[1e-4], r).unwrap_err();
+        assert!(e.to_string().contains("at least 2 samples"), "{e}");
+        // |xi| up to a quarter of the radius.
+        let q = 0.25 * r;
+        assert!(FlatShape::sampled(&[-q, 0.0, q], &[c(q), 1e-4, c(q)], r).is_ok());
+        let past = q * (1.0 + 1e-12);
+        let e = FlatShape::sampled(&[-q, 0.0, past], &[c(q), 1e-4, c(past)], r).unwrap_err();
+        assert!(
+            e.to_string().contains("xi[2]") && e.to_string().contains("a quarter"),
+            "{e}"
+        );
+        // Heights: 1e-12 R below the circle is round-off, more is inside the wheel.
+        let tol = 1e-12 * r;
+        let ok = FlatShape::sampled(&[0.0, 0.01], &[1e-4, c(0.01) - 0.9 * tol], r);
+        assert!(ok.is_ok());
+        let e = FlatShape::sampled(&[0.0, 0.01], &[1e-4, c(0.01) - 1.1 * tol], r).unwrap_err();
+        assert!(e.to_string().contains("z[1]"), "{e}");
+    }
 }
