@@ -506,3 +506,35 @@ def test_roundness_files_take_comments_headers_and_absolute_paths(tmp_path):
     (tmp_path / "bad.toml").write_text("[[polygon]]\norder = 3\n")
     with pytest.raises(ValueError, match=r"^" + str(tmp_path / "bad.toml").replace(".", r"\.")):
         read_wheel(tmp_path / "bad.toml")
+
+
+def test_the_peak_line_across_the_turns_wrap_and_its_values(capsys, tmp_path):
+    # The example wheel at 80 km/h peaks just before a turn's end, beside the flat at 0 rad.
+    rc, out, _ = run(capsys, "params", "wheel")
+    (tmp_path / "wheel.toml").write_text(out)
+    wheel = read_wheel(tmp_path / "wheel.toml")
+    rc, out, err = run(capsys, "simulate", "--wheel", str(tmp_path / "wheel.toml"), "--speed",
+                       "80", "--revolutions", "2")  # fmt: skip
+    assert rc == 0, err
+    api = simulate(Track.case_a(), None, wheel, speed_kmh=80, output=Output(revolutions=2))
+    k = int(np.argmax(api.contact_force[0]))
+    angle = float(np.mod(api.flat_position[k] / R_DEFAULT, 2 * np.pi))
+    assert angle > 6.0  # across the wrap from the defect at 0
+    gap = abs(math.remainder(angle, 2 * np.pi))
+    assert f"wheel angle {angle:.4f} rad at the contact, {gap * 1e3:.1f} mrad from defect 0" in out
+    assert f"at t = {api.peak_time * 1e3:.2f} ms from the start of the run" in out
+    assert f"(static {api.static_force[0] / 1e3:.1f} kN)" in out
+    spans = [b - a for w, a, b in api.lost_contact if w == 0]
+    n = len(spans)
+    assert f"loss of contact: {sum(spans) * 1e3:.2f} ms in {n} interval" in out
+    assert (f"{n} intervals" in out) == (n > 1)
+    # Without loss of contact the least force is the run's least.
+    rc, out, _ = run(capsys, "simulate", "--wheel", str(tmp_path / "wheel.toml"), "--speed", "30")
+    slow = simulate(Track.case_a(), None, wheel, speed_kmh=30)
+    assert f"least {slow.contact_force[0].min() / 1e3:.1f} kN" in out
+    assert slow.contact_force[0].min() > 10e3
+    from argparse import Namespace
+
+    from wheelflat_rs._cli_wheel import wheel_name
+
+    assert wheel_name(Namespace(wheel="w.toml", revolutions="2")).endswith("2 turns")
