@@ -477,4 +477,42 @@ mod tests {
         let e = FlatShape::sampled(&[0.0, 0.01], &[1e-4, c(0.01) - 1.1 * tol], r).unwrap_err();
         assert!(e.to_string().contains("z[1]"), "{e}");
     }
+
+    /// `validate`'s limits at and just past each: the depth (1 % of the smaller radius), a
+    /// rounded length from the fresh chord to a quarter of the wheel radius, a cosine length to
+    /// a quarter of it, a sampled flat's largest removal.
+    #[test]
+    fn validate_takes_each_limit_and_no_more() {
+        let (r, rr) = (0.5, 0.3);
+        let dmax = MAX_DEPTH_FRACTION * rr;
+        let up = 1.0 + 1e-12;
+        let ok = |s: FlatShape| s.validate(r, rr).is_ok();
+        assert!(ok(FlatShape::Fresh { depth: dmax }));
+        assert!(!ok(FlatShape::Fresh { depth: dmax * up }));
+        let d = 6.25e-4;
+        let lo = fresh_length(d, r);
+        let q = 0.25 * r;
+        for (length, want) in [(lo, true), (lo / up, false), (q, true), (q * up, false)] {
+            for shape in [
+                FlatShape::Rounded { depth: d, length },
+                FlatShape::Intermediate { depth: d, length },
+            ] {
+                assert_eq!(ok(shape.clone()), want, "{shape:?}");
+            }
+        }
+        assert!(ok(FlatShape::Cosine {
+            depth: d,
+            length: q
+        }));
+        assert!(!ok(FlatShape::Cosine {
+            depth: d,
+            length: q * up
+        }));
+        // A sampled flat: its largest removal up to the same limit.
+        let c = |x: f64| circle(r, x);
+        let peak = |e: f64| FlatShape::sampled(&[-0.01, 0.0, 0.01], &[c(0.01), e, c(0.01)], r);
+        assert!(ok(peak(dmax).unwrap()));
+        let e = peak(dmax * 1.001).unwrap().validate(r, rr).unwrap_err();
+        assert!(e.to_string().contains("largest removal"), "{e}");
+    }
 }
