@@ -45,8 +45,9 @@ class SweepTable:
     parameters and outputs), with column access and CSV; :meth:`to_dataframe` gives the frame.
 
     Columns: ``track``, ``contact``, the ``vary`` parameters, ``speed_kmh`` (km/h),
-    ``vehicle``, ``speed`` (m/s), ``peak_force`` (N) and ``peak_time`` (s from the start of the run) of the flat
-    wheel, ``peak_time_from_flat`` (s from the flat centre at the contact point), its
+    ``vehicle``, ``speed`` (m/s), ``peak_force`` (N) and ``peak_time`` (s from the start of the
+    run) of the flat wheel, ``peak_time_from_flat`` (s from the flat centre at the contact
+    point), its
     ``static_force`` and ``min_force`` (N), ``lost_contact`` (bool) and
     ``lost_contact_duration`` (s), ``rhs_evaluations`` of the integrator and ``wall_time`` (s)
     of the run.
@@ -145,10 +146,10 @@ def sweep(
     Columns: ``track``, ``contact``, the ``vary`` parameters, ``speed_kmh`` (km/h),
     ``vehicle`` ("wheelset", "bogie", "full-car", or "matrices" for a Vehicle of the user's
     matrices), ``speed`` (m/s), ``peak_force`` (N) of the flat wheel and its ``peak_time`` (s
-    from the start of the run) and ``peak_time_from_flat`` (s from the flat centre at the contact point, ``s = 0``),
-    its ``static_force`` and ``min_force`` (N), ``lost_contact`` (bool) and
-    ``lost_contact_duration`` (s), ``rhs_evaluations`` of the integrator and ``wall_time`` (s)
-    of the run. ``df.attrs["units"]`` maps each column to its unit, ``df.attrs
+    from the start of the run) and ``peak_time_from_flat`` (s from the flat centre at the
+    contact point, ``s = 0``), its ``static_force`` and ``min_force`` (N), ``lost_contact``
+    (bool) and ``lost_contact_duration`` (s), ``rhs_evaluations`` of the integrator and
+    ``wall_time`` (s) of the run. ``df.attrs["units"]`` maps each column to its unit, ``df.attrs
     ["time_reference"]`` each time column to what it counts from. The frame also answers the
     deprecated calls of the ``SweepTable`` returned before (``.rows``, ``.column(name)``,
     ``[i]``, ``.where(column=value)``; see :class:`wheelflat_rs._sweep_frame.SweepFrame`).
