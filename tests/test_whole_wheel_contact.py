@@ -20,18 +20,24 @@ FLAT = wf.FreshFlat(0.05)
 R = FLAT.wheel_radius
 
 
-def test_a_defect_on_a_whole_wheel_is_that_flats_kalker_run_from_the_same_start():
+def _wheel_and_flat_alone(contact):
+    """One fresh flat at 2 rad on a round wheel at 50 km/h with ``contact``: the whole wheel's
+    run, the flat's own run started where the wheel's starts, and the wheel's Hertz run."""
     track = Track()
     x_f = track.default_flat_position()
     angle = 2.0
     wheel = wf.WheelSurface(defects=[(FLAT, angle)])
-    r = simulate(track, None, wheel, speed_kmh=50, flat_position=x_f + R * angle, contact="kalker")
-    assert r.settings["contact"] == "kalker"
+    r = simulate(track, None, wheel, speed_kmh=50, flat_position=x_f + R * angle, contact=contact)
     assert r.settings["k_hertz"] == pytest.approx(hertz_constant(0.5, 0.3), rel=1e-12)
-    v = r.settings["speed"]
-    x0 = r.settings["start_position"]
-    tb = (x_f - 0.5 * FLAT.length - x0) / v
-    one = simulate(track, None, FLAT, speed_kmh=50, output=Output(time_before=tb), contact="kalker")
+    tb = (x_f - 0.5 * FLAT.length - r.settings["start_position"]) / r.settings["speed"]
+    one = simulate(track, None, FLAT, speed_kmh=50, output=Output(time_before=tb), contact=contact)
+    hertz = simulate(track, None, wheel, speed_kmh=50, flat_position=x_f + R * angle)
+    return r, one, hertz
+
+
+def test_a_defect_on_a_whole_wheel_is_that_flats_kalker_run_from_the_same_start():
+    r, one, hertz = _wheel_and_flat_alone("kalker")
+    assert r.settings["contact"] == "kalker"
     # The same law on the same flat: equal to the 24 x 24 grid's discretisation, which the
     # steps' slightly different positions (the wheel's irregularity is sampled over the turn)
     # move by where the PCA is refitted (up to about 1 % of the impact, the module doc of
@@ -42,7 +48,6 @@ def test_a_defect_on_a_whole_wheel_is_that_flats_kalker_run_from_the_same_start(
         r.contact_force[:, :n], one.contact_force[:, :n], atol=1e-2 * one.peak_force
     )
     # Kalker's contact of the fresh flat's edge, not Hertz's: about 18 % lower here.
-    hertz = simulate(track, None, wheel, speed_kmh=50, flat_position=x_f + R * angle)
     assert r.peak_force < 0.9 * hertz.peak_force
     assert r.stats["contact_solves"] > 100
 
@@ -117,20 +122,7 @@ def test_both_wheels_of_a_locked_wheelset_with_kalker():
 
 
 def test_a_defect_on_a_whole_wheel_is_that_flats_table_run_from_the_same_start():
-    track = Track()
-    x_f = track.default_flat_position()
-    angle = 2.0
-    wheel = wf.WheelSurface(defects=[(FLAT, angle)])
-    table = _table(FLAT)
-    r = simulate(
-        track, None, wheel, speed_kmh=50, flat_position=x_f + R * angle, contact=TableContact(table)
-    )
-    assert r.settings["k_hertz"] == pytest.approx(hertz_constant(0.5, 0.3), rel=1e-12)
-    v = r.settings["speed"]
-    tb = (x_f - 0.5 * FLAT.length - r.settings["start_position"]) / v
-    one = simulate(
-        track, None, FLAT, speed_kmh=50, output=Output(time_before=tb), contact=TableContact(table)
-    )
+    r, one, hertz = _wheel_and_flat_alone(TableContact(_table(FLAT)))
     # The same table; away from the flat, Hertz's law instead of the table's end values (the
     # static approach 0.02 um apart at 100 kN): measured 2e-5 of the peak, 26 N at most.
     assert r.peak_force == pytest.approx(one.peak_force, rel=2e-4)
@@ -138,7 +130,6 @@ def test_a_defect_on_a_whole_wheel_is_that_flats_table_run_from_the_same_start()
     np.testing.assert_allclose(
         r.contact_force[:, :n], one.contact_force[:, :n], atol=1e-3 * one.peak_force
     )
-    hertz = simulate(track, None, wheel, speed_kmh=50, flat_position=x_f + R * angle)
     assert r.peak_force < 0.9 * hertz.peak_force
 
 

@@ -168,7 +168,7 @@ def _defect(w: _Where, k: int, t: dict[str, Any], r: float, rr: float, base: Pat
                 arrays.append(np.array(v, dtype=np.float64))
             flat = geometry.SampledPerimeter(*arrays, **radii, lateral=law)
         else:
-            from .wheel_scan import read_slices
+            from .wheel_scan import read_slices_centred
 
             path = w.file(entry, t, base)
             opts: dict[str, Any] = {
@@ -177,11 +177,9 @@ def _defect(w: _Where, k: int, t: dict[str, Any], r: float, rr: float, base: Pat
             }
             if "theta_centre" in t:
                 opts["theta_centre"] = w.number(entry, t, "theta_centre")
-            scan = read_slices(path, **radii, **opts)
+            scan, centre = read_slices_centred(path, **radii, **opts)
             if angle is None:  # the slices' own angle of the defect centre
-                angle = opts.get("theta_centre")
-                if angle is None:
-                    angle = _first_angle(path) - float(scan.xi[0]) / r
+                angle = opts.get("theta_centre", centre)
             flat = _at_wheel_angles(scan)
     except (ValueError, OSError) as e:
         if isinstance(e, ValueError) and str(e).startswith(w.source):
@@ -203,12 +201,6 @@ def _at_wheel_angles(surface: geometry.SampledSurface) -> geometry.SampledSurfac
         wheel_radius=surface.wheel_radius,
         rail_radius=surface.rail_radius,
     )
-
-
-def _first_angle(path: Path) -> float:
-    from .wheel_scan import read_slice_arrays
-
-    return float(read_slice_arrays(path)[0][0])
 
 
 def _roundness(w: _Where, k: int, t: dict[str, Any], base: Path) -> MeasuredRoundness:

@@ -399,6 +399,31 @@ def read_slices(
     rail head of transverse radius ``rail_radius`` (m). ``theta_centre`` (rad; default: the
     slice with the largest removal), ``y_contact`` (m), ``nominal``, ``z_positive`` and
     ``tolerance`` (m) as in :func:`read_slice_arrays` and :func:`slices_to_surface_arrays`."""
+    return read_slices_centred(
+        path,
+        wheel_radius=wheel_radius,
+        rail_radius=rail_radius,
+        theta_centre=theta_centre,
+        y_contact=y_contact,
+        nominal=nominal,
+        z_positive=z_positive,
+        tolerance=tolerance,
+    )[0]
+
+
+def read_slices_centred(
+    path: str | os.PathLike[str],
+    *,
+    wheel_radius: float = 0.5,
+    rail_radius: float = 0.3,
+    theta_centre: float | None = None,
+    y_contact: float = 0.0,
+    nominal: Profile | None = None,
+    z_positive: str = "outward",
+    tolerance: float = DEFAULT_TOLERANCE,
+):
+    """:func:`read_slices`, with the slice angle (rad) the surface is centred on: its
+    ``theta_centre``, or the angle of the slice with the largest removal."""
     from .geometry import SampledSurface
 
     theta, y, offsets = read_slice_arrays(path, nominal=nominal, z_positive=z_positive)
@@ -415,7 +440,8 @@ def read_slices(
         )
     except ValueError as e:
         raise ValueError(f"invalid slices {str(path)!r}: {e}") from None
-    return SampledSurface(xi, eta, removal, wheel_radius=wheel_radius, rail_radius=rail_radius)
+    surface = SampledSurface(xi, eta, removal, wheel_radius=wheel_radius, rail_radius=rail_radius)
+    return surface, float(theta[0]) - float(xi[0]) / wheel_radius
 
 
 # -- writing ---------------------------------------------------------------------------------------

@@ -229,6 +229,15 @@ fn regions_law(d: &Bound<'_, PyDict>) -> PyResult<Arc<dyn ContactLaw>> {
         }
         laws.push((centre, half, zone, contact_law(&spec, None)?));
     }
+    periodic_law(d, laws)
+}
+
+/// A whole wheel's law of its defects' `laws`, once a turn (`period`, m), and Hertz's
+/// (`k_hertz`) away from them.
+fn periodic_law(
+    d: &Bound<'_, PyDict>,
+    laws: Vec<(f64, f64, f64, Arc<dyn ContactLaw>)>,
+) -> PyResult<Arc<dyn ContactLaw>> {
     let far = Arc::new(py_result(Hertz::new(f(d, "k_hertz")?))?);
     Ok(Arc::new(py_result(PeriodicRegions::new(
         f(d, "period")?,
@@ -526,12 +535,7 @@ fn whole_wheel_kalker(
         let law = py_result(KalkerContact::new(geom.inner.clone(), opts, margin))?;
         laws.push((centre, half, law.zone(), Arc::new(law)));
     }
-    let far = Arc::new(py_result(Hertz::new(f(d, "k_hertz")?))?);
-    Ok(Arc::new(py_result(PeriodicRegions::new(
-        f(d, "period")?,
-        laws,
-        far,
-    ))?))
+    periodic_law(d, laws)
 }
 
 /// The inputs of a run: vehicle, contact law, settings and the sampled irregularity.

@@ -578,16 +578,7 @@ fn depths_beyond_the_rail_edge_and_a_surfaces_own_removal() {
     let uniform = WheelFlat::new(fresh, R, RR, false).expect("uniform");
     assert_eq!(uniform.depth_at(2.0 * RR), uniform.depth());
 
-    use crate::geometry::surface::SurfaceGrid;
-    use std::sync::Arc;
-    let xi = [-0.02, -0.01, 0.0, 0.01, 0.02];
-    let eta = [-0.01, 0.0, 0.01];
-    let f = |x: f64, y: f64| 1e-4 * (1.0 - (x / 0.02).powi(2)) * (1.0 + 20.0 * y);
-    let removal: Vec<f64> = xi
-        .iter()
-        .flat_map(|&x| eta.iter().map(move |&y| f(x, y)))
-        .collect();
-    let grid = Arc::new(SurfaceGrid::new(&xi, &eta, &removal, R, RR).expect("surface"));
+    let grid = tilted_surface();
     let flat =
         WheelFlat::with_law(FlatShape::Surface(grid.clone()), R, RR, LateralLaw::Uniform).unwrap();
     for &(u, e) in &[(0.0, 0.0), (-0.01, 0.01), (0.013, -0.004), (0.005, 0.007)] {
@@ -647,8 +638,6 @@ fn a_ground_sampled_perimeters_sections_against_brute_force() {
 /// at points on and off the flat, and on a PCA's elements.
 #[test]
 fn sampled_flats_gaps_are_their_removal_on_the_two_circles() {
-    use crate::geometry::surface::SurfaceGrid;
-    use std::sync::Arc;
 
     let xi = [-0.02, -0.01, 0.0, 0.01, 0.02];
     let z: Vec<f64> = xi
@@ -657,13 +646,7 @@ fn sampled_flats_gaps_are_their_removal_on_the_two_circles() {
         .map(|(&x, e)| circle(R, x) + e)
         .collect();
     let shape = FlatShape::sampled(&xi, &z, R).expect("perimeter");
-    let eta = [-0.01, 0.0, 0.01];
-    let f = |x: f64, y: f64| 1e-4 * (1.0 - (x / 0.02).powi(2)) * (1.0 + 20.0 * y);
-    let removal: Vec<f64> = xi
-        .iter()
-        .flat_map(|&x| eta.iter().map(move |&y| f(x, y)))
-        .collect();
-    let grid = Arc::new(SurfaceGrid::new(&xi, &eta, &removal, R, RR).expect("surface"));
+    let grid = tilted_surface();
     let flats = [
         WheelFlat::with_law(shape.clone(), R, RR, LateralLaw::Uniform).unwrap(),
         WheelFlat::with_law(shape, R, RR, LateralLaw::GroundByRail).unwrap(),
@@ -804,4 +787,18 @@ fn contact_windows_hold_the_brute_force_sublevel_set() {
         .is_err());
     assert!(rounded.gap_into(0.0, &pca, &mut vec![0.0; 47]).is_err());
     assert!(rounded.gap_into(0.0, &pca, &mut vec![0.0; 48]).is_ok());
+}
+
+/// A sampled surface of 5 x 3 samples over 40 x 20 mm, a parabola along the arc tilted across
+/// the tread (more removed at +eta), 0.1 mm deep at the centre.
+fn tilted_surface() -> std::sync::Arc<crate::geometry::surface::SurfaceGrid> {
+    let xi = [-0.02, -0.01, 0.0, 0.01, 0.02];
+    let eta = [-0.01, 0.0, 0.01];
+    let f = |x: f64, y: f64| 1e-4 * (1.0 - (x / 0.02).powi(2)) * (1.0 + 20.0 * y);
+    let removal: Vec<f64> = xi
+        .iter()
+        .flat_map(|&x| eta.iter().map(move |&y| f(x, y)))
+        .collect();
+    let grid = crate::geometry::surface::SurfaceGrid::new(&xi, &eta, &removal, R, RR);
+    std::sync::Arc::new(grid.expect("surface"))
 }
