@@ -448,6 +448,16 @@ def _rail_positions(args) -> tuple[float | str, ...]:
     return tuple(out)
 
 
+def _wheel_or_flat(args, contact: str) -> tuple[Any, Any, Any]:
+    """``(whole wheel and revolutions or None, flat, profile pair)``: the --wheel file's wheel,
+    else the --flat options' flat on the command line's profiles."""
+    wheel = whole_wheel(args, contact)
+    if wheel is not None:
+        return wheel, wheel[0], None
+    flat, pair = on_profiles(args, make_flat(args), _mm(args, "wheel_radius", "--wheel-radius"))
+    return None, flat, pair
+
+
 def cmd_simulate(args) -> int:
     from ._dynamics_options import as_options
     from .dynamics import simulate
@@ -463,11 +473,7 @@ def cmd_simulate(args) -> int:
         _writable_file(args.plot, "--plot")
     contact = _contacts(args.contact, allow_many=False)[0]
     track = make_track(args.case)
-    wheel = whole_wheel(args, contact)
-    if wheel is None:
-        flat, pair = on_profiles(args, make_flat(args), _mm(args, "wheel_radius", "--wheel-radius"))
-    else:
-        flat, pair = wheel[0], None
+    wheel, flat, pair = _wheel_or_flat(args, contact)
     kw = _sim_kwargs(args)
     if contact == "table":
         kw.update(wheel_tables(flat, args, _default_table) if wheel else _table_kwargs(flat, args))
@@ -614,11 +620,7 @@ def cmd_sweep(args) -> int:
         _writable_file(args.plot, "--plot")
     contacts = _contacts(args.contact, allow_many=True)
     track = make_track(args.case)
-    wheel = whole_wheel(args, "table" if "table" in contacts else contacts[0])
-    if wheel is None:
-        flat, pair = on_profiles(args, make_flat(args), _mm(args, "wheel_radius", "--wheel-radius"))
-    else:
-        flat, pair = wheel[0], None
+    wheel, flat, pair = _wheel_or_flat(args, "table" if "table" in contacts else contacts[0])
     kw = _sim_kwargs(args)
     if wheel:
         from ._dynamics_options import Output
