@@ -638,7 +638,6 @@ fn a_ground_sampled_perimeters_sections_against_brute_force() {
 /// at points on and off the flat, and on a PCA's elements.
 #[test]
 fn sampled_flats_gaps_are_their_removal_on_the_two_circles() {
-
     let xi = [-0.02, -0.01, 0.0, 0.01, 0.02];
     let z: Vec<f64> = xi
         .iter()
