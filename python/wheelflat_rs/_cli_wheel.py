@@ -91,10 +91,23 @@ def whole_wheel(args, contact: str) -> tuple[Any, int] | None:
         raise CliError(f"invalid --wheel: {e}") from None
 
 
-def wheel_tables(wheel, args, default_table) -> dict[str, Any]:
+def wheel_tables(wheel, args, default_table, top_force: float) -> dict[str, Any]:
     """The tables of a whole wheel's defects for ``--contact table``: each defect's default
     table (``default_table(flat, cache_dir)``: found in ``--cache-dir`` or the tables of
-    ``wheelflat reproduce``, else computed), in the wheel's order."""
+    ``wheelflat reproduce``, else computed), in the wheel's order, whose largest force is
+    ``top_force`` (N). Defects one contact patch can reach together are refused first."""
+    from . import _whole_wheel
+    from ._reproduce_tables import _mat
+
+    try:
+        _whole_wheel.tables_apart(
+            wheel,
+            [float(np.max(top_force))] * len(wheel.defects),
+            _mat()["e_star"],
+            remedy="--contact kalker merges them into one defect's contact",
+        )
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
     made: dict[str, Any] = {}  # equal defects share one table
     for flat, _ in wheel.defects:
         key = repr(flat.params())

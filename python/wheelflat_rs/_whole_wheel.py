@@ -132,12 +132,50 @@ def table_regions(
                 "patch beyond its edges: beyond the table Hertz's law of the round wheel answers)"
             )
         regions.append((radius * angle, half, zone, spec))
+    tables_apart(wheel, [float(np.max(getattr(t, "forces", [0.0]))) for t in items], e_star)
     return {
         "kind": "regions",
         "regions": regions,
         "period": wheel.circumference,
         "k_hertz": float(k_hertz),
     }
+
+
+#: How the API's user merges defects too near for tables.
+MERGE_REMEDY = (
+    "Merge them: wheel = wheel.merged(), one table per defect of it (or contact='kalker', "
+    "which merges them itself)"
+)
+
+
+def tables_apart(
+    wheel: WheelSurface, top: list[float], e_star: float, remedy: str = MERGE_REMEDY
+) -> None:
+    """Refuse defects near enough for one contact patch to reach two of them: a table knows
+    its own defect only. Near enough: removal less than ``2 a`` apart along the circumference,
+    ``a`` the Hertz half-length along the rail (combined modulus ``e_star``, Pa) at the larger
+    of the two defects' tables' largest forces ``top`` (N; a patch leaving one defect runs onto
+    the round wheel, whose gap grows as Hertz's does). ``remedy`` ends the message."""
+    from ._core import hertz as _hertz
+
+    defects = wheel.defects
+    period = wheel.circumference
+    r, rr = wheel.wheel_radius, wheel.rail_radius
+    for j in range(len(defects)):
+        for k in range(j + 1, len(defects)):
+            (fj, aj), (fk, ak) = defects[j], defects[k]
+            apart = abs(math.remainder(r * (ak - aj), period)) - 0.5 * (fj.length + fk.length)
+            force = max(top[j], top[k])
+            if force <= 0.0:
+                continue
+            reach = 2.0 * _hertz(force, 0.5 / r, 0.5 / rr, e_star)[0]
+            if apart < reach:
+                raise ValueError(
+                    f"invalid defects {j} and {k} for contact tables: {max(apart, 0.0) * 1e3:.1f} "
+                    f"mm apart along the circumference, less than the {reach * 1e3:.1f} mm of a "
+                    f"contact patch at {force / 1e3:.4g} kN, so that one patch can reach both "
+                    f"and each table knows its own defect only. {remedy}"
+                )
 
 
 def _on_crown(wheel: WheelSurface, contact: str) -> None:
@@ -152,14 +190,16 @@ def _on_crown(wheel: WheelSurface, contact: str) -> None:
             )
 
 
-def kalker_regions(wheel: WheelSurface, k_hertz: float) -> dict[str, Any]:
+def kalker_regions(wheel: WheelSurface, k_hertz: float, margin: float) -> dict[str, Any]:
     """The in-loop Kalker law's part of a whole wheel's contact spec: each defect's own
     geometry at its centre ``R theta_k`` on the circumference (the core solves Kalker's problem
-    on it within its zone, once a turn), Hertz's ``k_hertz`` (N/m^1.5) elsewhere."""
+    on it within its zone, half its length plus ``margin`` on either side, once a turn),
+    Hertz's ``k_hertz`` (N/m^1.5) elsewhere. Defects whose zones overlap are solved as one
+    (:meth:`WheelSurface.merged`)."""
     _on_crown(wheel, "kalker")
     radius = wheel.wheel_radius
     return {
-        "regions": [(radius * angle, flat._core) for flat, angle in wheel.defects],
+        "regions": [(radius * angle, flat._core) for flat, angle in wheel.merged(margin).defects],
         "period": wheel.circumference,
         "k_hertz": float(k_hertz),
     }

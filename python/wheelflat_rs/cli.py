@@ -222,6 +222,11 @@ def _default_table_spec() -> dict[str, Any]:
     return {"positions": res["positions"], "forces": res["forces"], "grid": res["grid"]}
 
 
+def _top_force() -> float:
+    """The default table's largest force (N)."""
+    return float(max(_default_table_spec()["forces"]))
+
+
 def _default_table(flat, cache_dir: str | None) -> Any:
     """The default contact table of ``flat``: read from ``cache_dir`` or the tables of
     ``wheelflat reproduce`` (by the same content hash), else computed (and kept in
@@ -476,7 +481,11 @@ def cmd_simulate(args) -> int:
     wheel, flat, pair = _wheel_or_flat(args, contact)
     kw = _sim_kwargs(args)
     if contact == "table":
-        kw.update(wheel_tables(flat, args, _default_table) if wheel else _table_kwargs(flat, args))
+        kw.update(
+            wheel_tables(flat, args, _default_table, _top_force())
+            if wheel
+            else _table_kwargs(flat, args)
+        )
     if pair is not None and flat is None and contact == "hertz":
         # a round wheel on the profiles (a flat on them brings their K_H to simulate itself)
         kw["k_hertz"] = _k_hertz(pair)
@@ -627,7 +636,11 @@ def cmd_sweep(args) -> int:
 
         kw["output"] = Output(revolutions=wheel[1])
     if "table" in contacts:
-        kw.update(wheel_tables(flat, args, _default_table) if wheel else _table_kwargs(flat, args))
+        kw.update(
+            wheel_tables(flat, args, _default_table, _top_force())
+            if wheel
+            else _table_kwargs(flat, args)
+        )
     if pair is not None and flat is None and "hertz" in contacts:
         kw["k_hertz"] = _k_hertz(pair)
     frame = sweep(

@@ -720,7 +720,7 @@ def simulate(
         geom = getattr(flat, "_core", None)
         if _whole_wheel.is_wheel(flat):
             k_h = hertz_constant(flat.wheel_radius, flat.rail_radius, mat.E, mat.nu)
-            spec.update(_whole_wheel.kalker_regions(flat, k_h))
+            spec.update(_whole_wheel.kalker_regions(flat, k_h, spec["margin"]))
         elif flat is None or not isinstance(geom, _core.FlatGeometry):
             raise ValueError(
                 "contact='kalker' needs a flat from wheelflat_rs.geometry (FreshFlat, "

@@ -336,7 +336,9 @@ class WheelSurface:
         etas = {0.0}
         for flat, _ in self._defects:
             if isinstance(flat, SampledSurface):
-                etas.update(float(e) for e in flat.eta if abs(e) < 0.99 * rr)
+                # A merged defect names the sections its members need (wheel.merged()).
+                own = getattr(flat, "_irregularity_etas", flat.eta)
+                etas.update(float(e) for e in own if abs(e) < 0.99 * rr)
         self._etas = np.array(sorted(etas))
         # An upper bound on the removal (a sampled surface may overshoot its samples a little).
         depth = max([0.0] + [f.depth for f, _ in self._defects])
@@ -533,6 +535,21 @@ class WheelSurface:
         xi_a, theta = self._region_theta(xi, angle)
         z = _circle(self._r, xi_a) + self.removal(theta, 0.0)
         return SampledPerimeter(xi_a, z, self._r, self._rr, lateral=lateral)
+
+    def merged(self, margin: float = 0.02) -> WheelSurface:
+        """This wheel with the defects whose contact zones overlap merged: a zone is half a
+        defect's length plus ``margin`` (m; the in-loop Kalker law's ``margin``, 0.02 by
+        default) on either side of its centre, and defects whose zones overlap, where one
+        contact patch could reach more than one of them, become one
+        :class:`~wheelflat_rs.geometry.SampledSurface` defect of their combined removal (10 um
+        along the arc, 0.5 mm across the tread, over their extent and the contact reach),
+        centred on the middle of their extent. Defects apart from the others are kept as they
+        are; the out-of-round perimeter is kept. A wheel whose zones do not overlap is returned
+        itself. ``simulate(..., contact="kalker")`` merges a wheel by its ``kalker_margin``; a
+        whole wheel's contact tables are those of the merged wheel's defects."""
+        from ._wheel_merge import merged
+
+        return merged(self, margin)
 
     # -- provenance --------------------------------------------------------------------------
 
