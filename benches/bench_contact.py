@@ -230,14 +230,15 @@ def batch(count: int, n: int, tol: float, reps: int) -> None:
 
 def measured_gap(nx: int = 250, ny: int = 60, dx: float = 2e-4, dy: float = 2e-4):
     """A measured wheel's gap on a fine grid: the round wheel (R_x 0.5 m) on a rail of R_y 0.3 m,
-    a worn dip 20 um deep and 12 mm long and 2 um of waviness (3 mm wavelength), 0.2 mm elements
-    over 50 x 12 mm."""
+    a worn dip 20 um deep and 12 mm long, 2 mm off the running line across the tread, and 2 um
+    of waviness (3 mm wavelength), 0.2 mm elements over 50 x 12 mm. Not symmetric across the
+    tread (a measured wheel is not), so that no solver's half-grid path takes it."""
     x = (np.arange(nx) - (nx - 1) / 2) * dx
     y = (np.arange(ny) - (ny - 1) / 2) * dy
     X, Y = np.meshgrid(x, y, indexing="ij")
     h = X**2 / (2 * 0.5) + Y**2 / (2 * 0.3)
-    h -= 20e-6 * np.exp(-((X / 6e-3) ** 2)) * np.exp(-((Y / 8e-3) ** 2))
-    h += 2e-6 * np.sin(2 * np.pi * X / 3e-3) * np.cos(2 * np.pi * Y / 5e-3)
+    h -= 20e-6 * np.exp(-((X / 6e-3) ** 2)) * np.exp(-(((Y - 2e-3) / 8e-3) ** 2))
+    h += 2e-6 * np.sin(2 * np.pi * X / 3e-3) * np.cos(2 * np.pi * (Y - 7e-4) / 5e-3)
     return h - h.min(), dx, dy
 
 
