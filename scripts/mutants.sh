@@ -5,7 +5,8 @@
 # Usage: bash scripts/mutants.sh [WORKDIR [FILE ...]]
 #   WORKDIR defaults to /tmp/wheelflat-mutants; FILEs (paths in the repository) default to the
 #   physics-facing modules below. Results: WORKDIR/out/mutants.out/{caught,missed,timeout,
-#   unviable}.txt, and the kill rate per file printed at the end.
+#   unviable}.txt, and the kill rate per file printed at the end. MUTANTS_TIMEOUT (s, default
+#   120) bounds one mutant's test run; a mutant that runs past it counts as killed.
 #
 # The core is cloned into WORKDIR and mutated there in place (the checkout is never touched),
 # built with the `mutants` profile (opt-level 1, 256 codegen units, incremental: a mutant
@@ -26,7 +27,7 @@ cd "$WORK/src"
 files=()
 for f in "$@"; do files+=(-f "$f"); done
 cargo mutants --in-place -p wheelflat-core "${files[@]}" --profile mutants --test-tool nextest \
-    --timeout 120 -o "$WORK/out" >"$WORK/mutants-run.log" 2>&1 || true
+    --timeout "${MUTANTS_TIMEOUT:-120}" -o "$WORK/out" >"$WORK/mutants-run.log" 2>&1 || true
 cd "$WORK/out/mutants.out"
 python3 - "$@" <<'PY'
 import collections, sys
