@@ -270,6 +270,48 @@ def test_hertz_on_profiles_takes_their_local_constant():
     crowned = simulate(Track.case_a(), None, FLATS["fresh, uniform"], **kw)
     assert run.peak_force == given.peak_force
     assert run.peak_force != crowned.peak_force
+    # The result names the contact point and the local geometry its Hertz constant takes.
+    st = run.settings
+    assert st["k_hertz"] == pair.k_hertz()
+    assert st["profile_contact_y"] == pair.contact_y
+    assert st["profile_rolling_radius"] == pair.rolling_radius
+    assert st["profile_contact_angle"] == pair.contact_angle
+    assert (st["profile_R_x"], st["profile_R_y"]) == pair.equivalent_radii
+    assert st["profiles"] == repr(pair) and "S1002" in st["profiles"]
+    assert "profile_R_y" not in crowned.settings
+    attrs = run.to_xarray().attrs
+    assert attrs["profile_R_y"] == pair.equivalent_radii[1]
+
+
+def test_the_command_line_places_the_wheelset_laterally(tmp_path, capsys):
+    argv = [
+        "simulate", "--flat", "fresh", "--flat-depth", "0.9mm", "--wheel-radius", "460mm",
+        "--speed", "50", "--wheel-profile", "s1002", "--rail-profile", "60e1",
+    ]  # fmt: skip
+    pair = P.ProfilePair(
+        P.s1002(), P.rail_60e1(), inclination="1:40", lateral_shift=-0.002, wheel_radius=R
+    )
+    assert pair.contact_y != _s1002_pair().contact_y
+    assert main([*argv, "--lateral-shift", "-2"]) == 0
+    out = capsys.readouterr().out
+    assert f"contact at y = {pair.contact_y * 1e3:.2f} mm" in out
+    on = pair.with_flat(G.FreshFlat(depth=0.9e-3, wheel_radius=R))
+    api = simulate(Track(), None, on, speed_kmh=50.0)
+    assert f"peak contact force {api.peak_force / 1e3:.1f} kN" in out
+    # In other units, and refused without the profiles it places the wheel on.
+    assert main([*argv, "--lateral-shift=-0.2cm"]) == 0
+    assert f"contact at y = {pair.contact_y * 1e3:.2f} mm" in capsys.readouterr().out
+    for command in (
+        ["simulate", "--speed", "50"],
+        ["table", "--positions", "0", "--forces", "100", "--out", str(tmp_path / "t.npz")],
+        ["sweep", "--speeds", "50", "--out", str(tmp_path / "s.csv")],
+    ):
+        for option in (["--lateral-shift", "3"], ["--rail-inclination", "1:20"]):
+            assert main([*command, *option]) == 2
+            err = capsys.readouterr().err
+            assert f"invalid {option[0]}: it places the wheel on the rail profiles" in err
+            assert len(err.strip().splitlines()) == 1
+    assert not list(tmp_path.iterdir())
 
 
 def test_the_command_line_round_wheel_and_both_wheels(tmp_path, capsys):

@@ -185,6 +185,14 @@ def _add_profiles(p: argparse.ArgumentParser) -> None:
         metavar="SLOPE",
         help="rail inclination with --rail-profile: 1:20, 1:40 or none (default 1:40)",
     )
+    p.add_argument(
+        "--lateral-shift",
+        default="0",
+        metavar="MM",
+        help="the wheelset's lateral position with --rail-profile: the wheel moved this far "
+        "towards the field side from the centred position, in mm (negative: towards the gauge "
+        "side; default 0)",
+    )
 
 
 def _add_sim(p: argparse.ArgumentParser) -> None:

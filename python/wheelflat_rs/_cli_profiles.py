@@ -1,11 +1,13 @@
 """The command line's wheel and rail profiles (``--wheel-profile``, ``--rail-profile``,
-``--rail-inclination``): the flat on them, and the line that reports their contact point."""
+``--rail-inclination``, ``--lateral-shift``): the flat on them, and the line that reports
+their contact point."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
-from ._cli_units import CliError
+from ._cli_units import CliError, parse_quantity
 
 
 def _load(name: str, builtins: dict[str, Any], option: str) -> Any:
@@ -19,10 +21,22 @@ def _load(name: str, builtins: dict[str, Any], option: str) -> Any:
         raise CliError(f"invalid {option}: {e}") from None
 
 
+def _no_placement(args) -> None:
+    """Without profiles, the options that place the wheel on them are errors."""
+    given = getattr(args, "given_options", frozenset())
+    for option in ("--rail-inclination", "--lateral-shift"):
+        if option in given:
+            raise CliError(
+                f"invalid {option}: it places the wheel on the rail profiles, given by "
+                "--wheel-profile and --rail-profile"
+            )
+
+
 def profile_pair(args, wheel_radius: float) -> Any:
     """The profiles of the command line on a wheel of ``wheel_radius`` (m), or None."""
     wheel, rail = getattr(args, "wheel_profile", None), getattr(args, "rail_profile", None)
     if wheel is None and rail is None:
+        _no_placement(args)
         return None
     if wheel is None or rail is None:
         raise CliError("invalid --wheel-profile / --rail-profile: give both")
@@ -31,9 +45,17 @@ def profile_pair(args, wheel_radius: float) -> Any:
     w = _load(wheel, {"s1002": P.s1002, "cylinder": P.cylinder, "cone": P.cone}, "--wheel-profile")
     r = _load(rail, {"60e1": P.rail_60e1, "crowned": P.crowned_rail}, "--rail-profile")
     incl = getattr(args, "rail_inclination", "1:40")
+    text = getattr(args, "lateral_shift", "0")
+    shift = parse_quantity(text, "length", "mm", "--lateral-shift")
+    if not math.isfinite(shift):
+        raise CliError(f"invalid --lateral-shift: got {text!r}, expected a finite length")
     try:
         return P.ProfilePair(
-            w, r, inclination=None if incl == "none" else incl, wheel_radius=wheel_radius
+            w,
+            r,
+            inclination=None if incl == "none" else incl,
+            lateral_shift=shift,
+            wheel_radius=wheel_radius,
         )
     except ValueError as e:
         raise CliError(f"invalid profiles: {e}") from None
@@ -44,6 +66,7 @@ def on_profiles(args, flat: Any, wheel_radius: float | None) -> tuple[Any, Any]:
     profiles; a round wheel (``flat`` None) of ``wheel_radius`` (m, None: 0.5) gets the pair
     alone. Prints the contact point and its local geometry."""
     if getattr(args, "wheel_profile", None) is None and getattr(args, "rail_profile", None) is None:
+        _no_placement(args)
         return flat, None
     if flat is None:
         pair = profile_pair(args, 0.5 if wheel_radius is None else wheel_radius)

@@ -25,6 +25,7 @@ _OTHER_WHEEL = (
     "--wheel-profile",
     "--rail-profile",
     "--rail-inclination",
+    "--lateral-shift",
 )
 
 

@@ -533,6 +533,12 @@ def _prepare(
         settings["flat_axle_offset"] = offsets[fw // 2]
     for side, z in zip(("rail_left", "rail_right"), _rails(rail), strict=True):
         settings[side] = None if z is None else (z.x.tolist(), z.z.tolist())
+    if pair is not None:
+        # the profiles' contact point and its local geometry (what their Hertz constant takes)
+        rep = pair.report()
+        settings["profiles"] = repr(pair)
+        for key in ("contact_y", "rolling_radius", "contact_angle", "R_x", "R_y"):
+            settings[f"profile_{key}"] = float(rep[key])
     wheel = _whole_wheel.is_wheel(flat)
     settings["whole_wheel_revolutions"] = int(revolutions) if wheel else None
     if flat is None:
