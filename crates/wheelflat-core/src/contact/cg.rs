@@ -566,6 +566,144 @@ fn solve_impl<K: Influence>(problem: Problem<'_, K>) -> Result<(Vec<f64>, f64, u
 mod tests {
     use super::*;
 
+    /// The initial pressure is `sqrt(level - h)` below the level and zero above it; a level
+    /// below every gap gives 1 at the lowest elements only.
+    #[test]
+    fn the_initial_pressure_is_the_overlaps_square_root_or_the_lowest_elements() {
+        let h = [3e-6, 0.0, 1e-6, 2.5e-6, 4e-6, 0.0];
+        let mut p = [f64::NAN; 6];
+        shape_guess(&h, 2.5e-6, &mut p);
+        let want = [
+            0.0,
+            2.5e-6f64.sqrt(),
+            1.5e-6f64.sqrt(),
+            0.0,
+            0.0,
+            2.5e-6f64.sqrt(),
+        ];
+        for (j, (a, b)) in p.iter().zip(&want).enumerate() {
+            assert!((a - b).abs() <= 1e-15 * b.max(1e-3), "{j}: {a} {b}");
+        }
+        let h = [5e-6, 2e-6, 3e-6, 2e-6];
+        shape_guess(&h, 1e-6, &mut p[..4]);
+        assert_eq!(&p[..4], &[0.0, 1.0, 0.0, 1.0]);
+    }
+
+    /// Deterministic pseudo-random fields: a gap, a deflection, and a pressure that is zero on
+    /// about a third of the elements (`empty`: everywhere).
+    fn fields(n: usize, empty: bool) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let r = |j: usize, a: usize, m: usize| ((j * a + 7) % m) as f64 / m as f64;
+        let h: Vec<f64> = (0..n).map(|j| 1e-5 * r(j, 37, 101)).collect();
+        let u: Vec<f64> = (0..n).map(|j| 2e-5 * r(j, 53, 89)).collect();
+        let p: Vec<f64> = (0..n)
+            .map(|j| {
+                if empty || j % 3 == 1 {
+                    0.0
+                } else {
+                    1e8 * (0.1 + r(j, 29, 97))
+                }
+            })
+            .collect();
+        (h, u, p)
+    }
+
+    /// The one-pass statistics give the approach of `approach_of` and the complementarity
+    /// residual of `complementarity` at it (the stopping test's estimate, checked exactly only
+    /// when it passes), for a prescribed force and approach, with and without a contact set.
+    #[test]
+    fn the_gap_statistics_give_the_approach_and_the_residual_of_their_definitions() {
+        let mut largest: f64 = 0.0;
+        for n in [1, 7, 8, 9, 100, 577] {
+            for empty in [false, true] {
+                let (h, u, p) = fields(n, empty);
+                let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
+                let st = GapStats::of(&h, &u, &p);
+                for load in [
+                    Load::Force(1e4),
+                    Load::Approach(2.2e-5),
+                    Load::Approach(-1.0),
+                ] {
+                    let d = approach_of(load, &h, &u, &p);
+                    let a = st.approach(load);
+                    if d.is_nan() {
+                        assert!(a.is_nan() && empty, "{n}");
+                        continue;
+                    }
+                    assert!((a - d).abs() <= 1e-13 * d.abs(), "{n} {load:?}: {a} {d}");
+                    let want = crate::contact::complementarity(&h, &u, &p, d, h_min);
+                    let got = st.complementarity(load, h_min);
+                    if want.is_infinite() {
+                        assert!(got.is_infinite(), "{n} {load:?}: {got}");
+                    } else {
+                        // (relative to the approach's scale: 1e-14 is rounding)
+                        let tol = 1e-9 * want + 1e-14;
+                        assert!((got - want).abs() <= tol, "{n} {load:?}: {got} {want}");
+                        largest = largest.max(want);
+                    }
+                }
+            }
+        }
+        assert!(largest > 0.1, "{largest}");
+    }
+
+    /// `centre_and_dots` takes the mean off the direction on the contact set only and returns
+    /// `(r'z, r't)` over the set.
+    #[test]
+    fn centring_and_dot_products_are_over_the_contact_set() {
+        for n in [5, 8, 13, 300] {
+            let (h, u, p) = fields(n, false);
+            let r: Vec<f64> = h.iter().zip(&u).map(|(a, b)| a - b).collect();
+            let t: Vec<f64> = u.iter().map(|v| 3.0 * v - 1e-5).collect();
+            let z0: Vec<f64> = h.iter().map(|v| 2.0 * v + 1e-6).collect();
+            let zbar = 4e-6;
+            let mut z = z0.clone();
+            let [rz, rt] = centre_and_dots(&mut z, &r, &t, &p, zbar);
+            let (mut want_rz, mut want_rt) = (0.0, 0.0);
+            for j in 0..n {
+                let inside = p[j] > 0.0;
+                let zj = if inside { z0[j] - zbar } else { z0[j] };
+                assert_eq!(z[j], zj, "{n} {j}");
+                if inside {
+                    want_rz += r[j] * zj;
+                    want_rt += r[j] * t[j];
+                }
+            }
+            assert!(
+                (rz - want_rz).abs() <= 1e-12 * want_rz.abs().max(1e-20),
+                "{n}"
+            );
+            assert!(
+                (rt - want_rt).abs() <= 1e-12 * want_rt.abs().max(1e-20),
+                "{n}"
+            );
+            assert!(want_rz != 0.0 && want_rt != 0.0);
+        }
+    }
+
+    /// The direct corrections' limit follows the measured cost of one padded convolution
+    /// against one direct column (the comment of `direct_limit`): about 40 columns at 64 x 64,
+    /// 60 to 70 at 256 x 256, and never fewer on a larger grid.
+    #[test]
+    fn the_direct_correction_limit_grows_with_the_grid_as_measured() {
+        assert!(
+            (40..=50).contains(&direct_limit(64 * 64)),
+            "{}",
+            direct_limit(64 * 64)
+        );
+        assert!(
+            (55..=70).contains(&direct_limit(256 * 256)),
+            "{}",
+            direct_limit(256 * 256)
+        );
+        assert!(direct_limit(1) >= 8);
+        let mut last = 0;
+        for k in 0..30 {
+            let d = direct_limit(1 << k);
+            assert!(d >= last, "{k}");
+            last = d;
+        }
+    }
+
     /// The lane sums and the gap statistics take every element once, the tail included, for
     /// lengths around the lane count.
     #[test]

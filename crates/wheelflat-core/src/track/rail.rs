@@ -465,6 +465,35 @@ mod tests {
         assert_eq!(residues.len(), 4, "{residues:?}");
     }
 
+    /// The statics of the simply supported beam under a unit load at `a`: the shear is the left
+    /// reaction `(L - a) / L` left of the load and that minus the load right of it, the mean of
+    /// the two under the load; the moment is the shear's integral from the left support, 0 at
+    /// both supports.
+    #[test]
+    fn simply_supported_moment_and_shear_are_the_beams_statics() {
+        let (len, a) = (24.0, 9.3);
+        let left = (len - a) / len;
+        for x in [0.0, 2.0, 9.299, 9.301, 15.0, 24.0] {
+            let want = if x < a { left } else { left - 1.0 };
+            let v = simply_supported_shear(len, x, a);
+            assert!((v - want).abs() < 1e-14, "{x}: {v} {want}");
+        }
+        let under = simply_supported_shear(len, a, a);
+        assert!((under - (left - 0.5)).abs() < 1e-14, "{under}");
+        let n = 24000;
+        let dx = len / n as f64;
+        let mut integral = 0.0;
+        for k in 0..n {
+            let x0 = k as f64 * dx;
+            integral += simply_supported_shear(len, x0 + 0.5 * dx, a) * dx;
+            let x1 = x0 + dx;
+            let m = simply_supported_moment(len, x1, a);
+            assert!((m - integral).abs() < 1e-9, "{x1}: {m} {integral}");
+        }
+        assert!(simply_supported_moment(len, 0.0, a).abs() < 1e-15);
+        assert!(simply_supported_moment(len, len, a).abs() < 1e-12);
+    }
+
     /// The modal static moment and shear under a point load, `sum_m c_m(x) phi_m(a) / w_m^2`,
     /// tend to the statics of the simply supported beam (the signs of the mode shapes: sagging
     /// moment, `V = dM/dx`), with the error falling as modes are added.
