@@ -680,6 +680,57 @@ mod tests {
         }
     }
 
+    /// Under a prescribed approach `d`, the initial shape is scaled to the multiple that makes
+    /// the gap's mean on it zero, `p'(h + s A p - d) = 0` (the energy's minimum along it), with
+    /// `u = A p` kept; a shape with no overlap becomes the first point of contact.
+    #[test]
+    fn an_initial_shape_is_scaled_to_the_prescribed_approach() {
+        use crate::contact::influence::Kernel;
+        use crate::contact::Grid;
+        let grid = Grid::new(12, 10, 1e-3, 1.2e-3).unwrap();
+        let kernel = Kernel::new(grid, 1.15e11).unwrap();
+        let op = Operator {
+            kernel: &kernel,
+            c: 0.0,
+        };
+        let mut conv = kernel.scratch();
+        let n = 120;
+        let h: Vec<f64> = (0..n)
+            .map(|k| {
+                let (x, y) = ((k / 10) as f64 - 5.5, (k % 10) as f64 - 4.5);
+                1e-6 * (x * x + 0.7 * y * y)
+            })
+            .collect();
+        let d = 8e-6;
+        let (mut p, mut u) = (vec![0.0; n], vec![0.0; n]);
+        shape_guess(&h, d, &mut p);
+        let p0 = p.clone();
+        op.apply(&p, &mut u, &mut conv);
+        scale_to_approach(&op, &mut conv, &h, d, &mut p, &mut u);
+        let mut au = vec![0.0; n];
+        op.apply(&p, &mut au, &mut conv);
+        let scale = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for k in 0..n {
+            assert!((u[k] - au[k]).abs() <= 1e-12 * scale, "{k}");
+        }
+        let c = 5 * 10 + 4; // an element next to the centre, inside the overlap
+        let s = p[c] / p0[c];
+        assert!(s > 0.0 && (0..n).all(|k| (p[k] - s * p0[k]).abs() <= 1e-12 * p[c]));
+        let mean: f64 = (0..n).map(|k| p0[k] * (h[k] + u[k] - d)).sum();
+        let size: f64 = (0..n).map(|k| p0[k] * (h[k] + d)).sum();
+        assert!(mean.abs() <= 1e-12 * size, "{mean} {size}");
+        // An approach below the lowest gap: the lowest elements alone, and their deflection.
+        let mut q = vec![1.0; n];
+        op.apply(&q.clone(), &mut u, &mut conv);
+        scale_to_approach(&op, &mut conv, &h, -1e-6, &mut q, &mut u);
+        let lowest = h.iter().copied().fold(f64::INFINITY, f64::min);
+        for k in 0..n {
+            assert_eq!(q[k], if h[k] <= lowest { 1.0 } else { 0.0 }, "{k}");
+        }
+        op.apply(&q, &mut au, &mut conv);
+        assert_eq!(u, au);
+    }
+
     /// The direct corrections' limit follows the measured cost of one padded convolution
     /// against one direct column (the comment of `direct_limit`): about 40 columns at 64 x 64,
     /// 60 to 70 at 256 x 256, and never fewer on a larger grid.

@@ -409,6 +409,7 @@ mod tests {
             300.0, 900.0, 1500.0, 2000.0, 2600.0, 3100.0, 4200.0, 5000.0, 7000.0,
         ] {
             let modes = RailModes::new(&RailSection::uic60(), 24.0, hz).expect("modes");
+            assert!(!modes.is_empty());
             residues.insert(modes.len() % 4);
             let mut v = vec![0.0; modes.len()];
             for x in [0.013, 3.3, 12.0, 12.124, 20.71, 23.99] {
