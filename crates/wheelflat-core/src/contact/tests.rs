@@ -348,3 +348,42 @@ fn symmetric_gaps_solve_on_the_half_grid_as_on_the_whole() {
         .unwrap();
     assert!(!solver.solved_on_half());
 }
+
+/// The preconditioned solve's speed (docs/performance.md): Hertz gaps (solved on the half grid)
+/// and wavy ones (on the whole grid), under a prescribed force and the approach it gives,
+/// converge at tol 1e-8 in at most the iterations measured when this test was written (the
+/// count is the same on every instruction set: the sums have a fixed order). A weaker initial
+/// pressure, restart rule or direction takes more.
+#[test]
+fn solves_converge_in_the_measured_number_of_iterations() {
+    let o = SolveOptions {
+        tol: 1e-8,
+        ..opts(Method::Cg)
+    };
+    let hertz = |n| {
+        let (gap, grid, _) = hertz_problem(n, 1e5, 1.0, 1.0 / 0.6, 1.3);
+        (gap, grid)
+    };
+    // (name, problem, at most the iterations under the force, then under its approach)
+    let problems = [
+        ("hertz 24", hertz(24), [9, 10]),
+        ("hertz 64", hertz(64), [10, 12]),
+        ("wavy 33 x 31", wavy_gap(33, 31, 0.1, 0.3), [9, 12]),
+        ("wavy 80 x 40", wavy_gap(80, 40, 0.15, 1.1), [11, 13]),
+    ];
+    for (name, (gap, grid), [most_f, most_d]) in &problems {
+        let f = solve_normal(gap, *grid, steel(), Load::Force(5e4), &o, None).unwrap();
+        let d = solve_normal(gap, *grid, steel(), Load::Approach(f.approach), &o, None).unwrap();
+        assert!(
+            f.iterations <= *most_f,
+            "{name}, force: {} iterations",
+            f.iterations
+        );
+        assert!(
+            d.iterations <= *most_d,
+            "{name}, approach: {} iterations",
+            d.iterations
+        );
+        assert!((d.force - 5e4).abs() < 1e-6 * 5e4, "{name}: {}", d.force);
+    }
+}
