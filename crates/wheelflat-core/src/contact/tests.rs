@@ -387,3 +387,31 @@ fn solves_converge_in_the_measured_number_of_iterations() {
         assert!((d.force - 5e4).abs() < 1e-6 * 5e4, "{name}: {}", d.force);
     }
 }
+
+/// The initial level of a force-driven solve is the Hertz contact's edge for a sphere,
+/// `h = a^2 / (2 R)` with `a^3 = 3 F R / (4 E*)`, to the grid's resolution; a flat gap (no
+/// level set to grow) gives its own height.
+#[test]
+fn the_hertz_level_of_a_sphere_is_its_contact_edge() {
+    let e_star = steel();
+    for (radius, force) in [(0.3, 1e4), (0.5, 1e5), (0.1, 2e3)] {
+        let a = (3.0 * force * radius / (4.0 * e_star)).cbrt();
+        let edge = a * a / (2.0 * radius);
+        let n = 240;
+        let dx = 4.0 * a / n as f64;
+        let c = (n as f64 - 1.0) / 2.0;
+        let h: Vec<f64> = (0..n * n)
+            .map(|k| {
+                let (x, y) = (((k / n) as f64 - c) * dx, ((k % n) as f64 - c) * dx);
+                (x * x + y * y) / (2.0 * radius) + 1e-6
+            })
+            .collect();
+        let level = super::norm::hertz_level(&h, force, e_star, dx * dx) - 1e-6;
+        assert!(
+            (level - edge).abs() < 0.02 * edge,
+            "{radius} {force}: {level} {edge}"
+        );
+    }
+    let flat = vec![3e-6; 50];
+    assert_eq!(super::norm::hertz_level(&flat, 1e4, e_star, 1e-8), 3e-6);
+}
