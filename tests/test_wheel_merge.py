@@ -215,3 +215,45 @@ def test_the_command_line_refuses_tables_of_near_defects_before_computing_them(c
     assert "defects 0 and 1 for contact tables: 10.0 mm apart" in err
     assert "--contact kalker merges them" in err
     assert not cache.exists() and not (tmp_path / "o").exists()
+
+
+def test_a_group_longer_than_a_sampled_surface_takes_is_refused_and_the_limit_holds():
+    from wheelflat_rs import _wheel_merge
+
+    # Rounded flats 68 mm apart, each overlapping its neighbours: three fit in a surface
+    # (+-125 mm on a 0.5 m wheel) with the contact reach on either side, four do not.
+    step = 0.068 / R
+    three = wf.WheelSurface(defects=[(ROUNDED, 0.2 + k * step) for k in range(3)])
+    surf, centre = three.merged().defects[0]
+    assert centre == pytest.approx(0.2 + step, abs=1e-9)
+    assert surf.xi.size * surf.eta.size <= _wheel_merge.MAX_MERGED_SAMPLES
+    assert surf.xi.size % 2 == 1 and surf.xi[0] == -surf.xi[-1]
+    assert surf.length == pytest.approx(2 * 0.068 + ROUNDED.length, rel=2e-3)
+    four = wf.WheelSurface(defects=[(ROUNDED, 0.2 + k * step) for k in range(4)])
+    with pytest.raises(ValueError, match=r"defects \[0, 1, 2, 3\]: .* more than a sampled"):
+        four.merged()
+    with pytest.raises(ValueError, match="more than a sampled surface takes"):
+        simulate(Track(), None, four, speed_kmh=50, contact="kalker")
+    # A sample limit below the grid's size coarsens the arc, keeping the grid symmetric.
+    old = _wheel_merge.MAX_MERGED_SAMPLES
+    try:
+        _wheel_merge.MAX_MERGED_SAMPLES = 200_000
+        coarse, _ = three.merged().defects[0]
+    finally:
+        _wheel_merge.MAX_MERGED_SAMPLES = old
+    assert coarse.xi.size * coarse.eta.size <= 200_000 < surf.xi.size * surf.eta.size
+    assert coarse.xi.size % 2 == 1 and coarse.xi[0] == -coarse.xi[-1]
+    theta = np.linspace(0.2 - 0.05 / R, 0.2 + 2 * step + 0.05 / R, 3001)
+    np.testing.assert_allclose(three.merged().removal(theta), three.removal(theta), atol=1e-8)
+
+
+def test_the_merged_wheel_keeps_the_rail_radius():
+    f = wf.FreshFlat(0.05, rail_radius=0.25)
+    g = wf.RoundedFlat(5e-4, rail_radius=0.25)
+    wheel = wf.WheelSurface(rail_radius=0.25, defects=[(f, 1.0), (g, 1.0 + OFFSET / R)])
+    m = wheel.merged()
+    surf, _ = m.defects[0]
+    assert m.rail_radius == surf.rail_radius == 0.25
+    theta = np.linspace(1.0 - 0.04 / R, 1.0 + (OFFSET + 0.04) / R, 2001)
+    for eta in (0.0, 0.006):
+        np.testing.assert_allclose(m.removal(theta, eta), wheel.removal(theta, eta), atol=2e-6)

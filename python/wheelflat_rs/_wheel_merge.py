@@ -14,6 +14,10 @@ joined to another of it by such an overlap.
 The irregularity of a merged wheel is taken on the lateral sections its members need (the
 contact line for analytic flats), not on every lateral sample of the merged surface.
 
+A group the surface cannot hold (its extent and the contact reach on either side longer than
+half the wheel radius, a sampled surface's limit) is an error, as is one whose zones go round
+the whole wheel.
+
 The surface: ``xi`` every :data:`MERGE_STEP` (10 um: a fresh flat's kinked edge needs it for
 the approach to 0.5 %, docs/profiles.md) over the group's extent and the contact reach on
 either side, or coarser where that would pass :data:`MAX_MERGED_SAMPLES`; ``eta`` every 0.5 mm
@@ -47,11 +51,7 @@ def _wrap(x: float, period: float) -> float:
 def groups(wheel: Any, margin: float) -> list[list[int]]:
     """The defects of ``wheel`` (indices into ``wheel.defects``) in groups whose zones overlap,
     each group ascending, the groups in the order of their first defect."""
-    defects = wheel.defects
-    n = len(defects)
-    period = wheel.circumference
-    centre = [wheel.wheel_radius * angle for _, angle in defects]
-    zone = [0.5 * float(flat.length) + margin for flat, _ in defects]
+    n = len(wheel.defects)
     parent = list(range(n))
 
     def root(k: int) -> int:
@@ -62,7 +62,7 @@ def groups(wheel: Any, margin: float) -> list[list[int]]:
 
     for j in range(n):
         for k in range(j + 1, n):
-            if abs(_wrap(centre[k] - centre[j], period)) < zone[j] + zone[k]:
+            if _overlap(wheel, j, k, margin):
                 parent[root(k)] = root(j)
     out: dict[int, list[int]] = {}
     for k in range(n):
@@ -70,9 +70,17 @@ def groups(wheel: Any, margin: float) -> list[list[int]]:
     return sorted(out.values())
 
 
-def _unwrapped(wheel: Any, group: list[int]) -> dict[int, float]:
-    """The group's defect angles (rad) unwrapped along the chain of overlaps from its first
-    defect, so that neighbours differ by less than half a turn."""
+def _overlap(wheel: Any, j: int, k: int, margin: float) -> bool:
+    """Whether the zones of defects ``j`` and ``k`` overlap."""
+    (fj, aj), (fk, ak) = wheel.defects[j], wheel.defects[k]
+    apart = abs(_wrap(wheel.wheel_radius * (ak - aj), wheel.circumference))
+    return apart < 0.5 * (float(fj.length) + float(fk.length)) + 2.0 * margin
+
+
+def _unwrapped(wheel: Any, group: list[int], margin: float) -> dict[int, float]:
+    """The group's defect angles (rad) unwrapped along its chain of overlaps from its first
+    defect: each from a defect it overlaps, less than half a turn away, so that a chain longer
+    than half the circumference keeps its order."""
     defects = wheel.defects
     two_pi = 2.0 * math.pi
     angle = {group[0]: defects[group[0]][1]}
@@ -80,7 +88,7 @@ def _unwrapped(wheel: Any, group: list[int]) -> dict[int, float]:
     while todo:
         j = todo.pop()
         for k in group:
-            if k not in angle:
+            if k not in angle and _overlap(wheel, j, k, margin):
                 angle[k] = angle[j] + _wrap(defects[k][1] - defects[j][1], two_pi)
                 todo.append(k)
     return angle
@@ -93,7 +101,7 @@ def merged_defect(wheel: Any, group: list[int], margin: float) -> tuple[Any, flo
 
     r = wheel.wheel_radius
     defects = wheel.defects
-    angle = _unwrapped(wheel, group)
+    angle = _unwrapped(wheel, group, margin)
     lo = min(angle[k] - 0.5 * defects[k][0].length / r for k in group)
     hi = max(angle[k] + 0.5 * defects[k][0].length / r for k in group)
     if r * (hi - lo) + 2.0 * margin >= wheel.circumference:
@@ -105,6 +113,13 @@ def merged_defect(wheel: Any, group: list[int], margin: float) -> tuple[Any, flo
     centre = 0.5 * (lo + hi)
     sub = WheelSurface(r, wheel.rail_radius, defects=[(defects[k][0], angle[k]) for k in group])
     half = 0.5 * r * (hi - lo) + sub.contact_reach
+    if half > 0.25 * r:
+        raise ValueError(
+            f"invalid defects {group}: their zones overlap (with the contact margin of {margin} "
+            f"m) and with the contact reach they span {2.0 * half:.4g} m, more than a sampled "
+            f"surface takes (half the wheel radius, {0.5 * r:.4g} m), so the contact cannot "
+            "solve them as one; a smaller kalker_margin, or contact='hertz'"
+        )
     n_eta = 2 * math.ceil(sub.lateral_reach / MERGE_LATERAL_STEP) + 1
     eta = np.linspace(-sub.lateral_reach, sub.lateral_reach, n_eta)
     n_xi = 2 * math.ceil(half / MERGE_STEP) + 1
