@@ -97,8 +97,7 @@ def _unwrapped(wheel: Any, group: list[int], margin: float) -> dict[int, float]:
 def merged_defect(wheel: Any, group: list[int], margin: float) -> tuple[Any, float]:
     """One group of overlapping defects as ``(SampledSurface, angle)``: the surface of their
     combined removal and the wheel angle (rad) of its centre (module doc)."""
-    from .out_of_round import TWO_PI, WheelSurface
-
+    wheel_type = type(wheel)  # WheelSurface (not imported: out_of_round imports this module)
     r = wheel.wheel_radius
     defects = wheel.defects
     angle = _unwrapped(wheel, group, margin)
@@ -111,7 +110,7 @@ def merged_defect(wheel: Any, group: list[int], margin: float) -> tuple[Any, flo
             "between its defects' zones (a smaller kalker_margin, or contact='hertz')"
         )
     centre = 0.5 * (lo + hi)
-    sub = WheelSurface(r, wheel.rail_radius, defects=[(defects[k][0], angle[k]) for k in group])
+    sub = wheel_type(r, wheel.rail_radius, defects=[(defects[k][0], angle[k]) for k in group])
     half = 0.5 * r * (hi - lo) + sub.contact_reach
     if half > 0.25 * r:
         raise ValueError(
@@ -130,14 +129,12 @@ def merged_defect(wheel: Any, group: list[int], margin: float) -> tuple[Any, flo
     # an analytic flat, whose section plus the rail head's drop grows away from it, and so does
     # the larger of several such), not every sample of the merged grid.
     surface._irregularity_etas = sorted(set(float(e) for e in sub._etas))
-    return surface, float(np.mod(centre, TWO_PI))
+    return surface, float(np.mod(centre, 2.0 * math.pi))
 
 
 def merged(wheel: Any, margin: float) -> Any:
     """``wheel`` with every group of overlapping defects merged (module doc), the groups in
     the order of their first defect; the wheel itself when no zones overlap."""
-    from .out_of_round import WheelSurface
-
     if (
         isinstance(margin, bool)
         or not isinstance(margin, int | float)
@@ -151,6 +148,6 @@ def merged(wheel: Any, margin: float) -> Any:
         wheel.defects[g[0]] if len(g) == 1 else merged_defect(wheel, g, float(margin))
         for g in parts
     ]
-    return WheelSurface(
+    return type(wheel)(
         wheel.wheel_radius, wheel.rail_radius, defects=defects, out_of_round=wheel.out_of_round
     )
