@@ -743,44 +743,8 @@ mod tests {
             }
         }
     }
-
-    /// Every field is checked, by name, at and just past its limit.
-    #[test]
-    fn sleeper_params_refuse_each_bad_field_by_name() {
-        assert!(SleeperParams::wooden().validate().is_ok());
-        assert!(SleeperParams::concrete().validate().is_ok());
-        type Edit = fn(&mut SleeperParams);
-        let bad: [(&str, Edit); 13] = [
-            ("sleeper.length", |p| p.length = 0.0),
-            ("sleeper.young", |p| p.young = -1.0),
-            ("sleeper.shear_modulus", |p| p.shear_modulus = 0.0),
-            ("sleeper.density", |p| p.density = f64::NAN),
-            ("sleeper.area", |p| p.area = 0.0),
-            ("sleeper.inertia", |p| p.inertia = f64::INFINITY),
-            ("sleeper.shear_coefficient", |p| p.shear_coefficient = 0.0),
-            ("sleeper.damping_ratio", |p| p.damping_ratio = -1e-9),
-            ("sleeper.damping_ratio", |p| p.damping_ratio = 1.0),
-            ("sleeper.max_frequency", |p| p.max_frequency = 0.0),
-            ("sleeper.n_elements", |p| p.n_elements = 7),
-            ("sleeper.n_elements", |p| p.n_elements = 2001),
-            ("sleeper.n_elements", |p| p.n_elements = 0),
-        ];
-        for (name, edit) in bad {
-            let mut p = SleeperParams::wooden();
-            edit(&mut p);
-            let e = p.validate().expect_err(name);
-            assert!(e.to_string().contains(name), "{name}: {e}");
-        }
-        let ok: [Edit; 4] = [
-            |p| p.damping_ratio = 0.0,
-            |p| p.damping_ratio = 0.999,
-            |p| p.n_elements = 8,
-            |p| p.n_elements = 2000,
-        ];
-        for edit in ok {
-            let mut p = SleeperParams::wooden();
-            edit(&mut p);
-            assert!(p.validate().is_ok(), "{p:?}");
-        }
-    }
 }
+
+/// Tests of the sleeper's checks and of its beam modes' normalisation.
+#[cfg(test)]
+mod checks;
