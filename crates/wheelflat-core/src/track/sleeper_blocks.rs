@@ -354,6 +354,18 @@ mod tests {
             let sl = &t.sleeper;
             let nm = sl.omega.len();
             assert_eq!(b.len(), nm);
+            assert!(!b.is_empty());
+            // A condition number is at least 1; the change to pairs is well conditioned enough
+            // for its rounding (documented: about 1e5 for the default sleepers).
+            assert!(
+                b.condition() >= 1.0 && b.condition() < 1e8,
+                "{}",
+                b.condition()
+            );
+            assert!(b.rounding_gain() > b.condition(), "{}", b.rounding_gain());
+            if p == TrackParams::case_a() {
+                assert!((1e4..1e6).contains(&b.condition()), "{}", b.condition());
+            }
             let bp = t.ballast_point;
             let force = |time: f64| -> [f64; 2] {
                 [1e4 * (2e3 * time).sin(), 5e3 * (3.1e3 * time).cos() - 5e3]
