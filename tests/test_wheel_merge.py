@@ -5,6 +5,7 @@ one sampled surface for the in-loop Kalker law (``WheelSurface.merged``,
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -162,7 +163,7 @@ def _table(flat, reach=0.06, lo=0.0):
 
 def test_tables_of_defects_one_patch_can_reach_are_refused_with_the_remedy():
     wheel = _pair(far=False)
-    with pytest.raises(ValueError, match=r"defects 0 and 1 for contact tables: 10\.0 mm apart"):
+    with pytest.raises(ValueError) as refused:
         simulate(
             Track(),
             None,
@@ -170,14 +171,8 @@ def test_tables_of_defects_one_patch_can_reach_are_refused_with_the_remedy():
             speed_kmh=50,
             contact=TableContact([_table(FRESH), _table(ROUNDED)]),
         )
-    with pytest.raises(ValueError, match=r"wheel\.merged\(\)"):
-        simulate(
-            Track(),
-            None,
-            wheel,
-            speed_kmh=50,
-            contact=TableContact([_table(FRESH), _table(ROUNDED)]),
-        )
+    assert re.search(r"defects 0 and 1 for contact tables: 10\.0 mm apart", str(refused.value))
+    assert re.search(r"wheel\.merged\(\)", str(refused.value))
     # The patch at 300 kN is 21.5 mm long (Hertz): 25 mm apart is allowed.
     a = wf.hertz(300e3, R, RR).a
     assert 2.0 * a == pytest.approx(0.0215, abs=5e-4)

@@ -103,7 +103,7 @@ def wheel_tables(wheel, args, default_table, top_force: float) -> dict[str, Any]
     try:
         _whole_wheel.tables_apart(
             wheel,
-            [float(np.max(top_force))] * len(wheel.defects),
+            [top_force] * len(wheel.defects),
             _mat()["e_star"],
             remedy="--contact kalker merges them into one defect's contact",
         )

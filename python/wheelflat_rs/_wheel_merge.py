@@ -70,11 +70,17 @@ def groups(wheel: Any, margin: float) -> list[list[int]]:
     return sorted(out.values())
 
 
-def _overlap(wheel: Any, j: int, k: int, margin: float) -> bool:
-    """Whether the zones of defects ``j`` and ``k`` overlap."""
+def edge_gap(wheel: Any, j: int, k: int) -> float:
+    """How far apart (m, around the circumference) the removal of defects ``j`` and ``k`` is:
+    their centres' distance less their half lengths (negative where they overlap)."""
     (fj, aj), (fk, ak) = wheel.defects[j], wheel.defects[k]
     apart = abs(_wrap(wheel.wheel_radius * (ak - aj), wheel.circumference))
-    return apart < 0.5 * (float(fj.length) + float(fk.length)) + 2.0 * margin
+    return apart - 0.5 * (float(fj.length) + float(fk.length))
+
+
+def _overlap(wheel: Any, j: int, k: int, margin: float) -> bool:
+    """Whether the zones of defects ``j`` and ``k`` overlap."""
+    return edge_gap(wheel, j, k) < 2.0 * margin
 
 
 def _unwrapped(wheel: Any, group: list[int], margin: float) -> dict[int, float]:

@@ -157,14 +157,13 @@ def tables_apart(
     of the two defects' tables' largest forces ``top`` (N; a patch leaving one defect runs onto
     the round wheel, whose gap grows as Hertz's does). ``remedy`` ends the message."""
     from ._core import hertz as _hertz
+    from ._wheel_merge import edge_gap
 
-    defects = wheel.defects
-    period = wheel.circumference
+    n = len(wheel.defects)
     r, rr = wheel.wheel_radius, wheel.rail_radius
-    for j in range(len(defects)):
-        for k in range(j + 1, len(defects)):
-            (fj, aj), (fk, ak) = defects[j], defects[k]
-            apart = abs(math.remainder(r * (ak - aj), period)) - 0.5 * (fj.length + fk.length)
+    for j in range(n):
+        for k in range(j + 1, n):
+            apart = edge_gap(wheel, j, k)
             force = max(top[j], top[k])
             if force <= 0.0:
                 continue
